@@ -1,0 +1,46 @@
+//! Manipulator dynamics shared by the plant and the observers.
+//!
+//! Model (1) of the paper: τ = B(q) q̈ + C(q, q̇) q̇ + g(q) + F_v q̇ (+ Coulomb friction in the plant),
+//! written n(q, q̇) = C q̇ + g + friction. [`Planar3`] is the 3-link planar arm in a vertical plane
+//! (COMAU SMART3-S2 constrained as in the paper, representative parameters).
+
+#![forbid(unsafe_code)]
+
+use nalgebra::{SMatrix, SVector};
+
+/// Joint-space vector.
+pub type Vector<const N: usize> = SVector<f64, N>;
+/// Joint-space matrix.
+pub type Matrix<const N: usize> = SMatrix<f64, N, N>;
+
+/// Dynamics of an N-joint manipulator in the form (1) of the paper.
+pub trait Manipulator<const N: usize> {
+    /// Inertia matrix B(q), reflected rotor inertias kr² Jm included on the diagonal.
+    fn inertia(&self, q: &Vector<N>) -> Matrix<N>;
+    /// C(q, q̇) from the Christoffel symbols of B, so that Ḃ − 2C is skew-symmetric.
+    fn coriolis(&self, q: &Vector<N>, qd: &Vector<N>) -> Matrix<N>;
+    /// Gravity torques g(q) = ∂U/∂q.
+    fn gravity(&self, q: &Vector<N>) -> Vector<N>;
+    /// Friction torques (viscous F_v q̇, plus smoothed Coulomb where the model has it).
+    fn friction(&self, qd: &Vector<N>) -> Vector<N>;
+
+    /// n(q, q̇) = C(q, q̇) q̇ + g(q) + friction(q̇).
+    fn n(&self, q: &Vector<N>, qd: &Vector<N>) -> Vector<N> {
+        self.coriolis(q, qd) * qd + self.gravity(q) + self.friction(qd)
+    }
+
+    /// q̈ = B⁻¹(q) (τ − n(q, q̇)), i.e. f̂ of (3). Solved by Cholesky (B is SPD).
+    fn forward_dynamics(&self, q: &Vector<N>, qd: &Vector<N>, tau: &Vector<N>) -> Vector<N> {
+        let rhs = tau - self.n(q, qd);
+        solve_spd(&self.inertia(q), &rhs)
+    }
+}
+
+/// Solve B x = b for SPD B by Cholesky, without allocation. Falls back to LU if B is not
+/// numerically SPD (never for a physical parameter set, which [`Planar3::new`] enforces).
+pub fn solve_spd<const N: usize>(b: &Matrix<N>, rhs: &Vector<N>) -> Vector<N> {
+    match b.cholesky() {
+        Some(ch) => ch.solve(rhs),
+        None => b.lu().solve(rhs).unwrap_or_else(Vector::<N>::zeros),
+    }
+}
