@@ -6,7 +6,13 @@
 
 #![forbid(unsafe_code)]
 
+mod params;
+mod planar3;
+
 use nalgebra::{SMatrix, SVector};
+
+pub use params::{ParamError, Planar3Params, Requirement};
+pub use planar3::Planar3;
 
 /// Joint-space vector.
 pub type Vector<const N: usize> = SVector<f64, N>;
@@ -29,18 +35,30 @@ pub trait Manipulator<const N: usize> {
         self.coriolis(q, qd) * qd + self.gravity(q) + self.friction(qd)
     }
 
-    /// q̈ = B⁻¹(q) (τ − n(q, q̇)), i.e. f̂ of (3). Solved by Cholesky (B is SPD).
+    /// (B(q), n(q, q̇)) together, for callers that need both every step (observers, the plant's
+    /// integrator). Implementors override it to share the trigonometry between the two.
+    fn inertia_and_n(&self, q: &Vector<N>, qd: &Vector<N>) -> (Matrix<N>, Vector<N>) {
+        (self.inertia(q), self.n(q, qd))
+    }
+
+    /// q̈ = B⁻¹(q) (τ − n(q, q̇)), i.e. f̂ of (3). Solved by Cholesky (B is SPD); B and n come
+    /// from [`Manipulator::inertia_and_n`], so one evaluation of the configuration suffices.
     fn forward_dynamics(&self, q: &Vector<N>, qd: &Vector<N>, tau: &Vector<N>) -> Vector<N> {
-        let rhs = tau - self.n(q, qd);
-        solve_spd(&self.inertia(q), &rhs)
+        let (b, n) = self.inertia_and_n(q, qd);
+        solve_spd(&b, &(tau - n))
     }
 }
 
-/// Solve B x = b for SPD B by Cholesky, without allocation. Falls back to LU if B is not
-/// numerically SPD (never for a physical parameter set, which [`Planar3::new`] enforces).
+/// Solve B x = b for SPD B by Cholesky, without allocation. Falls back to a general inverse
+/// (LU with partial pivoting inside nalgebra) if B is not numerically SPD, and to zero if B is
+/// singular; neither happens for a physical parameter set, which [`Planar3::new`] enforces.
 pub fn solve_spd<const N: usize>(b: &Matrix<N>, rhs: &Vector<N>) -> Vector<N> {
     match b.cholesky() {
         Some(ch) => ch.solve(rhs),
-        None => b.lu().solve(rhs).unwrap_or_else(Vector::<N>::zeros),
+        // `try_inverse`, not `lu().solve`: LU's solve needs `Const<N>: DimMin`, which a generic
+        // const N cannot name on nalgebra 0.35; `try_inverse` has no such bound.
+        None => b
+            .try_inverse()
+            .map_or_else(Vector::<N>::zeros, |inv| inv * rhs),
     }
 }
