@@ -17,3 +17,9 @@ pub use variables::{
     BaseUnit, Causality, DefaultExperiment, DisplayUnit, EnumItem, EnumerationType, Initial, Kind,
     ModelInfo, Shape, Start, Table, UnitDefinition, ValueReference, Variability, Variable,
 };
+
+pub mod abi;
+mod export;
+pub mod instance;
+pub mod snapshot;
+pub mod state;

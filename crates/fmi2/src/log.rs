@@ -67,7 +67,8 @@ impl LogSink {
     /// Whether debug messages of `cat` would be sent.
     #[inline]
     pub fn enabled(&self, cat: Category) -> bool {
-        self.callback.is_some() && (self.mask & (1u64 << cat.0)) != 0
+        // logAll switches every category on.
+        self.callback.is_some() && (self.mask & ((1u64 << cat.0) | (1u64 << Category::ALL.0))) != 0
     }
 
     /// Send `msg` with `status` under `cat` if a logger exists. Status messages (warning, error,
