@@ -1,1 +1,321 @@
-//! placeholder
+//! `ManipulatorPlant`: the test bench of the fault-diagnosis FMU as an FMI 2.0 Co-Simulation FMU.
+//!
+//! A 3-link planar arm in a vertical plane (the COMAU SMART3-S2 constrained as in the paper, with
+//! representative parameters: the identified ones are not published), its joint controller
+//! sampled at 1 ms with zero-order hold and torque saturation, additive actuator and sensor
+//! faults (built-in and through inputs) and a sensor model (noise, then resolver quantisation).
+//! Dynamics from `crates/robot`, integrated with classical RK4 on the internal step.
+
+#![deny(unsafe_code)]
+
+pub mod fault;
+mod rng;
+mod table;
+
+use fault::{Fault, FaultKind};
+use fmi2::{Category, InstanceContext, Logger, Model, ModelError};
+use nalgebra::Vector3;
+use robot::{Manipulator, Planar3, Planar3Params};
+use serde::{Deserialize, Serialize};
+
+/// Controller sample time [s] (the SMART3-S2 controller of the paper runs at 1 kHz).
+pub const SAMPLE_TIME: f64 = 1e-3;
+
+/// Which torques drive the arm (FMU enumeration `ControllerKind`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum ControllerKind {
+    /// PD on the measured positions with gravity compensation.
+    BuiltIn = 1,
+    /// The input `tau_ext`.
+    External = 2,
+}
+
+/// Parameters of the plant (the FMU's parameter variables).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PlantParams {
+    /// The true arm.
+    pub robot: Planar3Params,
+    /// Internal integration step [s]; must divide the 1 ms sample.
+    pub internal_step: f64,
+    /// Controller selection.
+    pub controller: ControllerKind,
+    /// Proportional gains of the built-in controller [N.m/rad].
+    pub ctrl_kp: [f64; 3],
+    /// Derivative gains [N.m.s/rad].
+    pub ctrl_kd: [f64; 3],
+    /// Time constant of the controller's velocity filter [s].
+    pub ctrl_tv: f64,
+    /// Gravity compensation g(q̄) in the built-in controller.
+    pub ctrl_gravity: bool,
+    /// Motor torque limits [N.m].
+    pub tau_max: [f64; 3],
+    /// Reference: offset per joint [rad].
+    pub q_offset: [f64; 3],
+    /// Reference: sine amplitude per joint [rad].
+    pub q_amp: [f64; 3],
+    /// Reference: sine frequency per joint [Hz].
+    pub q_freq: [f64; 3],
+    /// Reference: duration of the smooth start (1 − cos) [s].
+    pub t_ramp: f64,
+    /// The built-in fault.
+    pub fault: Fault,
+    /// Quantisation step of the position measurement per joint [rad] (0: none).
+    pub quant_step: [f64; 3],
+    /// Standard deviation of the position noise per joint [rad].
+    pub noise_std: [f64; 3],
+    /// Seed of the noise.
+    pub noise_seed: i32,
+}
+
+impl Default for PlantParams {
+    fn default() -> Self {
+        let robot = Planar3Params::default();
+        // Resolvers on the motors with a 16-bit converter: 2π/2^16 per motor turn, divided by
+        // the gear ratio at the joint.
+        let quant = |i: usize| 2.0 * std::f64::consts::PI / 65536.0 / robot.kr[i];
+        PlantParams {
+            internal_step: 1e-3,
+            controller: ControllerKind::BuiltIn,
+            // About 4 Hz closed-loop bandwidth on the diagonal of B (reflected rotors dominate
+            // joints 1 and 2), well damped.
+            ctrl_kp: [20000.0, 4000.0, 150.0],
+            ctrl_kd: [1500.0, 300.0, 10.0],
+            ctrl_tv: 2e-3,
+            ctrl_gravity: true,
+            tau_max: [1825.0, 528.0, 71.0],
+            q_offset: [0.3, -0.6, 0.5],
+            q_amp: [0.4, 0.5, 0.6],
+            q_freq: [0.25, 0.35, 0.5],
+            t_ramp: 1.0,
+            fault: Fault::default(),
+            quant_step: [quant(0), quant(1), quant(2)],
+            noise_std: [5e-6; 3],
+            noise_seed: 1,
+            robot,
+        }
+    }
+}
+
+/// The plant FMU's model.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Plant {
+    /// Parameters.
+    pub p: PlantParams,
+    // Inputs.
+    dtau_in: [f64; 3],
+    dq_in: [f64; 3],
+    tau_ext: [f64; 3],
+    // Built at initialization.
+    arm: Option<Planar3>,
+    steps_per_sample: u64,
+    steps: u64,
+    // Continuous state.
+    q: Vector3<f64>,
+    qd: Vector3<f64>,
+    // Sampled signals, held between samples.
+    tau_cmd: Vector3<f64>,
+    q_meas: Vector3<f64>,
+    q_ref: Vector3<f64>,
+    dtau_applied: Vector3<f64>,
+    dq_applied: Vector3<f64>,
+    v_filt: Vector3<f64>,
+    q_meas_prev: Vector3<f64>,
+    noise: rng::Gaussian,
+}
+
+impl Plant {
+    /// Reference position and velocity at `t`: offset + amplitude·sin(2πft), faded in smoothly.
+    fn reference(&self, t: f64) -> (Vector3<f64>, Vector3<f64>) {
+        let p = &self.p;
+        let (s, ds) = if t < p.t_ramp && p.t_ramp > 0.0 {
+            let x = std::f64::consts::PI * t / p.t_ramp;
+            (0.5 * (1.0 - x.cos()), 0.5 * std::f64::consts::PI / p.t_ramp * x.sin())
+        } else {
+            (1.0, 0.0)
+        };
+        let mut q = Vector3::zeros();
+        let mut qd = Vector3::zeros();
+        for i in 0..3 {
+            let w = 2.0 * std::f64::consts::PI * p.q_freq[i];
+            let (sn, cs) = (w * t).sin_cos();
+            q[i] = p.q_offset[i] + p.q_amp[i] * sn * s;
+            qd[i] = p.q_amp[i] * (w * cs * s + sn * ds);
+        }
+        (q, qd)
+    }
+
+    fn arm(&self) -> &Planar3 {
+        // initialize() builds it before the first step; a state without it is rejected by
+        // validate_state(), so this holds whenever step() runs.
+        self.arm.as_ref().expect("plant stepped before initialization")
+    }
+
+    /// Sample at `t`: sensors (noise, quantisation, sensor fault), faults, controller.
+    fn sample(&mut self, t: f64, first: bool) {
+        let (q_ref, qd_ref) = self.reference(t);
+        self.q_ref = q_ref;
+        let f = &self.p.fault;
+        let fv = f.value_at(t);
+        let j = f.joint.saturating_sub(1).min(2);
+        let mut dtau = Vector3::from(self.dtau_in);
+        let mut dq = Vector3::from(self.dq_in);
+        match f.kind {
+            FaultKind::Actuator => dtau[j] += fv,
+            FaultKind::Sensor => dq[j] += fv,
+            FaultKind::None => {}
+        }
+        self.dtau_applied = dtau;
+        self.dq_applied = dq;
+        for i in 0..3 {
+            let noisy = self.q[i] + self.p.noise_std[i] * self.noise.sample();
+            let step = self.p.quant_step[i];
+            let quantised = if step > 0.0 { step * (noisy / step).round() } else { noisy };
+            self.q_meas[i] = quantised + dq[i];
+        }
+        // Velocity for the controller: backward difference of the measurement, first-order
+        // low-pass with time constant ctrl_tv (discretised exactly for a held input).
+        if first {
+            self.q_meas_prev = self.q_meas;
+            self.v_filt = Vector3::zeros();
+        }
+        let v_raw = (self.q_meas - self.q_meas_prev) / SAMPLE_TIME;
+        let k = 1.0 - (-SAMPLE_TIME / self.p.ctrl_tv.max(1e-9)).exp();
+        self.v_filt += k * (v_raw - self.v_filt);
+        self.q_meas_prev = self.q_meas;
+        let raw = if self.p.controller == ControllerKind::External {
+            Vector3::from(self.tau_ext)
+        } else {
+            let p = &self.p;
+            let e = q_ref - self.q_meas;
+            let ed = qd_ref - self.v_filt;
+            let g = if p.ctrl_gravity { self.arm().gravity(&self.q_meas) } else { Vector3::zeros() };
+            Vector3::from_fn(|i, _| p.ctrl_kp[i] * e[i] + p.ctrl_kd[i] * ed[i] + g[i])
+        };
+        self.tau_cmd = Vector3::from_fn(|i, _| raw[i].clamp(-self.p.tau_max[i], self.p.tau_max[i]));
+    }
+
+    /// q̈ of the true arm under the applied torque τ + Δτ.
+    fn accel(&self, q: &Vector3<f64>, qd: &Vector3<f64>, tau: &Vector3<f64>) -> Vector3<f64> {
+        self.arm().forward_dynamics(q, qd, tau)
+    }
+}
+
+impl TryFrom<i32> for ControllerKind {
+    type Error = i32;
+    fn try_from(v: i32) -> Result<Self, i32> {
+        match v {
+            1 => Ok(ControllerKind::BuiltIn),
+            2 => Ok(ControllerKind::External),
+            _ => Err(v),
+        }
+    }
+}
+
+impl robot::fmi::HasRobotParams for Plant {
+    fn robot_params(&self) -> &Planar3Params {
+        &self.p.robot
+    }
+    fn robot_params_mut(&mut self) -> &mut Planar3Params {
+        &mut self.p.robot
+    }
+}
+
+impl Model for Plant {
+    fn info() -> fmi2::ModelInfo {
+        table::info()
+    }
+
+    fn variables() -> Vec<fmi2::Variable<Self>> {
+        table::variables()
+    }
+
+    fn new(_context: &InstanceContext) -> Self {
+        Plant {
+            p: PlantParams::default(),
+            dtau_in: [0.0; 3],
+            dq_in: [0.0; 3],
+            tau_ext: [0.0; 3],
+            arm: None,
+            steps_per_sample: 1,
+            steps: 0,
+            q: Vector3::zeros(),
+            qd: Vector3::zeros(),
+            tau_cmd: Vector3::zeros(),
+            q_meas: Vector3::zeros(),
+            q_ref: Vector3::zeros(),
+            dtau_applied: Vector3::zeros(),
+            dq_applied: Vector3::zeros(),
+            v_filt: Vector3::zeros(),
+            q_meas_prev: Vector3::zeros(),
+            noise: rng::Gaussian::new(1),
+        }
+    }
+
+    fn fixed_step(&self) -> f64 {
+        self.p.internal_step
+    }
+
+    fn initialize(&mut self, start_time: f64, log: &mut Logger<'_>) -> Result<(), ModelError> {
+        let arm = Planar3::new(self.p.robot.clone()).map_err(|e| ModelError(e.to_string()))?;
+        let ratio = SAMPLE_TIME / self.p.internal_step;
+        let n = ratio.round();
+        if (ratio - n).abs() > 1e-9 * ratio.max(1.0) || n < 1.0 {
+            return Err(ModelError(format!(
+                "internal_step = {} must divide the controller sample of {SAMPLE_TIME} s",
+                self.p.internal_step
+            )));
+        }
+        self.p.fault.validate().map_err(ModelError)?;
+        self.arm = Some(arm);
+        self.steps_per_sample = n as u64;
+        self.steps = 0;
+        self.noise = rng::Gaussian::new(self.p.noise_seed as u32 as u64);
+        let (q0, qd0) = self.reference(start_time);
+        self.q = q0;
+        self.qd = qd0;
+        self.sample(start_time, true);
+        log.info(
+            Category::EVENTS,
+            format_args!("plant initialized at q = {:?} rad, fault kind {:?}", self.q.as_slice(), self.p.fault.kind),
+        );
+        Ok(())
+    }
+
+    fn step(&mut self, time: f64, h: f64, _log: &mut Logger<'_>) -> Result<(), ModelError> {
+        let tau = self.tau_cmd + self.dtau_applied;
+        // Classical RK4 on (q, q̇) with the torque held over the step (zero-order hold).
+        let (q, qd) = (self.q, self.qd);
+        let k1v = self.accel(&q, &qd, &tau);
+        let k1q = qd;
+        let (q2, qd2) = (q + 0.5 * h * k1q, qd + 0.5 * h * k1v);
+        let k2v = self.accel(&q2, &qd2, &tau);
+        let k2q = qd2;
+        let (q3, qd3) = (q + 0.5 * h * k2q, qd + 0.5 * h * k2v);
+        let k3v = self.accel(&q3, &qd3, &tau);
+        let k3q = qd3;
+        let (q4, qd4) = (q + h * k3q, qd + h * k3v);
+        let k4v = self.accel(&q4, &qd4, &tau);
+        let k4q = qd4;
+        self.q = q + h / 6.0 * (k1q + 2.0 * k2q + 2.0 * k3q + k4q);
+        self.qd = qd + h / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v);
+        if !(self.q.iter().all(|x| x.is_finite()) && self.qd.iter().all(|x| x.is_finite())) {
+            return Err(ModelError("the arm's state is no longer finite (unstable parameter set?)".into()));
+        }
+        self.steps += 1;
+        if self.steps % self.steps_per_sample == 0 {
+            self.sample(time + h, false);
+        }
+        Ok(())
+    }
+
+    fn validate_state(&self) -> Result<(), ModelError> {
+        match &self.arm {
+            Some(_) if self.steps_per_sample >= 1 => Ok(()),
+            None => Ok(()), // taken before initialization: initialize() builds the arm
+            _ => Err(ModelError("invalid plant state: zero steps per sample".into())),
+        }
+    }
+}
+
+#[cfg(feature = "fmu-exports")]
+fmi2::export_fmu!(crate::Plant);

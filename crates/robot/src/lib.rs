@@ -6,6 +6,8 @@
 
 #![forbid(unsafe_code)]
 
+#[cfg(feature = "fmi")]
+pub mod fmi;
 mod params;
 mod planar3;
 

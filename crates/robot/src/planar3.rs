@@ -18,7 +18,10 @@ use crate::{Manipulator, Matrix, ParamError, Planar3Params, Vector};
 /// against kr_i² J_m,i) is neglected, as is the rotor mass (lumped into the link masses).
 ///
 /// Every method is allocation-free and evaluates sin/cos of q1, q2, q3 once per call.
-#[derive(Clone, Debug, PartialEq)]
+///
+/// Serializes as its parameters; deserializing validates them and rebuilds the constants.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(try_from = "Planar3Params", into = "Planar3Params")]
 pub struct Planar3 {
     params: Planar3Params,
     k: Coeffs,
@@ -240,5 +243,18 @@ impl Manipulator<3> for Planar3 {
     fn inertia_and_n(&self, q: &Vector<3>, qd: &Vector<3>) -> (Matrix<3>, Vector<3>) {
         let t = Trig::new(q);
         (self.inertia_from(&t), self.n_from(&t, qd))
+    }
+}
+
+impl From<Planar3> for Planar3Params {
+    fn from(p: Planar3) -> Self {
+        p.params
+    }
+}
+
+impl TryFrom<Planar3Params> for Planar3 {
+    type Error = ParamError;
+    fn try_from(p: Planar3Params) -> Result<Self, ParamError> {
+        Planar3::new(p)
     }
 }
