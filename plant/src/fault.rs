@@ -116,9 +116,14 @@ impl Fault {
             return Err(format!("fault_joint = {} must be 1, 2 or 3", self.joint));
         }
         if self.profile == FaultProfile::Ramp && self.ramp_time <= 0.0 {
-            return Err(format!("fault_ramp_time = {} must be > 0 for a ramp", self.ramp_time));
+            return Err(format!(
+                "fault_ramp_time = {} must be > 0 for a ramp",
+                self.ramp_time
+            ));
         }
-        if self.profile == FaultProfile::Intermittent && !(self.on_time > 0.0 && self.on_time <= self.period) {
+        if self.profile == FaultProfile::Intermittent
+            && !(self.on_time > 0.0 && self.on_time <= self.period)
+        {
             return Err(format!(
                 "fault_on_time = {} must be in (0, fault_period = {}] for an intermittent fault",
                 self.on_time, self.period
@@ -133,7 +138,13 @@ mod tests {
     use super::*;
 
     fn fault(profile: FaultProfile) -> Fault {
-        Fault { kind: FaultKind::Actuator, time: 1.0, value: -10.0, profile, ..Fault::default() }
+        Fault {
+            kind: FaultKind::Actuator,
+            time: 1.0,
+            value: -10.0,
+            profile,
+            ..Fault::default()
+        }
     }
 
     #[test]
@@ -141,16 +152,33 @@ mod tests {
         let s = fault(FaultProfile::Step);
         assert_eq!(s.value_at(0.999), 0.0);
         assert_eq!(s.value_at(1.0), -10.0);
-        let r = Fault { ramp_time: 2.0, ..fault(FaultProfile::Ramp) };
+        let r = Fault {
+            ramp_time: 2.0,
+            ..fault(FaultProfile::Ramp)
+        };
         assert_eq!(r.value_at(2.0), -5.0);
         assert_eq!(r.value_at(10.0), -10.0);
-        let i = Fault { period: 1.0, on_time: 0.25, ..fault(FaultProfile::Intermittent) };
+        let i = Fault {
+            period: 1.0,
+            on_time: 0.25,
+            ..fault(FaultProfile::Intermittent)
+        };
         assert_eq!(i.value_at(1.1), -10.0);
         assert_eq!(i.value_at(1.5), 0.0);
         assert_eq!(i.value_at(2.2), -10.0);
-        let d = Fault { duration: 0.5, ..fault(FaultProfile::Step) };
+        let d = Fault {
+            duration: 0.5,
+            ..fault(FaultProfile::Step)
+        };
         assert_eq!(d.value_at(1.4), -10.0);
         assert_eq!(d.value_at(1.5), 0.0);
-        assert_eq!(Fault { kind: FaultKind::None, ..s }.value_at(3.0), 0.0);
+        assert_eq!(
+            Fault {
+                kind: FaultKind::None,
+                ..s
+            }
+            .value_at(3.0),
+            0.0
+        );
     }
 }

@@ -129,7 +129,10 @@ impl Plant {
         let p = &self.p;
         let (s, ds) = if t < p.t_ramp && p.t_ramp > 0.0 {
             let x = std::f64::consts::PI * t / p.t_ramp;
-            (0.5 * (1.0 - x.cos()), 0.5 * std::f64::consts::PI / p.t_ramp * x.sin())
+            (
+                0.5 * (1.0 - x.cos()),
+                0.5 * std::f64::consts::PI / p.t_ramp * x.sin(),
+            )
         } else {
             (1.0, 0.0)
         };
@@ -147,7 +150,9 @@ impl Plant {
     fn arm(&self) -> &Planar3 {
         // initialize() builds it before the first step; a state without it is rejected by
         // validate_state(), so this holds whenever step() runs.
-        self.arm.as_ref().expect("plant stepped before initialization")
+        self.arm
+            .as_ref()
+            .expect("plant stepped before initialization")
     }
 
     /// Sample at `t`: sensors (noise, quantisation, sensor fault), faults, controller.
@@ -169,7 +174,11 @@ impl Plant {
         for i in 0..3 {
             let noisy = self.q[i] + self.p.noise_std[i] * self.noise.sample();
             let step = self.p.quant_step[i];
-            let quantised = if step > 0.0 { step * (noisy / step).round() } else { noisy };
+            let quantised = if step > 0.0 {
+                step * (noisy / step).round()
+            } else {
+                noisy
+            };
             self.q_meas[i] = quantised + dq[i];
         }
         // Velocity for the controller: backward difference of the measurement, first-order
@@ -188,7 +197,11 @@ impl Plant {
             let p = &self.p;
             let e = q_ref - self.q_meas;
             let ed = qd_ref - self.v_filt;
-            let g = if p.ctrl_gravity { self.arm().gravity(&self.q_meas) } else { Vector3::zeros() };
+            let g = if p.ctrl_gravity {
+                self.arm().gravity(&self.q_meas)
+            } else {
+                Vector3::zeros()
+            };
             Vector3::from_fn(|i, _| p.ctrl_kp[i] * e[i] + p.ctrl_kd[i] * ed[i] + g[i])
         };
         self.tau_cmd = Vector3::from_fn(|i, _| raw[i].clamp(-self.p.tau_max[i], self.p.tau_max[i]));
@@ -276,7 +289,11 @@ impl Model for Plant {
         self.sample(start_time, true);
         log.info(
             Category::EVENTS,
-            format_args!("plant initialized at q = {:?} rad, fault kind {:?}", self.q.as_slice(), self.p.fault.kind),
+            format_args!(
+                "plant initialized at q = {:?} rad, fault kind {:?}",
+                self.q.as_slice(),
+                self.p.fault.kind
+            ),
         );
         Ok(())
     }
@@ -299,10 +316,12 @@ impl Model for Plant {
         self.q = q + h / 6.0 * (k1q + 2.0 * k2q + 2.0 * k3q + k4q);
         self.qd = qd + h / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v);
         if !(self.q.iter().all(|x| x.is_finite()) && self.qd.iter().all(|x| x.is_finite())) {
-            return Err(ModelError("the arm's state is no longer finite (unstable parameter set?)".into()));
+            return Err(ModelError(
+                "the arm's state is no longer finite (unstable parameter set?)".into(),
+            ));
         }
         self.steps += 1;
-        if self.steps % self.steps_per_sample == 0 {
+        if self.steps.is_multiple_of(self.steps_per_sample) {
             self.sample(time + h, false);
         }
         Ok(())
@@ -312,7 +331,9 @@ impl Model for Plant {
         match &self.arm {
             Some(_) if self.steps_per_sample >= 1 => Ok(()),
             None => Ok(()), // taken before initialization: initialize() builds the arm
-            _ => Err(ModelError("invalid plant state: zero steps per sample".into())),
+            _ => Err(ModelError(
+                "invalid plant state: zero steps per sample".into(),
+            )),
         }
     }
 }

@@ -13,7 +13,10 @@ pub struct Gaussian {
 impl Gaussian {
     /// A generator for `seed`.
     pub fn new(seed: u64) -> Self {
-        Gaussian { state: seed ^ 0x9E37_79B9_7F4A_7C15, spare: None }
+        Gaussian {
+            state: seed ^ 0x9E37_79B9_7F4A_7C15,
+            spare: None,
+        }
     }
 
     fn next_u64(&mut self) -> u64 {

@@ -23,31 +23,67 @@ pub fn info() -> ModelInfo {
                 name: "ControllerKind",
                 description: "Source of the joint torques",
                 items: vec![
-                    EnumItem { name: "builtin", value: 1, description: "PD on the measured positions with gravity compensation" },
-                    EnumItem { name: "external", value: 2, description: "The input tau_ext" },
+                    EnumItem {
+                        name: "builtin",
+                        value: 1,
+                        description: "PD on the measured positions with gravity compensation",
+                    },
+                    EnumItem {
+                        name: "external",
+                        value: 2,
+                        description: "The input tau_ext",
+                    },
                 ],
             },
             EnumerationType {
                 name: "FaultKind",
                 description: "What the built-in fault acts on",
                 items: vec![
-                    EnumItem { name: "none", value: 0, description: "No built-in fault" },
-                    EnumItem { name: "actuator", value: 1, description: "Additive torque fault on joint fault_joint [N.m]" },
-                    EnumItem { name: "sensor", value: 2, description: "Additive position fault on sensor fault_joint [rad]" },
+                    EnumItem {
+                        name: "none",
+                        value: 0,
+                        description: "No built-in fault",
+                    },
+                    EnumItem {
+                        name: "actuator",
+                        value: 1,
+                        description: "Additive torque fault on joint fault_joint [N.m]",
+                    },
+                    EnumItem {
+                        name: "sensor",
+                        value: 2,
+                        description: "Additive position fault on sensor fault_joint [rad]",
+                    },
                 ],
             },
             EnumerationType {
                 name: "FaultProfile",
                 description: "Time profile of the built-in fault",
                 items: vec![
-                    EnumItem { name: "step", value: 1, description: "Abrupt from fault_time on" },
-                    EnumItem { name: "ramp", value: 2, description: "Linear over fault_ramp_time" },
-                    EnumItem { name: "intermittent", value: 3, description: "On for fault_on_time in every fault_period" },
+                    EnumItem {
+                        name: "step",
+                        value: 1,
+                        description: "Abrupt from fault_time on",
+                    },
+                    EnumItem {
+                        name: "ramp",
+                        value: 2,
+                        description: "Linear over fault_ramp_time",
+                    },
+                    EnumItem {
+                        name: "intermittent",
+                        value: 3,
+                        description: "On for fault_on_time in every fault_period",
+                    },
                 ],
             },
         ],
         log_categories: vec![],
-        default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 10.0, step_size: 1e-3 },
+        default_experiment: DefaultExperiment {
+            start_time: 0.0,
+            stop_time: 10.0,
+            step_size: 1e-3,
+        },
         documentation: "The plant of the fault-diagnosis test bench. Outputs <code>tau</code> (the torque the \
             controller commands, what a diagnoser sees) and <code>q_meas</code> (the measured positions \
             q&#772; = Q(q + noise) + &Delta;q) are to be connected to the inputs of ManipulatorFD. The true \
@@ -65,12 +101,22 @@ pub fn variables() -> Vec<Variable<Plant>> {
     t.real("dtau", V3, "", |m, i| m.dtau_in[i])
         .input(|m, i, x| m.dtau_in[i] = x)
         .unit("N.m")
-        .describe(|i| format!("Additive actuator fault on joint {} (added to the built-in fault)", i + 1));
+        .describe(|i| {
+            format!(
+                "Additive actuator fault on joint {} (added to the built-in fault)",
+                i + 1
+            )
+        });
     t.real("dq", V3, "", |m, i| m.dq_in[i])
         .input(|m, i, x| m.dq_in[i] = x)
         .unit("rad")
         .display_unit("deg")
-        .describe(|i| format!("Additive sensor fault on joint {} (added to the built-in fault)", i + 1));
+        .describe(|i| {
+            format!(
+                "Additive sensor fault on joint {} (added to the built-in fault)",
+                i + 1
+            )
+        });
     t.real("tau_ext", V3, "", |m, i| m.tau_ext[i])
         .input(|m, i, x| m.tau_ext[i] = x)
         .unit("N.m")
@@ -79,12 +125,22 @@ pub fn variables() -> Vec<Variable<Plant>> {
     t.real("tau", V3, "", |m, i| m.tau_cmd[i])
         .output()
         .unit("N.m")
-        .describe(|i| format!("Torque commanded by the controller on joint {} (saturated; what a diagnoser sees)", i + 1));
+        .describe(|i| {
+            format!(
+                "Torque commanded by the controller on joint {} (saturated; what a diagnoser sees)",
+                i + 1
+            )
+        });
     t.real("q_meas", V3, "", |m, i| m.q_meas[i])
         .output()
         .unit("rad")
         .display_unit("deg")
-        .describe(|i| format!("Measured position of joint {}: quantised(q + noise) + dq_applied", i + 1));
+        .describe(|i| {
+            format!(
+                "Measured position of joint {}: quantised(q + noise) + dq_applied",
+                i + 1
+            )
+        });
     t.real("q", V3, "", |m, i| m.q[i])
         .output()
         .unit("rad")
@@ -102,7 +158,12 @@ pub fn variables() -> Vec<Variable<Plant>> {
     t.real("dtau_applied", V3, "", |m, i| m.dtau_applied[i])
         .output()
         .unit("N.m")
-        .describe(|i| format!("Actuator fault applied on joint {} (built-in + input)", i + 1));
+        .describe(|i| {
+            format!(
+                "Actuator fault applied on joint {} (built-in + input)",
+                i + 1
+            )
+        });
     t.real("dq_applied", V3, "", |m, i| m.dq_applied[i])
         .output()
         .unit("rad")
@@ -111,47 +172,84 @@ pub fn variables() -> Vec<Variable<Plant>> {
     // Robot parameters: the same names as the diagnoser's nominal model.
     robot::fmi::add_robot_parameters(&mut t, "true arm");
     // Simulation.
-    t.real("internal_step", Shape::Scalar, "Internal RK4 step; must divide the 1 ms controller sample", |m, _| {
-        m.p.internal_step
-    })
+    t.real(
+        "internal_step",
+        Shape::Scalar,
+        "Internal RK4 step; must divide the 1 ms controller sample",
+        |m, _| m.p.internal_step,
+    )
     .parameter(|m, _, x| m.p.internal_step = x)
     .unit("s")
     .range(1e-5, 1e-3);
     // Controller.
-    t.enumeration("controller", Shape::Scalar, "ControllerKind", "Source of the joint torques", |m, _| {
-        m.p.controller as i32
-    })
-    .parameter(|m, _, x| m.p.controller = ControllerKind::try_from(x).unwrap_or(ControllerKind::BuiltIn));
+    t.enumeration(
+        "controller",
+        Shape::Scalar,
+        "ControllerKind",
+        "Source of the joint torques",
+        |m, _| m.p.controller as i32,
+    )
+    .parameter(|m, _, x| {
+        m.p.controller = ControllerKind::try_from(x).unwrap_or(ControllerKind::BuiltIn)
+    });
     t.real("ctrl_Kp", V3, "", |m, i| m.p.ctrl_kp[i])
         .parameter(|m, i, x| m.p.ctrl_kp[i] = x)
         .unit("N.m/rad")
         .range(0.0, 1e7)
-        .describe(|i| format!("Proportional gain of the built-in controller, joint {}", i + 1));
+        .describe(|i| {
+            format!(
+                "Proportional gain of the built-in controller, joint {}",
+                i + 1
+            )
+        });
     t.real("ctrl_Kd", V3, "", |m, i| m.p.ctrl_kd[i])
         .parameter(|m, i, x| m.p.ctrl_kd[i] = x)
         .unit("N.m.s/rad")
         .range(0.0, 1e6)
-        .describe(|i| format!("Derivative gain of the built-in controller, joint {}", i + 1));
-    t.real("ctrl_Tv", Shape::Scalar, "Time constant of the controller's velocity filter", |m, _| m.p.ctrl_tv)
-        .parameter(|m, _, x| m.p.ctrl_tv = x)
-        .unit("s")
-        .range(1e-4, 1.0);
-    t.boolean("ctrl_gravity", Shape::Scalar, "Gravity compensation g(q_meas) in the built-in controller", |m, _| {
-        m.p.ctrl_gravity
-    })
+        .describe(|i| {
+            format!(
+                "Derivative gain of the built-in controller, joint {}",
+                i + 1
+            )
+        });
+    t.real(
+        "ctrl_Tv",
+        Shape::Scalar,
+        "Time constant of the controller's velocity filter",
+        |m, _| m.p.ctrl_tv,
+    )
+    .parameter(|m, _, x| m.p.ctrl_tv = x)
+    .unit("s")
+    .range(1e-4, 1.0);
+    t.boolean(
+        "ctrl_gravity",
+        Shape::Scalar,
+        "Gravity compensation g(q_meas) in the built-in controller",
+        |m, _| m.p.ctrl_gravity,
+    )
     .parameter(|m, _, x| m.p.ctrl_gravity = x);
     t.real("tau_max", V3, "", |m, i| m.p.tau_max[i])
         .parameter(|m, i, x| m.p.tau_max[i] = x)
         .unit("N.m")
         .range(0.0, 1e5)
-        .describe(|i| format!("Motor torque limit of joint {} (commanded torque saturates here)", i + 1));
+        .describe(|i| {
+            format!(
+                "Motor torque limit of joint {} (commanded torque saturates here)",
+                i + 1
+            )
+        });
     // Reference trajectory.
     t.real("q_offset", V3, "", |m, i| m.p.q_offset[i])
         .parameter(|m, i, x| m.p.q_offset[i] = x)
         .unit("rad")
         .display_unit("deg")
         .range(-std::f64::consts::PI, std::f64::consts::PI)
-        .describe(|i| format!("Reference offset of joint {} (also the initial position)", i + 1));
+        .describe(|i| {
+            format!(
+                "Reference offset of joint {} (also the initial position)",
+                i + 1
+            )
+        });
     t.real("q_amp", V3, "", |m, i| m.p.q_amp[i])
         .parameter(|m, i, x| m.p.q_amp[i] = x)
         .unit("rad")
@@ -163,24 +261,41 @@ pub fn variables() -> Vec<Variable<Plant>> {
         .unit("Hz")
         .range(0.0, 10.0)
         .describe(|i| format!("Reference sine frequency of joint {}", i + 1));
-    t.real("t_ramp", Shape::Scalar, "Duration of the smooth start of the reference", |m, _| m.p.t_ramp)
-        .parameter(|m, _, x| m.p.t_ramp = x)
-        .unit("s")
-        .range(0.0, 100.0);
+    t.real(
+        "t_ramp",
+        Shape::Scalar,
+        "Duration of the smooth start of the reference",
+        |m, _| m.p.t_ramp,
+    )
+    .parameter(|m, _, x| m.p.t_ramp = x)
+    .unit("s")
+    .range(0.0, 100.0);
     // Built-in fault.
-    t.enumeration("fault_kind", Shape::Scalar, "FaultKind", "What the built-in fault acts on", |m, _| {
-        m.p.fault.kind as i32
-    })
+    t.enumeration(
+        "fault_kind",
+        Shape::Scalar,
+        "FaultKind",
+        "What the built-in fault acts on",
+        |m, _| m.p.fault.kind as i32,
+    )
     .parameter(|m, _, x| m.p.fault.kind = FaultKind::try_from(x).unwrap_or(FaultKind::None));
-    t.integer("fault_joint", Shape::Scalar, "Joint (actuator) or sensor of the built-in fault, 1..3", |m, _| {
-        m.p.fault.joint as i32
-    })
+    t.integer(
+        "fault_joint",
+        Shape::Scalar,
+        "Joint (actuator) or sensor of the built-in fault, 1..3",
+        |m, _| m.p.fault.joint as i32,
+    )
     .parameter(|m, _, x| m.p.fault.joint = x as usize)
     .int_range(1, 3);
-    t.real("fault_time", Shape::Scalar, "Onset time of the built-in fault", |m, _| m.p.fault.time)
-        .parameter(|m, _, x| m.p.fault.time = x)
-        .unit("s")
-        .min(0.0);
+    t.real(
+        "fault_time",
+        Shape::Scalar,
+        "Onset time of the built-in fault",
+        |m, _| m.p.fault.time,
+    )
+    .parameter(|m, _, x| m.p.fault.time = x)
+    .unit("s")
+    .min(0.0);
     t.real(
         "fault_value",
         Shape::Scalar,
@@ -188,27 +303,49 @@ pub fn variables() -> Vec<Variable<Plant>> {
         |m, _| m.p.fault.value,
     )
     .parameter(|m, _, x| m.p.fault.value = x);
-    t.enumeration("fault_profile", Shape::Scalar, "FaultProfile", "Time profile of the built-in fault", |m, _| {
-        m.p.fault.profile as i32
-    })
-    .parameter(|m, _, x| m.p.fault.profile = FaultProfile::try_from(x).unwrap_or(FaultProfile::Step));
-    t.real("fault_ramp_time", Shape::Scalar, "Ramp duration (profile ramp)", |m, _| m.p.fault.ramp_time)
-        .parameter(|m, _, x| m.p.fault.ramp_time = x)
-        .unit("s")
-        .min(0.0);
-    t.real("fault_period", Shape::Scalar, "Period (profile intermittent)", |m, _| m.p.fault.period)
-        .parameter(|m, _, x| m.p.fault.period = x)
-        .unit("s")
-        .min(1e-3);
-    t.real("fault_on_time", Shape::Scalar, "Active time in each period (profile intermittent)", |m, _| {
-        m.p.fault.on_time
-    })
+    t.enumeration(
+        "fault_profile",
+        Shape::Scalar,
+        "FaultProfile",
+        "Time profile of the built-in fault",
+        |m, _| m.p.fault.profile as i32,
+    )
+    .parameter(|m, _, x| {
+        m.p.fault.profile = FaultProfile::try_from(x).unwrap_or(FaultProfile::Step)
+    });
+    t.real(
+        "fault_ramp_time",
+        Shape::Scalar,
+        "Ramp duration (profile ramp)",
+        |m, _| m.p.fault.ramp_time,
+    )
+    .parameter(|m, _, x| m.p.fault.ramp_time = x)
+    .unit("s")
+    .min(0.0);
+    t.real(
+        "fault_period",
+        Shape::Scalar,
+        "Period (profile intermittent)",
+        |m, _| m.p.fault.period,
+    )
+    .parameter(|m, _, x| m.p.fault.period = x)
+    .unit("s")
+    .min(1e-3);
+    t.real(
+        "fault_on_time",
+        Shape::Scalar,
+        "Active time in each period (profile intermittent)",
+        |m, _| m.p.fault.on_time,
+    )
     .parameter(|m, _, x| m.p.fault.on_time = x)
     .unit("s")
     .min(0.0);
-    t.real("fault_duration", Shape::Scalar, "Duration of the built-in fault; 0 = permanent", |m, _| {
-        m.p.fault.duration
-    })
+    t.real(
+        "fault_duration",
+        Shape::Scalar,
+        "Duration of the built-in fault; 0 = permanent",
+        |m, _| m.p.fault.duration,
+    )
     .parameter(|m, _, x| m.p.fault.duration = x)
     .unit("s")
     .min(0.0);
@@ -224,8 +361,18 @@ pub fn variables() -> Vec<Variable<Plant>> {
         .parameter(|m, i, x| m.p.noise_std[i] = x)
         .unit("rad")
         .range(0.0, 0.1)
-        .describe(|i| format!("Standard deviation of the position noise of joint {}", i + 1));
-    t.integer("noise_seed", Shape::Scalar, "Seed of the measurement noise", |m, _| m.p.noise_seed)
-        .parameter(|m, _, x| m.p.noise_seed = x);
+        .describe(|i| {
+            format!(
+                "Standard deviation of the position noise of joint {}",
+                i + 1
+            )
+        });
+    t.integer(
+        "noise_seed",
+        Shape::Scalar,
+        "Seed of the measurement noise",
+        |m, _| m.p.noise_seed,
+    )
+    .parameter(|m, _, x| m.p.noise_seed = x);
     t.build()
 }

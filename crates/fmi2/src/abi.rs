@@ -43,7 +43,11 @@ unsafe fn instance<'a, M: Model>(c: Fmi2Component) -> Option<&'a mut Instance<M>
 ///
 /// # Safety
 /// As [`instance`].
-unsafe fn with<M: Model>(c: Fmi2Component, func: Func, f: impl FnOnce(&mut Instance<M>) -> Outcome) -> Fmi2Status {
+unsafe fn with<M: Model>(
+    c: Fmi2Component,
+    func: Func,
+    f: impl FnOnce(&mut Instance<M>) -> Outcome,
+) -> Fmi2Status {
     let Some(inst) = (unsafe { instance::<M>(c) }) else {
         // No instance: nobody to log to. The standard gives no better answer than an error.
         return Fmi2Status::Error;
@@ -91,7 +95,10 @@ unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> Option<&'a mut [T]> {
 }
 
 fn null_arg<M: Model>(inst: &mut Instance<M>, func: Func, what: &str, n: usize) -> Fmi2Status {
-    inst.error(func, format_args!("argument {what} is NULL (with {n} elements requested)"))
+    inst.error(
+        func,
+        format_args!("argument {what} is NULL (with {n} elements requested)"),
+    )
 }
 
 /// # Safety
@@ -108,7 +115,11 @@ pub fn resource_dir(uri: &str) -> Option<PathBuf> {
         .strip_prefix("file://localhost/")
         .map(|r| format!("/{r}"))
         .or_else(|| uri.strip_prefix("file:///").map(|r| format!("/{r}")))
-        .or_else(|| uri.strip_prefix("file:/").filter(|r| !r.starts_with('/')).map(|r| format!("/{r}")))?;
+        .or_else(|| {
+            uri.strip_prefix("file:/")
+                .filter(|r| !r.starts_with('/'))
+                .map(|r| format!("/{r}"))
+        })?;
     let bytes = rest.as_bytes();
     let mut out = Vec::with_capacity(bytes.len());
     let mut i = 0;
@@ -159,7 +170,11 @@ pub unsafe fn instantiate<M: Model>(
             .iter()
             .map(|(n, _)| CString::new(*n).unwrap_or_default())
             .collect();
-        categories.extend(info.log_categories.iter().map(|(n, _)| CString::new(*n).unwrap_or_default()));
+        categories.extend(
+            info.log_categories
+                .iter()
+                .map(|(n, _)| CString::new(*n).unwrap_or_default()),
+        );
         let all = (1u64 << categories.len()) - 1;
         let sink = LogSink {
             callback: cb.and_then(|c| c.logger),
@@ -169,7 +184,11 @@ pub unsafe fn instantiate<M: Model>(
             mask: if logging_on != FMI2_FALSE { all } else { 0 },
         };
         let fail = |msg: std::fmt::Arguments<'_>| {
-            sink.send(Category::ERROR, Fmi2Status::Error, format_args!("fmi2Instantiate: {msg}"));
+            sink.send(
+                Category::ERROR,
+                Fmi2Status::Error,
+                format_args!("fmi2Instantiate: {msg}"),
+            );
             std::ptr::null_mut()
         };
         let Some(name) = name.filter(|n| !n.trim().is_empty()) else {
@@ -189,8 +208,12 @@ pub unsafe fn instantiate<M: Model>(
                 given.as_deref().unwrap_or("(NULL)")
             ));
         }
-        let resource_dir = unsafe { opt_str(resource_location) }.and_then(|s| resource_dir(&s.to_string_lossy()));
-        let context = InstanceContext { instance_name: name, resource_dir };
+        let resource_dir =
+            unsafe { opt_str(resource_location) }.and_then(|s| resource_dir(&s.to_string_lossy()));
+        let context = InstanceContext {
+            instance_name: name,
+            resource_dir,
+        };
         let inst = Instance::<M>::new(sink, context, expected);
         inst.event(format_args!("instantiated"));
         Box::into_raw(Box::new(inst)) as Fmi2Component
@@ -203,7 +226,9 @@ pub unsafe fn instantiate<M: Model>(
 /// # Safety
 /// `c` NULL or from [`instantiate`], not used afterwards.
 pub unsafe fn free_instance<M: Model>(c: Fmi2Component) {
-    let Some(inst) = (unsafe { instance::<M>(c) }) else { return };
+    let Some(inst) = (unsafe { instance::<M>(c) }) else {
+        return;
+    };
     if inst.enter(crate::state::Func::FreeInstance).is_err() {
         return;
     }
@@ -217,7 +242,12 @@ pub unsafe fn free_instance<M: Model>(c: Fmi2Component) {
 ///
 /// # Safety
 /// `categories` NULL or `n` valid string pointers.
-pub unsafe fn set_debug_logging<M: Model>(c: Fmi2Component, on: Fmi2Boolean, n: usize, categories: *const Fmi2String) -> Fmi2Status {
+pub unsafe fn set_debug_logging<M: Model>(
+    c: Fmi2Component,
+    on: Fmi2Boolean,
+    n: usize,
+    categories: *const Fmi2String,
+) -> Fmi2Status {
     unsafe {
         with::<M>(c, Func::SetDebugLogging, |inst| {
             let Some(list) = slice(categories, n) else {
@@ -259,7 +289,11 @@ pub unsafe fn setup_experiment<M: Model>(
 /// # Safety
 /// `c` as in [`with`].
 pub unsafe fn enter_initialization_mode<M: Model>(c: Fmi2Component) -> Fmi2Status {
-    unsafe { with::<M>(c, Func::EnterInitializationMode, |i| i.enter_initialization_mode()) }
+    unsafe {
+        with::<M>(c, Func::EnterInitializationMode, |i| {
+            i.enter_initialization_mode()
+        })
+    }
 }
 
 /// `fmi2ExitInitializationMode`.
@@ -267,7 +301,11 @@ pub unsafe fn enter_initialization_mode<M: Model>(c: Fmi2Component) -> Fmi2Statu
 /// # Safety
 /// `c` as in [`with`].
 pub unsafe fn exit_initialization_mode<M: Model>(c: Fmi2Component) -> Fmi2Status {
-    unsafe { with::<M>(c, Func::ExitInitializationMode, |i| i.exit_initialization_mode()) }
+    unsafe {
+        with::<M>(c, Func::ExitInitializationMode, |i| {
+            i.exit_initialization_mode()
+        })
+    }
 }
 
 /// `fmi2Terminate`.
@@ -339,11 +377,20 @@ setter!(/// `fmi2SetBoolean`.
 ///
 /// # Safety
 /// `vr` and `value` NULL or arrays of `nvr` elements.
-pub unsafe fn get_string<M: Model>(c: Fmi2Component, vr: *const Fmi2ValueReference, nvr: usize, value: *mut Fmi2String) -> Fmi2Status {
+pub unsafe fn get_string<M: Model>(
+    c: Fmi2Component,
+    vr: *const Fmi2ValueReference,
+    nvr: usize,
+    value: *mut Fmi2String,
+) -> Fmi2Status {
     unsafe {
         with::<M>(c, Func::GetString, |inst| {
-            let Some(vrs) = slice(vr, nvr) else { return Err(null_arg(inst, Func::GetString, "vr", nvr)) };
-            let Some(out) = slice_mut(value, nvr) else { return Err(null_arg(inst, Func::GetString, "value", nvr)) };
+            let Some(vrs) = slice(vr, nvr) else {
+                return Err(null_arg(inst, Func::GetString, "vr", nvr));
+            };
+            let Some(out) = slice_mut(value, nvr) else {
+                return Err(null_arg(inst, Func::GetString, "value", nvr));
+            };
             let ptrs = inst.get_string(vrs)?;
             out.copy_from_slice(&ptrs);
             Ok(Fmi2Status::Ok)
@@ -355,16 +402,27 @@ pub unsafe fn get_string<M: Model>(c: Fmi2Component, vr: *const Fmi2ValueReferen
 ///
 /// # Safety
 /// `vr` and `value` NULL or arrays of `nvr` elements; strings NUL-terminated.
-pub unsafe fn set_string<M: Model>(c: Fmi2Component, vr: *const Fmi2ValueReference, nvr: usize, value: *const Fmi2String) -> Fmi2Status {
+pub unsafe fn set_string<M: Model>(
+    c: Fmi2Component,
+    vr: *const Fmi2ValueReference,
+    nvr: usize,
+    value: *const Fmi2String,
+) -> Fmi2Status {
     unsafe {
         with::<M>(c, Func::SetString, |inst| {
-            let Some(vrs) = slice(vr, nvr) else { return Err(null_arg(inst, Func::SetString, "vr", nvr)) };
-            let Some(vals) = slice(value, nvr) else { return Err(null_arg(inst, Func::SetString, "value", nvr)) };
+            let Some(vrs) = slice(vr, nvr) else {
+                return Err(null_arg(inst, Func::SetString, "vr", nvr));
+            };
+            let Some(vals) = slice(value, nvr) else {
+                return Err(null_arg(inst, Func::SetString, "value", nvr));
+            };
             let mut strs = Vec::with_capacity(nvr);
             for &p in vals {
                 match opt_str(p).map(|s| s.to_str()) {
                     Some(Ok(s)) => strs.push(s),
-                    Some(Err(_)) => return Err(inst.error(Func::SetString, format_args!("value is not UTF-8"))),
+                    Some(Err(_)) => {
+                        return Err(inst.error(Func::SetString, format_args!("value is not UTF-8")));
+                    }
                     None => return Err(null_arg(inst, Func::SetString, "value[i]", nvr)),
                 }
             }
@@ -381,7 +439,9 @@ pub unsafe fn get_fmu_state<M: Model>(c: Fmi2Component, state: *mut Fmi2FmuState
     unsafe {
         with::<M>(c, Func::GetFMUstate, |inst| {
             inst.enter(Func::GetFMUstate)?;
-            let Some(slot) = state.as_mut() else { return Err(null_arg(inst, Func::GetFMUstate, "FMUstate", 1)) };
+            let Some(slot) = state.as_mut() else {
+                return Err(null_arg(inst, Func::GetFMUstate, "FMUstate", 1));
+            };
             let snap = inst.sim.clone();
             *slot = inst.store_state(*slot, snap);
             Ok(Fmi2Status::Ok)
@@ -398,7 +458,10 @@ pub unsafe fn set_fmu_state<M: Model>(c: Fmi2Component, state: Fmi2FmuState) -> 
         with::<M>(c, Func::SetFMUstate, |inst| {
             inst.enter(Func::SetFMUstate)?;
             let Some(i) = inst.find_state(state) else {
-                return Err(inst.error(Func::SetFMUstate, format_args!("FMUstate {state:p} was not created by this instance")));
+                return Err(inst.error(
+                    Func::SetFMUstate,
+                    format_args!("FMUstate {state:p} was not created by this instance"),
+                ));
             };
             inst.sim = (*inst.states[i]).clone();
             Ok(Fmi2Status::Ok)
@@ -414,13 +477,18 @@ pub unsafe fn free_fmu_state<M: Model>(c: Fmi2Component, state: *mut Fmi2FmuStat
     unsafe {
         with::<M>(c, Func::FreeFMUstate, |inst| {
             inst.enter(Func::FreeFMUstate)?;
-            let Some(slot) = state.as_mut() else { return Err(null_arg(inst, Func::FreeFMUstate, "FMUstate", 1)) };
+            let Some(slot) = state.as_mut() else {
+                return Err(null_arg(inst, Func::FreeFMUstate, "FMUstate", 1));
+            };
             if slot.is_null() {
                 return Ok(Fmi2Status::Ok);
             }
             let Some(i) = inst.find_state(*slot) else {
                 let p = *slot;
-                return Err(inst.error(Func::FreeFMUstate, format_args!("FMUstate {p:p} was not created by this instance")));
+                return Err(inst.error(
+                    Func::FreeFMUstate,
+                    format_args!("FMUstate {p:p} was not created by this instance"),
+                ));
             };
             inst.states.swap_remove(i);
             *slot = std::ptr::null_mut();
@@ -433,13 +501,22 @@ pub unsafe fn free_fmu_state<M: Model>(c: Fmi2Component, state: *mut Fmi2FmuStat
 ///
 /// # Safety
 /// `size` NULL or valid.
-pub unsafe fn serialized_fmu_state_size<M: Model>(c: Fmi2Component, state: Fmi2FmuState, size: *mut usize) -> Fmi2Status {
+pub unsafe fn serialized_fmu_state_size<M: Model>(
+    c: Fmi2Component,
+    state: Fmi2FmuState,
+    size: *mut usize,
+) -> Fmi2Status {
     unsafe {
         with::<M>(c, Func::SerializedFMUstateSize, |inst| {
             inst.enter(Func::SerializedFMUstateSize)?;
-            let Some(out) = size.as_mut() else { return Err(null_arg(inst, Func::SerializedFMUstateSize, "size", 1)) };
+            let Some(out) = size.as_mut() else {
+                return Err(null_arg(inst, Func::SerializedFMUstateSize, "size", 1));
+            };
             let Some(i) = inst.find_state(state) else {
-                return Err(inst.error(Func::SerializedFMUstateSize, format_args!("FMUstate {state:p} was not created by this instance")));
+                return Err(inst.error(
+                    Func::SerializedFMUstateSize,
+                    format_args!("FMUstate {state:p} was not created by this instance"),
+                ));
             };
             *out = inst.serialize_state(i).len();
             Ok(Fmi2Status::Ok)
@@ -451,22 +528,38 @@ pub unsafe fn serialized_fmu_state_size<M: Model>(c: Fmi2Component, state: Fmi2F
 ///
 /// # Safety
 /// `bytes` NULL or `size` writable bytes.
-pub unsafe fn serialize_fmu_state<M: Model>(c: Fmi2Component, state: Fmi2FmuState, bytes: *mut Fmi2Byte, size: usize) -> Fmi2Status {
+pub unsafe fn serialize_fmu_state<M: Model>(
+    c: Fmi2Component,
+    state: Fmi2FmuState,
+    bytes: *mut Fmi2Byte,
+    size: usize,
+) -> Fmi2Status {
     unsafe {
         with::<M>(c, Func::SerializeFMUstate, |inst| {
             inst.enter(Func::SerializeFMUstate)?;
             let Some(i) = inst.find_state(state) else {
-                return Err(inst.error(Func::SerializeFMUstate, format_args!("FMUstate {state:p} was not created by this instance")));
+                return Err(inst.error(
+                    Func::SerializeFMUstate,
+                    format_args!("FMUstate {state:p} was not created by this instance"),
+                ));
             };
             let data = inst.serialize_state(i);
             if size < data.len() {
                 return Err(inst.error(
                     Func::SerializeFMUstate,
-                    format_args!("size = {size} is smaller than the serialized state ({} bytes)", data.len()),
+                    format_args!(
+                        "size = {size} is smaller than the serialized state ({} bytes)",
+                        data.len()
+                    ),
                 ));
             }
             let Some(out) = slice_mut(bytes as *mut u8, data.len()) else {
-                return Err(null_arg(inst, Func::SerializeFMUstate, "serializedState", size));
+                return Err(null_arg(
+                    inst,
+                    Func::SerializeFMUstate,
+                    "serializedState",
+                    size,
+                ));
             };
             out.copy_from_slice(&data);
             Ok(Fmi2Status::Ok)
@@ -478,20 +571,35 @@ pub unsafe fn serialize_fmu_state<M: Model>(c: Fmi2Component, state: Fmi2FmuStat
 ///
 /// # Safety
 /// `bytes` NULL or `size` readable bytes; `state` NULL or valid.
-pub unsafe fn deserialize_fmu_state<M: Model>(c: Fmi2Component, bytes: *const Fmi2Byte, size: usize, state: *mut Fmi2FmuState) -> Fmi2Status {
+pub unsafe fn deserialize_fmu_state<M: Model>(
+    c: Fmi2Component,
+    bytes: *const Fmi2Byte,
+    size: usize,
+    state: *mut Fmi2FmuState,
+) -> Fmi2Status {
     unsafe {
         with::<M>(c, Func::DeSerializeFMUstate, |inst| {
             inst.enter(Func::DeSerializeFMUstate)?;
-            let Some(slot) = state.as_mut() else { return Err(null_arg(inst, Func::DeSerializeFMUstate, "FMUstate", 1)) };
+            let Some(slot) = state.as_mut() else {
+                return Err(null_arg(inst, Func::DeSerializeFMUstate, "FMUstate", 1));
+            };
             let Some(data) = slice(bytes as *const u8, size) else {
-                return Err(null_arg(inst, Func::DeSerializeFMUstate, "serializedState", size));
+                return Err(null_arg(
+                    inst,
+                    Func::DeSerializeFMUstate,
+                    "serializedState",
+                    size,
+                ));
             };
             match inst.deserialize_state(data) {
                 Ok(sim) => {
                     *slot = inst.store_state(*slot, sim);
                     Ok(Fmi2Status::Ok)
                 }
-                Err(e) => Err(inst.error(Func::DeSerializeFMUstate, format_args!("{size} bytes rejected: {e}"))),
+                Err(e) => Err(inst.error(
+                    Func::DeSerializeFMUstate,
+                    format_args!("{size} bytes rejected: {e}"),
+                )),
             }
         })
     }
@@ -501,7 +609,11 @@ pub unsafe fn deserialize_fmu_state<M: Model>(c: Fmi2Component, bytes: *const Fm
 ///
 /// # Safety
 /// `c` as in [`with`].
-pub unsafe fn unsupported<M: Model>(c: Fmi2Component, func: Func, flag: &'static str) -> Fmi2Status {
+pub unsafe fn unsupported<M: Model>(
+    c: Fmi2Component,
+    func: Func,
+    flag: &'static str,
+) -> Fmi2Status {
     unsafe {
         with::<M>(c, func, |inst| {
             inst.enter(func)?;
@@ -514,7 +626,12 @@ pub unsafe fn unsupported<M: Model>(c: Fmi2Component, func: Func, flag: &'static
 ///
 /// # Safety
 /// `c` as in [`with`].
-pub unsafe fn do_step<M: Model>(c: Fmi2Component, current: f64, h: f64, _no_prior: Fmi2Boolean) -> Fmi2Status {
+pub unsafe fn do_step<M: Model>(
+    c: Fmi2Component,
+    current: f64,
+    h: f64,
+    _no_prior: Fmi2Boolean,
+) -> Fmi2Status {
     unsafe { with::<M>(c, Func::DoStep, |inst| inst.do_step(current, h)) }
 }
 
@@ -547,7 +664,11 @@ fn discard_kind<M: Model>(inst: &mut Instance<M>, func: Func, kind: Fmi2StatusKi
     inst.sink.send(
         Category::WARNING,
         Fmi2Status::Discard,
-        format_args!("{}: {} ({kind}) is not provided by this function", func.name(), status_kind_name(kind)),
+        format_args!(
+            "{}: {} ({kind}) is not provided by this function",
+            func.name(),
+            status_kind_name(kind)
+        ),
     );
     Ok(Fmi2Status::Discard)
 }
@@ -556,11 +677,17 @@ fn discard_kind<M: Model>(inst: &mut Instance<M>, func: Func, kind: Fmi2StatusKi
 ///
 /// # Safety
 /// `value` NULL or valid.
-pub unsafe fn get_status<M: Model>(c: Fmi2Component, kind: Fmi2StatusKind, value: *mut i32) -> Fmi2Status {
+pub unsafe fn get_status<M: Model>(
+    c: Fmi2Component,
+    kind: Fmi2StatusKind,
+    value: *mut i32,
+) -> Fmi2Status {
     unsafe {
         with::<M>(c, Func::GetStatus, |inst| {
             inst.enter(Func::GetStatus)?;
-            let Some(out) = value.as_mut() else { return Err(null_arg(inst, Func::GetStatus, "value", 1)) };
+            let Some(out) = value.as_mut() else {
+                return Err(null_arg(inst, Func::GetStatus, "value", 1));
+            };
             if kind == FMI2_DO_STEP_STATUS {
                 *out = inst.sim.last_step_status as i32;
                 Ok(Fmi2Status::Ok)
@@ -575,11 +702,17 @@ pub unsafe fn get_status<M: Model>(c: Fmi2Component, kind: Fmi2StatusKind, value
 ///
 /// # Safety
 /// `value` NULL or valid.
-pub unsafe fn get_real_status<M: Model>(c: Fmi2Component, kind: Fmi2StatusKind, value: *mut f64) -> Fmi2Status {
+pub unsafe fn get_real_status<M: Model>(
+    c: Fmi2Component,
+    kind: Fmi2StatusKind,
+    value: *mut f64,
+) -> Fmi2Status {
     unsafe {
         with::<M>(c, Func::GetRealStatus, |inst| {
             inst.enter(Func::GetRealStatus)?;
-            let Some(out) = value.as_mut() else { return Err(null_arg(inst, Func::GetRealStatus, "value", 1)) };
+            let Some(out) = value.as_mut() else {
+                return Err(null_arg(inst, Func::GetRealStatus, "value", 1));
+            };
             if kind == FMI2_LAST_SUCCESSFUL_TIME {
                 *out = inst.time();
                 Ok(Fmi2Status::Ok)
@@ -594,7 +727,11 @@ pub unsafe fn get_real_status<M: Model>(c: Fmi2Component, kind: Fmi2StatusKind, 
 ///
 /// # Safety
 /// `value` NULL or valid.
-pub unsafe fn get_integer_status<M: Model>(c: Fmi2Component, kind: Fmi2StatusKind, _value: *mut i32) -> Fmi2Status {
+pub unsafe fn get_integer_status<M: Model>(
+    c: Fmi2Component,
+    kind: Fmi2StatusKind,
+    _value: *mut i32,
+) -> Fmi2Status {
     unsafe {
         with::<M>(c, Func::GetIntegerStatus, |inst| {
             inst.enter(Func::GetIntegerStatus)?;
@@ -607,11 +744,17 @@ pub unsafe fn get_integer_status<M: Model>(c: Fmi2Component, kind: Fmi2StatusKin
 ///
 /// # Safety
 /// `value` NULL or valid.
-pub unsafe fn get_boolean_status<M: Model>(c: Fmi2Component, kind: Fmi2StatusKind, value: *mut Fmi2Boolean) -> Fmi2Status {
+pub unsafe fn get_boolean_status<M: Model>(
+    c: Fmi2Component,
+    kind: Fmi2StatusKind,
+    value: *mut Fmi2Boolean,
+) -> Fmi2Status {
     unsafe {
         with::<M>(c, Func::GetBooleanStatus, |inst| {
             inst.enter(Func::GetBooleanStatus)?;
-            let Some(out) = value.as_mut() else { return Err(null_arg(inst, Func::GetBooleanStatus, "value", 1)) };
+            let Some(out) = value.as_mut() else {
+                return Err(null_arg(inst, Func::GetBooleanStatus, "value", 1));
+            };
             if kind == FMI2_TERMINATED {
                 *out = FMI2_FALSE;
                 Ok(Fmi2Status::Ok)
@@ -626,7 +769,11 @@ pub unsafe fn get_boolean_status<M: Model>(c: Fmi2Component, kind: Fmi2StatusKin
 ///
 /// # Safety
 /// `value` NULL or valid.
-pub unsafe fn get_string_status<M: Model>(c: Fmi2Component, kind: Fmi2StatusKind, _value: *mut Fmi2String) -> Fmi2Status {
+pub unsafe fn get_string_status<M: Model>(
+    c: Fmi2Component,
+    kind: Fmi2StatusKind,
+    _value: *mut Fmi2String,
+) -> Fmi2Status {
     unsafe {
         with::<M>(c, Func::GetStringStatus, |inst| {
             inst.enter(Func::GetStringStatus)?;
@@ -642,10 +789,19 @@ mod tests {
 
     #[test]
     fn file_uris() {
-        assert_eq!(resource_dir("file:///tmp/a%20b/resources"), Some(PathBuf::from("/tmp/a b/resources")));
+        assert_eq!(
+            resource_dir("file:///tmp/a%20b/resources"),
+            Some(PathBuf::from("/tmp/a b/resources"))
+        );
         assert_eq!(resource_dir("file:/tmp/x"), Some(PathBuf::from("/tmp/x")));
-        assert_eq!(resource_dir("file://localhost/tmp/x"), Some(PathBuf::from("/tmp/x")));
+        assert_eq!(
+            resource_dir("file://localhost/tmp/x"),
+            Some(PathBuf::from("/tmp/x"))
+        );
         assert_eq!(resource_dir("http://example/x"), None);
-        assert_eq!(resource_dir("file:///tmp/100%"), Some(PathBuf::from("/tmp/100%")));
+        assert_eq!(
+            resource_dir("file:///tmp/100%"),
+            Some(PathBuf::from("/tmp/100%"))
+        );
     }
 }

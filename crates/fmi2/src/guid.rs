@@ -34,7 +34,13 @@ pub fn canonical_description<M: Model>() -> String {
             String::new()
         };
         let attrs = match &v.kind {
-            Kind::Real { unit, display_unit, min, max, .. } => {
+            Kind::Real {
+                unit,
+                display_unit,
+                min,
+                max,
+                ..
+            } => {
                 format!("{unit:?}{display_unit:?}{min:?}{max:?}")
             }
             Kind::Integer { min, max, .. } => format!("{min:?}{max:?}"),
@@ -74,7 +80,14 @@ fn fnv1a_128(bytes: &[u8]) -> u128 {
 pub fn guid<M: Model>() -> String {
     let h = fnv1a_128(canonical_description::<M>().as_bytes());
     let x = format!("{h:032x}");
-    format!("{{{}-{}-{}-{}-{}}}", &x[0..8], &x[8..12], &x[12..16], &x[16..20], &x[20..32])
+    format!(
+        "{{{}-{}-{}-{}-{}}}",
+        &x[0..8],
+        &x[8..12],
+        &x[12..16],
+        &x[16..20],
+        &x[20..32]
+    )
 }
 
 #[cfg(test)]

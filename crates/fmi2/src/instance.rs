@@ -66,8 +66,11 @@ impl<M: Model> Instance<M> {
 
     /// Log an error of `func`, move to state Error and return `fmi2Error`.
     pub fn error(&mut self, func: Func, msg: std::fmt::Arguments<'_>) -> Fmi2Status {
-        self.sink
-            .send(Category::ERROR, Fmi2Status::Error, format_args!("{}: {}", func.name(), msg));
+        self.sink.send(
+            Category::ERROR,
+            Fmi2Status::Error,
+            format_args!("{}: {}", func.name(), msg),
+        );
         if self.sim.state != State::Fatal {
             self.sim.state = State::Error;
         }
@@ -76,8 +79,11 @@ impl<M: Model> Instance<M> {
 
     /// Log a fatal error and move to state Fatal.
     pub fn fatal(&mut self, func: Func, msg: std::fmt::Arguments<'_>) -> Fmi2Status {
-        self.sink
-            .send(Category::FATAL, Fmi2Status::Fatal, format_args!("{}: {}", func.name(), msg));
+        self.sink.send(
+            Category::FATAL,
+            Fmi2Status::Fatal,
+            format_args!("{}: {}", func.name(), msg),
+        );
         self.sim.state = State::Fatal;
         Fmi2Status::Fatal
     }
@@ -87,7 +93,11 @@ impl<M: Model> Instance<M> {
         let state = self.sim.state;
         if func.allowed_in(state) {
             if self.sink.enabled(Category::ALL) {
-                self.sink.send(Category::ALL, Fmi2Status::Ok, format_args!("{}", func.name()));
+                self.sink.send(
+                    Category::ALL,
+                    Fmi2Status::Ok,
+                    format_args!("{}", func.name()),
+                );
             }
             Ok(())
         } else if state == State::Fatal {
@@ -144,15 +154,18 @@ impl<M: Model> Instance<M> {
     pub fn setup_experiment(&mut self, start: f64, stop: Option<f64>) -> Outcome {
         self.enter(Func::SetupExperiment)?;
         if !start.is_finite() {
-            return Err(self.error(Func::SetupExperiment, format_args!("startTime = {start} is not finite")));
+            return Err(self.error(
+                Func::SetupExperiment,
+                format_args!("startTime = {start} is not finite"),
+            ));
         }
-        if let Some(stop) = stop {
-            if !stop.is_finite() || stop < start {
-                return Err(self.error(
-                    Func::SetupExperiment,
-                    format_args!("stopTime = {stop} must be finite and not before startTime = {start}"),
-                ));
-            }
+        if let Some(stop) = stop
+            && (!stop.is_finite() || stop < start)
+        {
+            return Err(self.error(
+                Func::SetupExperiment,
+                format_args!("stopTime = {stop} must be finite and not before startTime = {start}"),
+            ));
         }
         self.sim.start_time = start;
         self.sim.stop_time = stop;
@@ -164,7 +177,10 @@ impl<M: Model> Instance<M> {
     pub fn enter_initialization_mode(&mut self) -> Outcome {
         self.enter(Func::EnterInitializationMode)?;
         self.sim.state = State::InitializationMode;
-        self.event(format_args!("entered initialization mode at t = {}", self.sim.start_time));
+        self.event(format_args!(
+            "entered initialization mode at t = {}",
+            self.sim.start_time
+        ));
         Ok(Fmi2Status::Ok)
     }
 
@@ -191,8 +207,15 @@ impl<M: Model> Instance<M> {
         self.sim.steps = 0;
         self.sim.time = self.sim.start_time;
         self.sim.state = State::StepComplete;
-        self.event(format_args!("initialized at t = {} (internal step {h} s)", self.sim.start_time));
-        Ok(if warned { Fmi2Status::Warning } else { Fmi2Status::Ok })
+        self.event(format_args!(
+            "initialized at t = {} (internal step {h} s)",
+            self.sim.start_time
+        ));
+        Ok(if warned {
+            Fmi2Status::Warning
+        } else {
+            Fmi2Status::Ok
+        })
     }
 
     /// `fmi2Terminate`.
@@ -253,13 +276,22 @@ impl<M: Model> Instance<M> {
         if settable_now && v.kind.is_settable() {
             return Ok(());
         }
-        let (name, vr, caus, var) = (v.name.clone(), v.vr, v.causality.as_str(), v.variability.as_str());
+        let (name, vr, caus, var) = (
+            v.name.clone(),
+            v.vr,
+            v.causality.as_str(),
+            v.variability.as_str(),
+        );
         let why = if !v.kind.is_settable()
-            || matches!(v.causality, Causality::Output | Causality::Local | Causality::CalculatedParameter)
-        {
+            || matches!(
+                v.causality,
+                Causality::Output | Causality::Local | Causality::CalculatedParameter
+            ) {
             format!("{name} (value reference {vr}) is a {var} {caus} and cannot be set")
         } else {
-            format!("{name} (value reference {vr}) is a {var} {caus}: it cannot be set in state {state}")
+            format!(
+                "{name} (value reference {vr}) is a {var} {caus}: it cannot be set in state {state}"
+            )
         };
         Err(self.error(func, format_args!("{why}")))
     }
@@ -338,7 +370,9 @@ impl<M: Model> Instance<M> {
                     if is_input {
                         continue;
                     }
-                    return Err(self.error(Func::SetReal, format_args!("{name} = {x} is not finite")));
+                    return Err(
+                        self.error(Func::SetReal, format_args!("{name} = {x} is not finite"))
+                    );
                 }
                 if min.is_some_and(|lo| x < lo) || max.is_some_and(|hi| x > hi) {
                     let lo = min.map_or("-inf".into(), |m| m.to_string());
@@ -375,7 +409,11 @@ impl<M: Model> Instance<M> {
                 }
             }
         }
-        Ok(if warned { Fmi2Status::Warning } else { Fmi2Status::Ok })
+        Ok(if warned {
+            Fmi2Status::Warning
+        } else {
+            Fmi2Status::Ok
+        })
     }
 
     /// `fmi2SetInteger` (Integer and Enumeration variables, range-checked).
@@ -389,13 +427,15 @@ impl<M: Model> Instance<M> {
             let v = &self.table[idx];
             let name = v.name.clone();
             match v.kind {
-                Kind::Integer { min, max, .. } => {
-                    if min.is_some_and(|lo| x < lo) || max.is_some_and(|hi| x > hi) {
-                        return Err(self.error(
-                            Func::SetInteger,
-                            format_args!("{name} = {x} is outside its range [{min:?}, {max:?}]"),
-                        ));
-                    }
+                Kind::Integer { min, max, .. }
+                    if min.is_some_and(|lo| x < lo) || max.is_some_and(|hi| x > hi) =>
+                {
+                    let lo = min.map_or("-inf".into(), |m| m.to_string());
+                    let hi = max.map_or("inf".into(), |m| m.to_string());
+                    return Err(self.error(
+                        Func::SetInteger,
+                        format_args!("{name} = {x} is outside its range [{lo}, {hi}]"),
+                    ));
                 }
                 Kind::Enumeration { declared_type, .. } => {
                     let ok = info
@@ -406,7 +446,9 @@ impl<M: Model> Instance<M> {
                     if !ok {
                         return Err(self.error(
                             Func::SetInteger,
-                            format_args!("{name} = {x} is not an item of enumeration {declared_type}"),
+                            format_args!(
+                                "{name} = {x} is not an item of enumeration {declared_type}"
+                            ),
                         ));
                     }
                 }
@@ -415,7 +457,9 @@ impl<M: Model> Instance<M> {
         }
         for (k, &vr) in vrs.iter().enumerate() {
             let v = &self.table[vr as usize - 1];
-            if let Kind::Integer { set: Some(set), .. } | Kind::Enumeration { set: Some(set), .. } = v.kind {
+            if let Kind::Integer { set: Some(set), .. } | Kind::Enumeration { set: Some(set), .. } =
+                v.kind
+            {
                 set(&mut self.sim.model, v.index, values[k]);
             }
         }
@@ -463,23 +507,28 @@ impl<M: Model> Instance<M> {
         self.enter(Func::DoStep)?;
         let now = self.sim.time;
         if !(h.is_finite() && h > 0.0) {
-            return Err(self.error(Func::DoStep, format_args!("communicationStepSize = {h} must be > 0")));
+            return Err(self.error(
+                Func::DoStep,
+                format_args!("communicationStepSize = {h} must be > 0"),
+            ));
         }
         let tol = TIME_TOL * now.abs().max(1.0);
         if !current.is_finite() || (current - now).abs() > tol {
             return Err(self.error(
                 Func::DoStep,
-                format_args!("currentCommunicationPoint = {current} does not match the instance time {now}"),
+                format_args!(
+                    "currentCommunicationPoint = {current} does not match the instance time {now}"
+                ),
             ));
         }
         let target = current + h;
-        if let Some(stop) = self.sim.stop_time {
-            if target > stop + TIME_TOL * stop.abs().max(1.0) {
-                return Err(self.error(
-                    Func::DoStep,
-                    format_args!("step to t = {target} goes past the stop time {stop}"),
-                ));
-            }
+        if let Some(stop) = self.sim.stop_time
+            && target > stop + TIME_TOL * stop.abs().max(1.0)
+        {
+            return Err(self.error(
+                Func::DoStep,
+                format_args!("step to t = {target} goes past the stop time {stop}"),
+            ));
         }
         let sim = &mut self.sim;
         let dt = sim.fixed_step;
@@ -500,7 +549,11 @@ impl<M: Model> Instance<M> {
             return Err(self.error(Func::DoStep, format_args!("at t = {t}: {e}")));
         }
         sim.time = target;
-        let status = if warned { Fmi2Status::Warning } else { Fmi2Status::Ok };
+        let status = if warned {
+            Fmi2Status::Warning
+        } else {
+            Fmi2Status::Ok
+        };
         sim.last_step_status = status;
         Ok(status)
     }
@@ -521,7 +574,11 @@ impl<M: Model> Instance<M> {
 
     /// Store `sim` into the FMU state `existing` (when it is one of ours) or a new one; returns
     /// its address.
-    pub fn store_state(&mut self, existing: *const std::ffi::c_void, sim: Sim<M>) -> *mut std::ffi::c_void {
+    pub fn store_state(
+        &mut self,
+        existing: *const std::ffi::c_void,
+        sim: Sim<M>,
+    ) -> *mut std::ffi::c_void {
         match self.find_state(existing) {
             Some(i) => {
                 *self.states[i] = sim;

@@ -29,7 +29,10 @@ impl Category {
 
 /// The categories every FMU of this layer declares.
 pub const STANDARD_CATEGORIES: [(&str, &str); 5] = [
-    ("logEvents", "Initialization, termination, resets and other events"),
+    (
+        "logEvents",
+        "Initialization, termination, resets and other events",
+    ),
     ("logStatusWarning", "Calls that return fmi2Warning"),
     ("logStatusError", "Calls that return fmi2Error"),
     ("logStatusFatal", "Calls that return fmi2Fatal"),
@@ -75,7 +78,10 @@ impl LogSink {
     /// fatal) are always sent: a master must learn why a call failed even with debug logging off.
     pub fn send(&self, cat: Category, status: Fmi2Status, msg: fmt::Arguments<'_>) {
         let Some(cb) = self.callback else { return };
-        let is_status = matches!(status, Fmi2Status::Warning | Fmi2Status::Error | Fmi2Status::Fatal);
+        let is_status = matches!(
+            status,
+            Fmi2Status::Warning | Fmi2Status::Discard | Fmi2Status::Error | Fmi2Status::Fatal
+        );
         if !is_status && !self.enabled(cat) {
             return;
         }
@@ -121,7 +127,10 @@ pub struct Logger<'a> {
 impl<'a> Logger<'a> {
     /// Wrap the instance's sink.
     pub fn new(sink: &'a LogSink) -> Self {
-        Logger { sink, warned: false }
+        Logger {
+            sink,
+            warned: false,
+        }
     }
 
     /// Whether debug messages of `cat` are on. Check this before formatting anything costly.

@@ -90,22 +90,34 @@ fn fnv1a_64(bytes: &[u8]) -> u64 {
 pub fn serialize<M: Model>(guid: &str, sim: &Sim<M>) -> Vec<u8> {
     // postcard writes f64 as its IEEE bytes: the round trip is bit-exact.
     let payload = postcard::to_allocvec(sim).unwrap_or_default();
-    let env = Envelope { magic: MAGIC, version: FORMAT_VERSION, guid, payload: &payload, checksum: fnv1a_64(&payload) };
+    let env = Envelope {
+        magic: MAGIC,
+        version: FORMAT_VERSION,
+        guid,
+        payload: &payload,
+        checksum: fnv1a_64(&payload),
+    };
     postcard::to_allocvec(&env).unwrap_or_default()
 }
 
 /// Parse bytes written by [`serialize`] for the same FMU.
 pub fn deserialize<M: Model>(guid: &str, bytes: &[u8]) -> Result<Sim<M>, String> {
-    let (env, rest): (Envelope<'_>, _) =
-        postcard::take_from_bytes(bytes).map_err(|e| format!("not an FMU state of this FMU ({e})"))?;
+    let (env, rest): (Envelope<'_>, _) = postcard::take_from_bytes(bytes)
+        .map_err(|e| format!("not an FMU state of this FMU ({e})"))?;
     if env.magic != MAGIC {
         return Err("not an FMU state of this FMU (bad magic)".into());
     }
     if env.version != FORMAT_VERSION {
-        return Err(format!("FMU state format version {} is not {FORMAT_VERSION}", env.version));
+        return Err(format!(
+            "FMU state format version {} is not {FORMAT_VERSION}",
+            env.version
+        ));
     }
     if env.guid != guid {
-        return Err(format!("FMU state belongs to GUID {}, not {guid}", env.guid));
+        return Err(format!(
+            "FMU state belongs to GUID {}, not {guid}",
+            env.guid
+        ));
     }
     if !rest.is_empty() {
         return Err(format!("{} trailing bytes after the FMU state", rest.len()));
@@ -113,8 +125,8 @@ pub fn deserialize<M: Model>(guid: &str, bytes: &[u8]) -> Result<Sim<M>, String>
     if fnv1a_64(env.payload) != env.checksum {
         return Err("FMU state checksum mismatch (corrupted bytes)".into());
     }
-    let (sim, rest): (Sim<M>, _) =
-        postcard::take_from_bytes(env.payload).map_err(|e| format!("FMU state payload is invalid ({e})"))?;
+    let (sim, rest): (Sim<M>, _) = postcard::take_from_bytes(env.payload)
+        .map_err(|e| format!("FMU state payload is invalid ({e})"))?;
     if !rest.is_empty() {
         return Err("FMU state payload has trailing bytes".into());
     }

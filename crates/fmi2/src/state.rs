@@ -202,7 +202,14 @@ mod tests {
 
     #[test]
     fn do_step_only_when_step_complete() {
-        for s in [Instantiated, InitializationMode, StepFailed, Terminated, Error, Fatal] {
+        for s in [
+            Instantiated,
+            InitializationMode,
+            StepFailed,
+            Terminated,
+            Error,
+            Fatal,
+        ] {
             assert!(!Func::DoStep.allowed_in(s), "{s}");
         }
         assert!(Func::DoStep.allowed_in(StepComplete));
@@ -210,7 +217,12 @@ mod tests {
 
     #[test]
     fn after_fatal_only_free() {
-        for f in [Func::Reset, Func::GetReal, Func::SetDebugLogging, Func::GetFMUstate] {
+        for f in [
+            Func::Reset,
+            Func::GetReal,
+            Func::SetDebugLogging,
+            Func::GetFMUstate,
+        ] {
             assert!(!f.allowed_in(Fatal), "{}", f.name());
         }
         assert!(Func::FreeInstance.allowed_in(Fatal));

@@ -216,10 +216,10 @@ impl<M> Variable<M> {
         match self.initial {
             Some(Initial::Calculated) => false,
             Some(_) => true,
-            None => matches!(
-                self.causality,
-                Causality::Parameter | Causality::Input
-            ) || self.variability == Variability::Constant,
+            None => {
+                matches!(self.causality, Causality::Parameter | Causality::Input)
+                    || self.variability == Variability::Constant
+            }
         }
     }
 }
@@ -302,7 +302,13 @@ impl<M> Table<M> {
         self.vars
     }
 
-    fn push<T>(&mut self, name: &str, shape: Shape, description: &str, kind: impl Fn() -> Kind<M>) -> Group<'_, M, T> {
+    fn push<T>(
+        &mut self,
+        name: &str,
+        shape: Shape,
+        description: &str,
+        kind: impl Fn() -> Kind<M>,
+    ) -> Group<'_, M, T> {
         let first = self.vars.len();
         for index in 0..shape.len() {
             let vr = ValueReference(self.vars.len() as u32 + 1);
@@ -317,12 +323,21 @@ impl<M> Table<M> {
                 kind: kind(),
             });
         }
-        Group { vars: &mut self.vars[first..], _ty: std::marker::PhantomData }
+        Group {
+            vars: &mut self.vars[first..],
+            _ty: std::marker::PhantomData,
+        }
     }
 
     /// Real variable(s) read by `get`. Causality defaults to local; chain `.output()`,
     /// `.input(set)`, `.parameter(set)`, ...
-    pub fn real(&mut self, name: &str, shape: Shape, description: &str, get: GetReal<M>) -> Group<'_, M, ty::Real> {
+    pub fn real(
+        &mut self,
+        name: &str,
+        shape: Shape,
+        description: &str,
+        get: GetReal<M>,
+    ) -> Group<'_, M, ty::Real> {
         self.push(name, shape, description, || Kind::Real {
             unit: None,
             display_unit: None,
@@ -334,17 +349,43 @@ impl<M> Table<M> {
     }
 
     /// Integer variable(s).
-    pub fn integer(&mut self, name: &str, shape: Shape, description: &str, get: GetInt<M>) -> Group<'_, M, ty::Int> {
-        self.push(name, shape, description, || Kind::Integer { min: None, max: None, get, set: None })
+    pub fn integer(
+        &mut self,
+        name: &str,
+        shape: Shape,
+        description: &str,
+        get: GetInt<M>,
+    ) -> Group<'_, M, ty::Int> {
+        self.push(name, shape, description, || Kind::Integer {
+            min: None,
+            max: None,
+            get,
+            set: None,
+        })
     }
 
     /// Boolean variable(s).
-    pub fn boolean(&mut self, name: &str, shape: Shape, description: &str, get: GetBool<M>) -> Group<'_, M, ty::Bool> {
-        self.push(name, shape, description, || Kind::Boolean { get, set: None })
+    pub fn boolean(
+        &mut self,
+        name: &str,
+        shape: Shape,
+        description: &str,
+        get: GetBool<M>,
+    ) -> Group<'_, M, ty::Bool> {
+        self.push(name, shape, description, || Kind::Boolean {
+            get,
+            set: None,
+        })
     }
 
     /// String variable(s).
-    pub fn string(&mut self, name: &str, shape: Shape, description: &str, get: GetStr<M>) -> Group<'_, M, ty::Str> {
+    pub fn string(
+        &mut self,
+        name: &str,
+        shape: Shape,
+        description: &str,
+        get: GetStr<M>,
+    ) -> Group<'_, M, ty::Str> {
         self.push(name, shape, description, || Kind::String { get, set: None })
     }
 
@@ -357,7 +398,11 @@ impl<M> Table<M> {
         description: &str,
         get: GetInt<M>,
     ) -> Group<'_, M, ty::Int> {
-        self.push(name, shape, description, || Kind::Enumeration { declared_type, get, set: None })
+        self.push(name, shape, description, || Kind::Enumeration {
+            declared_type,
+            get,
+            set: None,
+        })
     }
 }
 
