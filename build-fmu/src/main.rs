@@ -1,1 +1,155 @@
-fn main() {}
+//! `cargo build-fmu`: builds each model crate's cdylib in release mode, writes its
+//! `modelDescription.xml` and `documentation/index.html` from the model's variable table, and
+//! zips `dist/<modelName>.fmu`:
+//!
+//! ```text
+//! modelDescription.xml
+//! binaries/linux64/<modelIdentifier>.so     (cargo's lib<crate>.so, renamed)
+//! documentation/index.html
+//! resources/...                             (the model crate's resources/ folder, if any)
+//! ```
+//!
+//! The archives are reproducible: fixed entry order, one timestamp (`SOURCE_DATE_EPOCH` when
+//! set, else 2020-01-01), fixed permissions, deflate; two builds of the same sources give
+//! byte-identical FMUs.
+//!
+//! Flags: `--out <dir>` (default `<workspace>/dist`), `--only <modelName>` (repeatable).
+
+mod cargo;
+mod elf;
+mod error;
+mod fmu_zip;
+mod package;
+
+use error::Error;
+use package::{Context, ModelSpec, Packaged, model_name, package};
+use std::path::PathBuf;
+
+/// One FMU the packager makes.
+struct Entry {
+    spec: ModelSpec,
+    name: fn() -> &'static str,
+    package: fn(&ModelSpec, &Context) -> Result<Packaged, Error>,
+}
+
+/// An [`Entry`] of the model type `$ty` built by the cargo package `$package` (lib target
+/// `$lib`) in the workspace folder `$dir`.
+macro_rules! model {
+    ($ty:ty, package = $package:literal, lib = $lib:literal, dir = $dir:literal) => {
+        Entry {
+            spec: ModelSpec {
+                package: $package,
+                lib_name: $lib,
+                dir: $dir,
+            },
+            name: model_name::<$ty>,
+            package: package::<$ty>,
+        }
+    };
+}
+
+/// The FMUs, in build order. The model crates are rlib dependencies of this crate with their
+/// `fmu-exports` feature off; cargo builds their cdylibs with default features.
+const MODELS: &[Entry] = &[model!(
+    manipulator_plant::Plant,
+    package = "manipulator-plant",
+    lib = "manipulator_plant",
+    dir = "plant"
+)];
+
+const USAGE: &str = "usage: cargo build-fmu [--out <dir>] [--only <modelName>]...";
+
+/// The parsed command line.
+#[derive(Debug, Default, PartialEq)]
+struct Args {
+    out: Option<PathBuf>,
+    only: Vec<String>,
+    help: bool,
+}
+
+fn parse_args(args: impl IntoIterator<Item = String>) -> Result<Args, Error> {
+    let mut a = Args::default();
+    let mut it = args.into_iter();
+    while let Some(arg) = it.next() {
+        let (flag, inline) = match arg.split_once('=') {
+            Some((f, v)) if f.starts_with("--") => (f.to_string(), Some(v.to_string())),
+            _ => (arg.clone(), None),
+        };
+        let mut value = |name: &str| {
+            inline
+                .clone()
+                .or_else(|| it.next())
+                .filter(|v| !v.is_empty())
+                .ok_or_else(|| Error::Usage(format!("{name} needs a value")))
+        };
+        match flag.as_str() {
+            "--out" => a.out = Some(PathBuf::from(value("--out")?)),
+            "--only" => a.only.push(value("--only")?),
+            "-h" | "--help" => a.help = true,
+            _ => return Err(Error::Usage(format!("unknown argument `{arg}`"))),
+        }
+    }
+    Ok(a)
+}
+
+/// The workspace root: this crate's parent folder.
+fn workspace_root() -> PathBuf {
+    let here = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    here.parent().map(PathBuf::from).unwrap_or(here)
+}
+
+/// The entries `--only` selects (all when empty), in table order.
+fn select<'a>(models: &'a [Entry], only: &[String]) -> Result<Vec<&'a Entry>, Error> {
+    for name in only {
+        if !models.iter().any(|m| (m.name)() == name) {
+            return Err(Error::UnknownModel {
+                name: name.clone(),
+                known: models.iter().map(|m| (m.name)()).collect(),
+            });
+        }
+    }
+    Ok(models
+        .iter()
+        .filter(|m| only.is_empty() || only.iter().any(|o| o == (m.name)()))
+        .collect())
+}
+
+fn run() -> Result<(), Error> {
+    let args = parse_args(std::env::args().skip(1))?;
+    if args.help {
+        println!("{USAGE}");
+        return Ok(());
+    }
+    let epoch =
+        model_description::UtcDateTime::source_date_epoch().map_err(Error::SourceDateEpoch)?;
+    let selected = select(MODELS, &args.only)?;
+    let workspace = workspace_root();
+    let cargo = cargo::cargo_program();
+    let target_dir = cargo::target_dir(&cargo, &workspace);
+    let out_dir = args.out.unwrap_or_else(|| workspace.join("dist"));
+    let ctx = Context {
+        cargo,
+        workspace,
+        target_dir,
+        out_dir,
+        epoch,
+    };
+    let mut done = Vec::new();
+    for m in selected {
+        done.push((m.package)(&m.spec, &ctx)?);
+    }
+    for p in &done {
+        println!("{}: {} ({} bytes)", p.model, p.path.display(), p.size);
+    }
+    Ok(())
+}
+
+fn main() {
+    if let Err(e) = run() {
+        eprintln!("build-fmu: error: {e}");
+        std::process::exit(e.exit_code());
+    }
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,221 @@
+//! Packaging one model: build its cdylib, write its modelDescription and documentation, zip
+//! the FMU.
+
+use crate::cargo;
+use crate::elf;
+use crate::error::Error;
+use crate::fmu_zip::{FmuFile, write_zip};
+use fmi2::Model;
+use model_description::UtcDateTime;
+use std::ffi::OsString;
+use std::fs;
+use std::path::{Path, PathBuf};
+
+/// Where a model's FMU comes from: its cargo package. The model type itself is the type
+/// parameter of [`package`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ModelSpec {
+    /// The cargo package that builds the model's cdylib, e.g. `manipulator-plant`.
+    pub package: &'static str,
+    /// Its lib target's name: cargo writes `lib<lib_name>.so`.
+    pub lib_name: &'static str,
+    /// The package's folder relative to the workspace root; its `resources/` folder, if any,
+    /// goes into the FMU.
+    pub dir: &'static str,
+}
+
+impl ModelSpec {
+    /// The shared library cargo writes for a release build into `target_dir`.
+    pub fn library_path(&self, target_dir: &Path) -> PathBuf {
+        target_dir
+            .join("release")
+            .join(format!("lib{}.so", self.lib_name))
+    }
+}
+
+/// What every model's packaging shares: where things are and the reproducible-build time.
+#[derive(Clone, Debug)]
+pub struct Context {
+    /// The cargo program.
+    pub cargo: OsString,
+    /// The workspace root.
+    pub workspace: PathBuf,
+    /// Cargo's target directory.
+    pub target_dir: PathBuf,
+    /// Where the `.fmu` files go.
+    pub out_dir: PathBuf,
+    /// `SOURCE_DATE_EPOCH`: the modelDescription's `generationDateAndTime` and the zip
+    /// timestamps (a fixed date when `None`).
+    pub epoch: Option<UtcDateTime>,
+}
+
+/// A packaged FMU.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Packaged {
+    /// `modelName`.
+    pub model: String,
+    /// The `.fmu` file.
+    pub path: PathBuf,
+    /// Its size in bytes.
+    pub size: u64,
+}
+
+/// `M`'s `modelName`, for the model table.
+pub fn model_name<M: Model>() -> &'static str {
+    M::info().model_name
+}
+
+/// Build `M`'s cdylib with cargo (`--release --lib -p <spec.package>`, default features, so
+/// with the `fmi2*` exports) and package it as `<out_dir>/<modelName>.fmu`.
+pub fn package<M: Model>(spec: &ModelSpec, ctx: &Context) -> Result<Packaged, Error> {
+    let model = model_name::<M>();
+    cargo::build_release_lib(&ctx.cargo, &ctx.workspace, spec.package, model)?;
+    assemble::<M>(spec, ctx, &spec.library_path(&ctx.target_dir))
+}
+
+fn io(model: &str, action: &'static str, path: &Path) -> impl FnOnce(std::io::Error) -> Error {
+    let (model, path) = (model.to_string(), path.to_path_buf());
+    move |source| Error::Io {
+        model,
+        action,
+        path,
+        source,
+    }
+}
+
+/// Read the built library at `so` and check it exports every FMI 2.0 CS function.
+pub fn read_library(model: &str, so: &Path) -> Result<Vec<u8>, Error> {
+    if !so.is_file() {
+        return Err(Error::MissingLibrary {
+            model: model.to_string(),
+            path: so.to_path_buf(),
+        });
+    }
+    let bytes = fs::read(so).map_err(io(model, "reading", so))?;
+    let bad = |detail: String| Error::BadLibrary {
+        model: model.to_string(),
+        path: so.to_path_buf(),
+        detail,
+    };
+    let missing = elf::missing_fmi2_functions(&bytes).map_err(bad)?;
+    if !missing.is_empty() {
+        return Err(bad(format!(
+            "it does not export {} of the FMI 2.0 Co-Simulation functions ({}{}); was it built \
+             without the crate's `fmu-exports` feature?",
+            missing.len(),
+            missing
+                .iter()
+                .take(5)
+                .copied()
+                .collect::<Vec<_>>()
+                .join(", "),
+            if missing.len() > 5 { ", ..." } else { "" }
+        )));
+    }
+    Ok(bytes)
+}
+
+/// The files of a `resources/` folder, as `resources/<relative path>` entries sorted by that
+/// path (deterministic whatever the file system's order). A missing folder gives none.
+pub fn resource_files(model: &str, dir: &Path) -> Result<Vec<FmuFile>, Error> {
+    fn walk(model: &str, dir: &Path, prefix: &str, out: &mut Vec<FmuFile>) -> Result<(), Error> {
+        let mut entries: Vec<(String, PathBuf)> = Vec::new();
+        for e in fs::read_dir(dir).map_err(io(model, "listing", dir))? {
+            let e = e.map_err(io(model, "listing", dir))?;
+            let name = e.file_name().into_string().map_err(|n| Error::Io {
+                model: model.to_string(),
+                action: "packaging",
+                path: dir.join(&n),
+                source: std::io::Error::new(
+                    std::io::ErrorKind::InvalidData,
+                    "file name is not UTF-8",
+                ),
+            })?;
+            entries.push((name, e.path()));
+        }
+        entries.sort();
+        for (name, path) in entries {
+            let rel = format!("{prefix}/{name}");
+            let meta = fs::metadata(&path).map_err(io(model, "reading", &path))?;
+            if meta.is_dir() {
+                walk(model, &path, &rel, out)?;
+            } else {
+                let data = fs::read(&path).map_err(io(model, "reading", &path))?;
+                out.push(FmuFile {
+                    name: rel,
+                    mode: 0o644,
+                    data,
+                });
+            }
+        }
+        Ok(())
+    }
+    let mut out = Vec::new();
+    if dir.is_dir() {
+        walk(model, dir, "resources", &mut out)?;
+        out.sort_by(|a, b| a.name.cmp(&b.name));
+    }
+    Ok(out)
+}
+
+/// The files of `M`'s FMU, in archive order: `modelDescription.xml`,
+/// `binaries/linux64/<modelIdentifier>.so` (the library `library`, renamed),
+/// `documentation/index.html`, then `resources/...`.
+pub fn fmu_files<M: Model>(
+    epoch: Option<UtcDateTime>,
+    library: Vec<u8>,
+    resources: Vec<FmuFile>,
+) -> Result<Vec<FmuFile>, Error> {
+    let info = M::info();
+    let md = model_description::model_description_at::<M>(epoch);
+    let xml = model_description::to_xml(&md).map_err(|source| Error::ModelDescription {
+        model: info.model_name.to_string(),
+        source,
+    })?;
+    let html = model_description::html::page(&md, info.documentation);
+    let mut files = vec![
+        FmuFile {
+            name: "modelDescription.xml".into(),
+            mode: 0o644,
+            data: xml.into_bytes(),
+        },
+        FmuFile {
+            name: format!("binaries/linux64/{}.so", md.co_simulation.model_identifier),
+            mode: 0o755,
+            data: library,
+        },
+        FmuFile {
+            name: "documentation/index.html".into(),
+            mode: 0o644,
+            data: html.into_bytes(),
+        },
+    ];
+    files.extend(resources);
+    Ok(files)
+}
+
+/// Package `M` from an already built library `so` (no cargo run): check the library, collect
+/// the files, write `<out_dir>/<modelName>.fmu` (through a temporary file and a rename, so a
+/// failed run never leaves a half-written FMU).
+pub fn assemble<M: Model>(spec: &ModelSpec, ctx: &Context, so: &Path) -> Result<Packaged, Error> {
+    let model = model_name::<M>();
+    let library = read_library(model, so)?;
+    let resources = resource_files(model, &ctx.workspace.join(spec.dir).join("resources"))?;
+    let files = fmu_files::<M>(ctx.epoch, library, resources)?;
+    let path = ctx.out_dir.join(format!("{model}.fmu"));
+    let bytes =
+        write_zip(&files, crate::fmu_zip::zip_time(ctx.epoch)).map_err(|source| Error::Zip {
+            model: model.to_string(),
+            path: path.clone(),
+            source,
+        })?;
+    fs::create_dir_all(&ctx.out_dir).map_err(io(model, "creating", &ctx.out_dir))?;
+    let tmp = ctx.out_dir.join(format!(".{model}.fmu.partial"));
+    fs::write(&tmp, &bytes).map_err(io(model, "writing", &tmp))?;
+    fs::rename(&tmp, &path).map_err(io(model, "renaming to", &path))?;
+    Ok(Packaged {
+        model: model.to_string(),
+        path,
+        size: bytes.len() as u64,
+    })
+}

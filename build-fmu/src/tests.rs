@@ -1,0 +1,312 @@
+//! Packager tests without cargo: a tiny model, a fake library, a temporary workspace.
+
+use super::*;
+use crate::elf::FMI2_CS_FUNCTIONS;
+use crate::elf::tests::fake_shared_object;
+use crate::package::{assemble, fmu_files, read_library, resource_files};
+use fmi2::{
+    DefaultExperiment, InstanceContext, Logger, Model, ModelError, ModelInfo, Shape, Table,
+    Variable,
+};
+use serde::{Deserialize, Serialize};
+use std::io::{Cursor, Read};
+use std::path::Path;
+
+#[derive(Clone, Serialize, Deserialize)]
+struct Dummy {
+    u: f64,
+    y: f64,
+    k: f64,
+}
+
+impl Model for Dummy {
+    fn info() -> ModelInfo {
+        ModelInfo {
+            model_name: "DummyModel",
+            model_identifier: "DummyId",
+            description: "A dummy for the packager's tests",
+            author: "",
+            version: "1.0",
+            license: "MIT",
+            units: vec![],
+            enumerations: vec![],
+            log_categories: vec![],
+            default_experiment: DefaultExperiment {
+                start_time: 0.0,
+                stop_time: 1.0,
+                step_size: 0.01,
+            },
+            documentation: "Dummy.",
+        }
+    }
+    fn variables() -> Vec<Variable<Self>> {
+        let mut t = Table::<Dummy>::new();
+        t.real("u", Shape::Scalar, "Input", |m, _| m.u)
+            .input(|m, _, v| m.u = v);
+        t.real("y", Shape::Scalar, "Output", |m, _| m.y).output();
+        t.real("k", Shape::Scalar, "Gain", |m, _| m.k)
+            .parameter(|m, _, v| m.k = v);
+        t.build()
+    }
+    fn new(_: &InstanceContext) -> Self {
+        Dummy {
+            u: 0.0,
+            y: 0.0,
+            k: 2.0,
+        }
+    }
+    fn fixed_step(&self) -> f64 {
+        0.01
+    }
+    fn initialize(&mut self, _: f64, _: &mut Logger<'_>) -> Result<(), ModelError> {
+        Ok(())
+    }
+    fn step(&mut self, _: f64, _: f64, _: &mut Logger<'_>) -> Result<(), ModelError> {
+        self.y = self.k * self.u;
+        Ok(())
+    }
+}
+
+const SPEC: ModelSpec = ModelSpec {
+    package: "dummy-model",
+    lib_name: "dummy_model",
+    dir: "dummy",
+};
+
+/// A fresh temporary folder, removed when dropped.
+struct TempDir(PathBuf);
+
+impl TempDir {
+    fn new(name: &str) -> Self {
+        let p = std::env::temp_dir().join(format!("build-fmu-test-{}-{name}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&p);
+        std::fs::create_dir_all(&p).unwrap();
+        TempDir(p)
+    }
+}
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+/// A workspace with a built fake library and a resources folder; returns the context.
+fn workspace(tmp: &Path, with_resources: bool) -> Context {
+    let target = tmp.join("target");
+    std::fs::create_dir_all(target.join("release")).unwrap();
+    std::fs::write(
+        SPEC.library_path(&target),
+        fake_shared_object(&FMI2_CS_FUNCTIONS, &["malloc"]),
+    )
+    .unwrap();
+    if with_resources {
+        let r = tmp.join("dummy/resources");
+        std::fs::create_dir_all(r.join("sub")).unwrap();
+        std::fs::write(r.join("zeta.txt"), "z").unwrap();
+        std::fs::write(r.join("alpha.csv"), "a,b\n1,2\n").unwrap();
+        std::fs::write(r.join("sub/data.bin"), [0u8, 1, 2]).unwrap();
+    }
+    Context {
+        cargo: "cargo".into(),
+        workspace: tmp.to_path_buf(),
+        target_dir: target,
+        out_dir: tmp.join("dist"),
+        epoch: None,
+    }
+}
+
+fn names(fmu: &[u8]) -> Vec<String> {
+    let mut z = zip::ZipArchive::new(Cursor::new(fmu)).unwrap();
+    (0..z.len())
+        .map(|i| z.by_index(i).unwrap().name().unwrap().to_string())
+        .collect()
+}
+
+fn entry(fmu: &[u8], name: &str) -> Vec<u8> {
+    let mut z = zip::ZipArchive::new(Cursor::new(fmu)).unwrap();
+    let mut out = Vec::new();
+    z.by_name(name).unwrap().read_to_end(&mut out).unwrap();
+    out
+}
+
+#[test]
+fn library_path_is_cargos_lib_name() {
+    assert_eq!(
+        SPEC.library_path(Path::new("/t")),
+        PathBuf::from("/t/release/libdummy_model.so")
+    );
+}
+
+#[test]
+fn fmu_layout_renames_the_library_and_orders_entries() {
+    let tmp = TempDir::new("layout");
+    let ctx = workspace(&tmp.0, true);
+    let p = assemble::<Dummy>(&SPEC, &ctx, &SPEC.library_path(&ctx.target_dir)).unwrap();
+    assert_eq!(p.path, tmp.0.join("dist/DummyModel.fmu"));
+    assert_eq!(p.model, "DummyModel");
+    let bytes = std::fs::read(&p.path).unwrap();
+    assert_eq!(p.size, bytes.len() as u64);
+    assert_eq!(
+        names(&bytes),
+        [
+            "modelDescription.xml",
+            "binaries/linux64/DummyId.so",
+            "documentation/index.html",
+            "resources/alpha.csv",
+            "resources/sub/data.bin",
+            "resources/zeta.txt",
+        ]
+    );
+    assert_eq!(
+        entry(&bytes, "binaries/linux64/DummyId.so"),
+        std::fs::read(SPEC.library_path(&ctx.target_dir)).unwrap()
+    );
+    assert_eq!(entry(&bytes, "resources/sub/data.bin"), [0, 1, 2]);
+    let xml = String::from_utf8(entry(&bytes, "modelDescription.xml")).unwrap();
+    assert_eq!(
+        xml,
+        model_description::to_xml(&model_description::model_description_at::<Dummy>(None)).unwrap()
+    );
+    assert!(xml.contains("modelIdentifier=\"DummyId\""));
+    let html = String::from_utf8(entry(&bytes, "documentation/index.html")).unwrap();
+    assert!(html.contains("<h1>DummyModel</h1>"));
+    // Permissions: the library executable, the rest not.
+    let mut z = zip::ZipArchive::new(Cursor::new(&bytes)).unwrap();
+    for i in 0..z.len() {
+        let e = z.by_index(i).unwrap();
+        let want = if e.name().unwrap().ends_with(".so") {
+            0o755
+        } else {
+            0o644
+        };
+        assert_eq!(
+            e.unix_mode().unwrap() & 0o777,
+            want,
+            "{}",
+            e.name().unwrap()
+        );
+    }
+    // No partial file left behind.
+    assert_eq!(std::fs::read_dir(tmp.0.join("dist")).unwrap().count(), 1);
+}
+
+#[test]
+fn packaging_twice_gives_identical_bytes() {
+    let tmp = TempDir::new("twice");
+    let ctx = workspace(&tmp.0, true);
+    let so = SPEC.library_path(&ctx.target_dir);
+    let a = std::fs::read(assemble::<Dummy>(&SPEC, &ctx, &so).unwrap().path).unwrap();
+    // Touch the inputs: new mtimes must not matter.
+    std::thread::sleep(std::time::Duration::from_millis(1100));
+    std::fs::write(&so, std::fs::read(&so).unwrap()).unwrap();
+    std::fs::write(tmp.0.join("dummy/resources/zeta.txt"), "z").unwrap();
+    let b = std::fs::read(assemble::<Dummy>(&SPEC, &ctx, &so).unwrap().path).unwrap();
+    assert_eq!(a, b);
+    // SOURCE_DATE_EPOCH changes the timestamps and generationDateAndTime, reproducibly.
+    let ctx2 = Context {
+        epoch: Some(model_description::UtcDateTime::from_unix(1_700_000_000)),
+        ..ctx
+    };
+    let c = std::fs::read(assemble::<Dummy>(&SPEC, &ctx2, &so).unwrap().path).unwrap();
+    let d = std::fs::read(assemble::<Dummy>(&SPEC, &ctx2, &so).unwrap().path).unwrap();
+    assert_ne!(a, c);
+    assert_eq!(c, d);
+    let xml = String::from_utf8(entry(&c, "modelDescription.xml")).unwrap();
+    assert!(xml.contains("generationDateAndTime=\"2023-11-14T22:13:20Z\""));
+}
+
+#[test]
+fn no_resources_folder_is_fine() {
+    let tmp = TempDir::new("nores");
+    let ctx = workspace(&tmp.0, false);
+    assert!(
+        resource_files("DummyModel", &tmp.0.join("dummy/resources"))
+            .unwrap()
+            .is_empty()
+    );
+    let files = fmu_files::<Dummy>(None, vec![1, 2, 3], vec![]).unwrap();
+    assert_eq!(files.len(), 3);
+    let p = assemble::<Dummy>(&SPEC, &ctx, &SPEC.library_path(&ctx.target_dir)).unwrap();
+    assert_eq!(names(&std::fs::read(p.path).unwrap()).len(), 3);
+}
+
+#[test]
+fn library_errors_name_model_and_file() {
+    let tmp = TempDir::new("badlib");
+    let missing = tmp.0.join("libnothing.so");
+    let e = read_library("DummyModel", &missing).unwrap_err();
+    assert!(matches!(e, Error::MissingLibrary { .. }));
+    assert!(e.to_string().contains("DummyModel") && e.to_string().contains("libnothing.so"));
+
+    let no_exports = tmp.0.join("libnoexports.so");
+    std::fs::write(
+        &no_exports,
+        fake_shared_object(&["rust_eh_personality"], &[]),
+    )
+    .unwrap();
+    let e = read_library("DummyModel", &no_exports)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("does not export 34 of the FMI 2.0 Co-Simulation functions"),
+        "{e}"
+    );
+    assert!(e.contains("fmu-exports"), "{e}");
+
+    let text = tmp.0.join("libtext.so");
+    std::fs::write(&text, "not a library").unwrap();
+    let e = read_library("DummyModel", &text).unwrap_err().to_string();
+    assert!(e.contains("not an ELF file"), "{e}");
+}
+
+#[test]
+fn command_line() {
+    let args = |a: &[&str]| parse_args(a.iter().map(|s| s.to_string()));
+    assert_eq!(args(&[]).unwrap(), Args::default());
+    let a = args(&["--out", "/tmp/x", "--only", "A", "--only=B"]).unwrap();
+    assert_eq!(a.out, Some(PathBuf::from("/tmp/x")));
+    assert_eq!(a.only, ["A", "B"]);
+    assert_eq!(args(&["--out=d"]).unwrap().out, Some(PathBuf::from("d")));
+    assert!(args(&["-h"]).unwrap().help);
+    for bad in [&["--out"][..], &["--only="], &["--frobnicate"], &["extra"]] {
+        let e = args(bad).unwrap_err();
+        assert_eq!(e.exit_code(), 2, "{bad:?}");
+        assert!(e.to_string().contains("usage: cargo build-fmu"));
+    }
+}
+
+#[test]
+fn selection_by_model_name() {
+    let dummy = || Entry {
+        spec: SPEC,
+        name: model_name::<Dummy>,
+        package: package::<Dummy>,
+    };
+    let table = [dummy()];
+    assert_eq!(select(&table, &[]).unwrap().len(), 1);
+    assert_eq!(select(&table, &["DummyModel".into()]).unwrap().len(), 1);
+    let e = select(&table, &["Nope".into()]).err().unwrap();
+    assert_eq!(
+        e.to_string(),
+        "--only Nope: no such model (known: DummyModel)"
+    );
+    assert_eq!(e.exit_code(), 2);
+}
+
+#[test]
+fn the_table_is_consistent() {
+    let mut seen = std::collections::BTreeSet::new();
+    for m in MODELS {
+        assert!(seen.insert((m.name)()), "duplicate model {}", (m.name)());
+        assert_eq!(m.spec.lib_name, m.spec.package.replace('-', "_"));
+        assert!(
+            workspace_root()
+                .join(m.spec.dir)
+                .join("Cargo.toml")
+                .is_file(),
+            "{}",
+            m.spec.dir
+        );
+    }
+}
