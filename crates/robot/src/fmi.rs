@@ -27,7 +27,12 @@ pub fn add_robot_parameters<M: HasRobotParams>(t: &mut Table<M>, what: &str) {
         .parameter(|m, i, x| m.robot_params_mut().lc[i] = x)
         .unit("m")
         .range(0.0, 10.0)
-        .describe(|i| format!("{what}: distance of the centre of mass of link {0} from joint {0}", i + 1));
+        .describe(|i| {
+            format!(
+                "{what}: distance of the centre of mass of link {0} from joint {0}",
+                i + 1
+            )
+        });
     t.real("m", v3, "", |m, i| m.robot_params().m[i])
         .parameter(|m, i, x| m.robot_params_mut().m[i] = x)
         .unit("kg")
@@ -42,7 +47,12 @@ pub fn add_robot_parameters<M: HasRobotParams>(t: &mut Table<M>, what: &str) {
         .parameter(|m, i, x| m.robot_params_mut().jm[i] = x)
         .unit("kg.m2")
         .range(0.0, 10.0)
-        .describe(|i| format!("{what}: rotor inertia of motor {} (reflected as kr^2 Jm)", i + 1));
+        .describe(|i| {
+            format!(
+                "{what}: rotor inertia of motor {} (reflected as kr^2 Jm)",
+                i + 1
+            )
+        });
     t.real("kr", v3, "", |m, i| m.robot_params().kr[i])
         .parameter(|m, i, x| m.robot_params_mut().kr[i] = x)
         .range(1e-3, 1e4)
@@ -56,12 +66,19 @@ pub fn add_robot_parameters<M: HasRobotParams>(t: &mut Table<M>, what: &str) {
         .parameter(|m, i, x| m.robot_params_mut().fc[i] = x)
         .unit("N.m")
         .range(0.0, 1e4)
-        .describe(|i| format!("{what}: Coulomb friction of joint {} (smoothed by tanh)", i + 1));
-    t.real("coulomb_velocity", Shape::Scalar, "", |m, _| m.robot_params().coulomb_velocity)
-        .parameter(|m, _, x| m.robot_params_mut().coulomb_velocity = x)
-        .unit("rad/s")
-        .range(1e-6, 10.0)
-        .describe(|_| format!("{what}: velocity scale of the Coulomb friction tanh(qd/v)"));
+        .describe(|i| {
+            format!(
+                "{what}: Coulomb friction of joint {} (smoothed by tanh)",
+                i + 1
+            )
+        });
+    t.real("coulomb_velocity", Shape::Scalar, "", |m, _| {
+        m.robot_params().coulomb_velocity
+    })
+    .parameter(|m, _, x| m.robot_params_mut().coulomb_velocity = x)
+    .unit("rad/s")
+    .range(1e-6, 10.0)
+    .describe(|_| format!("{what}: velocity scale of the Coulomb friction tanh(qd/v)"));
     t.real("g", Shape::Scalar, "", |m, _| m.robot_params().g)
         .parameter(|m, _, x| m.robot_params_mut().g = x)
         .unit("m/s2")
@@ -75,11 +92,21 @@ pub fn units() -> Vec<fmi2::UnitDefinition> {
     use fmi2::{BaseUnit, DisplayUnit, UnitDefinition};
     let u = |name, kg, m, s, rad| UnitDefinition {
         name,
-        base: BaseUnit { kg, m, s, rad, factor: 1.0 },
+        base: BaseUnit {
+            kg,
+            m,
+            s,
+            rad,
+            factor: 1.0,
+        },
         display: Vec::new(),
     };
     let mut rad = u("rad", 0, 0, 0, 1);
-    rad.display.push(DisplayUnit { name: "deg", factor: 180.0 / std::f64::consts::PI, offset: 0.0 });
+    rad.display.push(DisplayUnit {
+        name: "deg",
+        factor: 180.0 / std::f64::consts::PI,
+        offset: 0.0,
+    });
     vec![
         u("s", 0, 0, 1, 0),
         u("m", 0, 1, 0, 0),

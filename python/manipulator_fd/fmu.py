@@ -1,0 +1,119 @@
+"""A thin wrapper around FMPy's FMU2Slave: variables by name, typed set/get, captured log."""
+
+from __future__ import annotations
+
+import shutil
+import tempfile
+from dataclasses import dataclass, field
+
+import numpy as np
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
+
+
+@dataclass
+class LogRecord:
+    """One message the FMU sent to the logger."""
+
+    status: int
+    category: str
+    message: str
+
+
+@dataclass
+class Fmu:
+    """An FMU instance with name-based access and a captured log.
+
+    ``Fmu(path).start(params)`` instantiates, sets the parameters (by name, of any type) and
+    initializes; ``set``/``get`` take lists of names; ``step`` advances one communication step.
+    """
+
+    path: str
+    name: str = "instance"
+    logging: bool = False
+    unzipdir: str | None = None
+    log: list[LogRecord] = field(default_factory=list)
+
+    def __post_init__(self):
+        self.md = read_model_description(self.path)
+        self._own_dir = self.unzipdir is None
+        if self.unzipdir is None:
+            self.unzipdir = extract(self.path, unzipdir=tempfile.mkdtemp(prefix="fmu_"))
+        self.vars = {v.name: v for v in self.md.modelVariables}
+        self.slave = FMU2Slave(
+            guid=self.md.guid,
+            unzipDirectory=self.unzipdir,
+            modelIdentifier=self.md.coSimulation.modelIdentifier,
+            instanceName=self.name,
+        )
+
+        def _logger(env, instance, status, category, message):
+            self.log.append(LogRecord(status, category.decode(), message.decode()))
+
+        self._logger = fmi2CallbackLoggerTYPE(_logger)
+        self._callbacks = fmi2CallbackFunctions()
+        self._callbacks.logger = self._logger
+        self.time = 0.0
+
+    # -- life cycle ------------------------------------------------------------------------------
+    def start(self, params: dict | None = None, start_time: float = 0.0, stop_time: float | None = None):
+        """Instantiate, set `params` and initialize."""
+        self.slave.instantiate(callbacks=self._callbacks, loggingOn=self.logging)
+        self.slave.setupExperiment(startTime=start_time, stopTime=stop_time)
+        self.slave.enterInitializationMode()
+        if params:
+            self.set_many(params)
+        self.slave.exitInitializationMode()
+        self.time = start_time
+        return self
+
+    def close(self):
+        """Terminate, free and remove the extracted folder we created."""
+        try:
+            self.slave.terminate()
+        except Exception:
+            pass
+        self.slave.freeInstance()
+        if self._own_dir:
+            shutil.rmtree(self.unzipdir, ignore_errors=True)
+
+    # -- values ----------------------------------------------------------------------------------
+    def vrs(self, names):
+        return [self.vars[n].valueReference for n in names]
+
+    def set_many(self, values: dict):
+        """Set variables of any type by name."""
+        for name, value in values.items():
+            v = self.vars[name]
+            if v.type == "Real":
+                self.slave.setReal([v.valueReference], [float(value)])
+            elif v.type in ("Integer", "Enumeration"):
+                self.slave.setInteger([v.valueReference], [int(value)])
+            elif v.type == "Boolean":
+                self.slave.setBoolean([v.valueReference], [bool(value)])
+            else:
+                self.slave.setString([v.valueReference], [str(value)])
+
+    def get(self, name):
+        v = self.vars[name]
+        if v.type == "Real":
+            return self.slave.getReal([v.valueReference])[0]
+        if v.type in ("Integer", "Enumeration"):
+            return self.slave.getInteger([v.valueReference])[0]
+        if v.type == "Boolean":
+            return self.slave.getBoolean([v.valueReference])[0]
+        return self.slave.getString([v.valueReference])[0]
+
+    def step(self, h: float):
+        self.slave.doStep(currentCommunicationPoint=self.time, communicationStepSize=h)
+        self.time += h
+
+
+def vector(name: str, n: int = 3) -> list[str]:
+    """``vector("tau") == ["tau[1]", "tau[2]", "tau[3]"]``."""
+    return [f"{name}[{i}]" for i in range(1, n + 1)]
+
+
+def as_array(values) -> np.ndarray:
+    return np.asarray(values, dtype=float)
+

@@ -1,0 +1,91 @@
+"""The co-simulation master: ManipulatorPlant.fmu drives ManipulatorFD.fmu at 1 ms.
+
+Each communication step at time t: the plant's outputs `tau`, `q_meas` at t are passed to the
+FD's inputs, both FMUs' outputs at t are recorded, then both step to t + h (a Jacobi scheme with
+no extra delay: the plant's outputs at t are computed at the end of its previous step).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .fmu import Fmu, vector
+
+COUPLING = vector("tau") + vector("q_meas")
+PLANT_RECORD = vector("tau") + vector("q_meas") + vector("q") + vector("qd") + vector("dtau_applied") + vector("dq_applied")
+FD_REAL_RECORD = vector("dtau_hat") + [f"rho[{i},{j}]" for i in range(1, 4) for j in range(1, 4)] + vector("q_hat") + vector("qd_hat") + ["t_fault"]
+FD_BOOL_RECORD = vector("r_tau") + vector("r_q")
+FD_INT_RECORD = ["fault"]
+
+
+@dataclass
+class Run:
+    """Recorded signals of one coupled run: ``run["dtau_hat[1]"]`` is an array over ``run.t``."""
+
+    t: np.ndarray
+    signals: dict[str, np.ndarray]
+    plant_log: list = field(default_factory=list)
+    fd_log: list = field(default_factory=list)
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self.signals[name]
+
+    def stack(self, name: str, n: int = 3) -> np.ndarray:
+        """``run.stack("dtau_hat")`` is an array of shape (len(t), n)."""
+        return np.column_stack([self.signals[v] for v in vector(name, n)])
+
+
+def simulate(plant_path: str, fd_path: str, t_end: float, plant_params: dict | None = None,
+             fd_params: dict | None = None, h: float = 1e-3, fd_logging: bool = False,
+             inputs=None) -> Run:
+    """Run plant + FD from 0 to `t_end` with communication step `h`.
+
+    `inputs(t, plant, fd)` may set extra inputs each step (e.g. a NaN torque, a fault input)."""
+    n = int(round(t_end / h))
+    plant = Fmu(plant_path, name="plant").start(plant_params or {}, stop_time=t_end)
+    fd = Fmu(fd_path, name="fd", logging=fd_logging)
+    try:
+        p, f = plant.slave, fd.slave
+        vr_out = plant.vrs(COUPLING)
+        vr_in = fd.vrs(COUPLING)
+        vr_pr = plant.vrs(PLANT_RECORD)
+        vr_fr = fd.vrs(FD_REAL_RECORD)
+        vr_fb = fd.vrs(FD_BOOL_RECORD)
+        vr_fi = fd.vrs(FD_INT_RECORD)
+        # The FD initializes its observers from the measurement at t = 0: set its inputs in
+        # initialization mode.
+        f.instantiate(callbacks=fd._callbacks, loggingOn=fd_logging)
+        f.setupExperiment(startTime=0.0, stopTime=t_end)
+        f.enterInitializationMode()
+        if fd_params:
+            fd.set_many(fd_params)
+        f.setReal(vr_in, p.getReal(vr_out))
+        f.exitInitializationMode()
+        t = np.arange(n + 1) * h
+        rec_p = np.empty((n + 1, len(vr_pr)))
+        rec_r = np.empty((n + 1, len(vr_fr)))
+        rec_b = np.empty((n + 1, len(vr_fb)), dtype=bool)
+        rec_i = np.empty((n + 1, len(vr_fi)), dtype=int)
+        for k in range(n + 1):
+            tk = k * h
+            if inputs is not None:
+                inputs(tk, plant, fd)
+            f.setReal(vr_in, p.getReal(vr_out))
+            rec_p[k] = p.getReal(vr_pr)
+            rec_r[k] = f.getReal(vr_fr)
+            rec_b[k] = f.getBoolean(vr_fb)
+            rec_i[k] = f.getInteger(vr_fi)
+            if k == n:
+                break
+            p.doStep(currentCommunicationPoint=tk, communicationStepSize=h)
+            f.doStep(currentCommunicationPoint=tk, communicationStepSize=h)
+        signals = {}
+        for names, rec in ((PLANT_RECORD, rec_p), (FD_REAL_RECORD, rec_r), (FD_BOOL_RECORD, rec_b), (FD_INT_RECORD, rec_i)):
+            for j, name in enumerate(names):
+                signals[name] = rec[:, j]
+        return Run(t=t, signals=signals, plant_log=list(plant.log), fd_log=list(fd.log))
+    finally:
+        plant.close()
+        fd.close()
