@@ -96,15 +96,18 @@ pub fn target_dir(cargo: &OsString, workspace: &Path) -> PathBuf {
     }
 }
 
-/// `cargo build --release --lib -p <package>` in `workspace`, with cargo's output shown.
+/// `cargo build --release --lib -p <package> --target-dir <target_dir>` in `workspace`, with
+/// cargo's output shown.
 pub fn build_release_lib(
     cargo: &OsString,
     workspace: &Path,
+    target_dir: &Path,
     package: &str,
     model: &str,
 ) -> Result<(), Error> {
     let mut cmd = Command::new(cargo);
-    cmd.args(["build", "--release", "--lib", "-p", package])
+    cmd.args(["build", "--release", "--lib", "-p", package, "--target-dir"])
+        .arg(target_dir)
         .current_dir(workspace);
     let command = command_line(&cmd);
     let status = cmd.status().map_err(|source| Error::Spawn {

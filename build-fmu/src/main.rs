@@ -13,6 +13,9 @@
 //! set, else 2020-01-01), fixed permissions, deflate; two builds of the same sources give
 //! byte-identical FMUs.
 //!
+//! The cdylibs are built in `<target dir>/fmu/release/` (a target directory of their own: see
+//! [`package::Context::target_dir`]).
+//!
 //! Flags: `--out <dir>` (default `<workspace>/dist`), `--only <modelName>` (repeatable).
 
 mod cargo;
@@ -125,7 +128,7 @@ fn run() -> Result<(), Error> {
     let selected = select(MODELS, &args.only)?;
     let workspace = workspace_root();
     let cargo = cargo::cargo_program();
-    let target_dir = cargo::target_dir(&cargo, &workspace);
+    let target_dir = cargo::target_dir(&cargo, &workspace).join("fmu");
     let out_dir = args.out.unwrap_or_else(|| workspace.join("dist"));
     let ctx = Context {
         cargo,

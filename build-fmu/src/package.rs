@@ -40,7 +40,11 @@ pub struct Context {
     pub cargo: OsString,
     /// The workspace root.
     pub workspace: PathBuf,
-    /// Cargo's target directory.
+    /// The target directory of the FMU builds: `<cargo's target dir>/fmu`. A separate one,
+    /// because this packager links the model crates as rlibs *without* their `fmu-exports`
+    /// feature while the FMU needs the cdylib *with* it: a cdylib crate's artifacts carry no
+    /// hash in their file names, so in one target directory the two builds overwrite each other
+    /// and each run would rebuild both.
     pub target_dir: PathBuf,
     /// Where the `.fmu` files go.
     pub out_dir: PathBuf,
@@ -69,7 +73,13 @@ pub fn model_name<M: Model>() -> &'static str {
 /// with the `fmi2*` exports) and package it as `<out_dir>/<modelName>.fmu`.
 pub fn package<M: Model>(spec: &ModelSpec, ctx: &Context) -> Result<Packaged, Error> {
     let model = model_name::<M>();
-    cargo::build_release_lib(&ctx.cargo, &ctx.workspace, spec.package, model)?;
+    cargo::build_release_lib(
+        &ctx.cargo,
+        &ctx.workspace,
+        &ctx.target_dir,
+        spec.package,
+        model,
+    )?;
     assemble::<M>(spec, ctx, &spec.library_path(&ctx.target_dir))
 }
 

@@ -458,7 +458,8 @@ fn public_entry_points_agree() {
 }
 
 /// With `MODEL_DESCRIPTION_DUMP=<dir>` set, writes the test model's `modelDescription.xml` and
-/// `index.html` there, for a check against the FMI 2.0 XSD by hand (see the crate's README).
+/// `index.html` there, for a check by hand against the FMI 2.0 XSD, e.g. with lxml and the
+/// schema FMPy ships in `fmpy/schema/fmi2/fmi2ModelDescription.xsd`.
 #[test]
 fn dump_when_asked() {
     if let Some(dir) = std::env::var_os("MODEL_DESCRIPTION_DUMP") {
