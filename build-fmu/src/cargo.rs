@@ -96,8 +96,9 @@ pub fn target_dir(cargo: &OsString, workspace: &Path) -> PathBuf {
     }
 }
 
-/// `cargo build --release --lib -p <package> --target-dir <target_dir>` in `workspace`, with
-/// cargo's output shown.
+/// `cargo build --release --lib -p <package> --features fmu-exports --target-dir <target_dir>`
+/// in `workspace`, with cargo's output shown. The export feature is off by default so that the
+/// model crates can be linked side by side as rlibs (a workspace build unifies features).
 pub fn build_release_lib(
     cargo: &OsString,
     workspace: &Path,
@@ -106,7 +107,7 @@ pub fn build_release_lib(
     model: &str,
 ) -> Result<(), Error> {
     let mut cmd = Command::new(cargo);
-    cmd.args(["build", "--release", "--lib", "-p", package, "--target-dir"])
+    cmd.args(["build", "--release", "--lib", "-p", package, "--features", "fmu-exports", "--target-dir"])
         .arg(target_dir)
         .current_dir(workspace);
     let command = command_line(&cmd);

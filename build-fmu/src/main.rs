@@ -51,8 +51,8 @@ macro_rules! model {
     };
 }
 
-/// The FMUs, in build order. The model crates are rlib dependencies of this crate with their
-/// `fmu-exports` feature off; cargo builds their cdylibs with default features.
+/// The FMUs, in build order. The model crates are rlib dependencies of this crate; their
+/// `fmu-exports` feature (off by default) is switched on only for the cdylib builds.
 const MODELS: &[Entry] = &[model!(
     manipulator_plant::Plant,
     package = "manipulator-plant",

@@ -589,8 +589,8 @@ impl<M, T: Access<M>> Group<'_, M, T> {
     }
 }
 
-/// `kg m s A K mol cd rad` exponents and factor/offset of an FMI 2.0 BaseUnit.
-#[derive(Clone, Debug, Default, PartialEq)]
+/// `kg m s rad` exponents and factor of an FMI 2.0 BaseUnit (the others are 0 in this project).
+#[derive(Clone, Debug, PartialEq)]
 pub struct BaseUnit {
     /// Exponent of kg.
     pub kg: i32,
@@ -602,6 +602,13 @@ pub struct BaseUnit {
     pub rad: i32,
     /// Factor to the SI base (1 for SI units).
     pub factor: f64,
+}
+
+impl Default for BaseUnit {
+    /// Dimensionless with factor 1.
+    fn default() -> Self {
+        BaseUnit { kg: 0, m: 0, s: 0, rad: 0, factor: 1.0 }
+    }
 }
 
 /// A DisplayUnit: `display = factor * value + offset`.

@@ -114,6 +114,7 @@ pub fn units() -> Vec<fmi2::UnitDefinition> {
         u("kg.m2", 1, 2, 0, 0),
         u("N.m", 1, 2, -2, 0),
         u("N.m.s/rad", 1, 2, -1, -1),
+        u("N.m/rad", 1, 2, -2, -1),
         u("m/s2", 0, 1, -2, 0),
         rad,
         u("rad/s", 0, 0, -1, 1),
