@@ -124,6 +124,39 @@ pub struct Plant {
 }
 
 impl Plant {
+    /// True joint positions q [rad].
+    pub fn q(&self) -> &Vector3<f64> {
+        &self.q
+    }
+    /// True joint velocities q̇ [rad/s].
+    pub fn qd(&self) -> &Vector3<f64> {
+        &self.qd
+    }
+    /// Commanded torque τ (the controller output a diagnoser sees) [N.m].
+    pub fn tau(&self) -> &Vector3<f64> {
+        &self.tau_cmd
+    }
+    /// Measured positions q̄ [rad].
+    pub fn q_meas(&self) -> &Vector3<f64> {
+        &self.q_meas
+    }
+    /// Actuator fault applied over the current sample [N.m].
+    pub fn dtau_applied(&self) -> &Vector3<f64> {
+        &self.dtau_applied
+    }
+    /// Sensor fault applied to the current measurement [rad].
+    pub fn dq_applied(&self) -> &Vector3<f64> {
+        &self.dq_applied
+    }
+    /// Set the actuator fault input `dtau` (as the FMU input does).
+    pub fn set_dtau_input(&mut self, dtau: [f64; 3]) {
+        self.dtau_in = dtau;
+    }
+    /// Set the sensor fault input `dq`.
+    pub fn set_dq_input(&mut self, dq: [f64; 3]) {
+        self.dq_in = dq;
+    }
+
     /// Reference position and velocity at `t`: offset + amplitude·sin(2πft), faded in smoothly.
     fn reference(&self, t: f64) -> (Vector3<f64>, Vector3<f64>) {
         let p = &self.p;
