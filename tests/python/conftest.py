@@ -1,0 +1,114 @@
+"""Fixtures for the FMPy tests of the built FMUs (build them first with `cargo build-fmu`)."""
+
+import os
+import shutil
+from pathlib import Path
+
+import pytest
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import (
+    FMU2Slave,
+    fmi2CallbackAllocateMemoryTYPE,
+    fmi2CallbackFreeMemoryTYPE,
+    fmi2CallbackFunctions,
+    fmi2CallbackLoggerTYPE,
+)
+from fmpy import calloc, free
+
+
+@pytest.fixture(scope="session")
+def repo_root():
+    return Path(__file__).resolve().parents[2]
+
+
+@pytest.fixture(scope="session")
+def dist(repo_root):
+    """The folder of the built FMUs: $FMU_DIST, default <repo>/dist."""
+    return Path(os.environ.get("FMU_DIST", repo_root / "dist"))
+
+
+def _fmu(dist, name):
+    path = dist / f"{name}.fmu"
+    if not path.is_file():
+        pytest.fail(f"{path} not found: run cargo build-fmu first", pytrace=False)
+    return str(path)
+
+
+@pytest.fixture(scope="session")
+def plant_fmu(dist):
+    """Path of dist/ManipulatorPlant.fmu (fails, never skips, when it has not been built)."""
+    return _fmu(dist, "ManipulatorPlant")
+
+
+@pytest.fixture(scope="session")
+def plant_md(plant_fmu):
+    return read_model_description(plant_fmu)
+
+
+@pytest.fixture(scope="session")
+def plant_dir(plant_fmu):
+    """The plant FMU extracted once per session."""
+    d = extract(plant_fmu)
+    yield d
+    shutil.rmtree(d, ignore_errors=True)
+
+
+@pytest.fixture(scope="session")
+def vr(plant_md):
+    """Value reference by variable name."""
+    return {v.name: v.valueReference for v in plant_md.modelVariables}
+
+
+class LogCapture:
+    """fmi2CallbackFunctions whose logger records what the FMU sends.
+
+    `messages` holds (status, category, message) tuples, decoded; FMPy's own printLogMessage
+    receives the same five arguments (the FMU passes no variadic ones).
+    """
+
+    def __init__(self):
+        self.messages = []
+
+        def logger(env, instance_name, status, category, message):
+            self.messages.append((status, category.decode(), message.decode()))
+
+        # Keep the ctypes function objects alive as long as the FMU may call them.
+        self._logger = fmi2CallbackLoggerTYPE(logger)
+        self.callbacks = fmi2CallbackFunctions()
+        self.callbacks.logger = self._logger
+        self.callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        self.callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+
+    def text(self):
+        return "\n".join(m for _, _, m in self.messages)
+
+    def clear(self):
+        self.messages.clear()
+
+
+@pytest.fixture
+def log_capture():
+    return LogCapture()
+
+
+@pytest.fixture
+def new_plant(plant_dir, plant_md):
+    """Factory of FMU2Slave instances of the plant from the shared extracted folder, each with its
+    own LogCapture: `fmu, log = new_plant("name")`. Instances are freed at teardown."""
+    created = []
+
+    def make(name="plant", logging_on=False):
+        fmu = FMU2Slave(
+            guid=plant_md.guid,
+            unzipDirectory=plant_dir,
+            modelIdentifier=plant_md.coSimulation.modelIdentifier,
+            instanceName=name,
+        )
+        log = LogCapture()
+        fmu.instantiate(callbacks=log.callbacks, loggingOn=logging_on)
+        created.append((fmu, log))
+        return fmu, log
+
+    yield make
+    for fmu, _ in created:
+        fmu.freeInstance()
