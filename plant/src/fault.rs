@@ -48,6 +48,10 @@ impl TryFrom<i32> for FaultProfile {
     }
 }
 
+/// Tolerance of the time comparisons of [`Fault::value_at`] [s]: sample instants are computed
+/// as sums of steps, so 1.1 s arrives as 1.0999999999999999.
+pub const TIME_EPS: f64 = 1e-9;
+
 /// The built-in fault's parameters.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Fault {
@@ -90,18 +94,19 @@ impl Default for Fault {
 impl Fault {
     /// The fault's value at time `t` (0 before onset, after the duration, or with kind None).
     pub fn value_at(&self, t: f64) -> f64 {
-        if self.kind == FaultKind::None || t < self.time {
+        if self.kind == FaultKind::None || t < self.time - TIME_EPS {
             return 0.0;
         }
-        let since = t - self.time;
-        if self.duration > 0.0 && since >= self.duration {
+        let since = (t - self.time).max(0.0);
+        if self.duration > 0.0 && since >= self.duration - TIME_EPS {
             return 0.0;
         }
         match self.profile {
             FaultProfile::Step => self.value,
             FaultProfile::Ramp => self.value * (since / self.ramp_time).min(1.0),
             FaultProfile::Intermittent => {
-                if since.rem_euclid(self.period) < self.on_time {
+                let phase = since - (since / self.period + TIME_EPS).floor() * self.period;
+                if phase < self.on_time - TIME_EPS {
                     self.value
                 } else {
                     0.0

@@ -188,21 +188,32 @@ impl Plant {
             .expect("plant stepped before initialization")
     }
 
+    /// Built-in fault on `kind` at `t`, as a vector.
+    fn builtin(&self, kind: FaultKind, t: f64) -> Vector3<f64> {
+        let f = &self.p.fault;
+        let mut v = Vector3::zeros();
+        if f.kind == kind {
+            v[f.joint.saturating_sub(1).min(2)] = f.value_at(t);
+        }
+        v
+    }
+
+    /// Actuator fault at `t`: built-in plus input.
+    fn actuator_fault(&self, t: f64) -> Vector3<f64> {
+        self.builtin(FaultKind::Actuator, t) + Vector3::from(self.dtau_in)
+    }
+
+    /// Sensor fault at `t`: built-in plus input.
+    fn sensor_fault(&self, t: f64) -> Vector3<f64> {
+        self.builtin(FaultKind::Sensor, t) + Vector3::from(self.dq_in)
+    }
+
     /// Sample at `t`: sensors (noise, quantisation, sensor fault), faults, controller.
     fn sample(&mut self, t: f64, first: bool) {
         let (q_ref, qd_ref) = self.reference(t);
         self.q_ref = q_ref;
-        let f = &self.p.fault;
-        let fv = f.value_at(t);
-        let j = f.joint.saturating_sub(1).min(2);
-        let mut dtau = Vector3::from(self.dtau_in);
-        let mut dq = Vector3::from(self.dq_in);
-        match f.kind {
-            FaultKind::Actuator => dtau[j] += fv,
-            FaultKind::Sensor => dq[j] += fv,
-            FaultKind::None => {}
-        }
-        self.dtau_applied = dtau;
+        self.dtau_applied = self.actuator_fault(t);
+        let dq = self.sensor_fault(t);
         self.dq_applied = dq;
         for i in 0..3 {
             let noisy = self.q[i] + self.p.noise_std[i] * self.noise.sample();
@@ -332,6 +343,11 @@ impl Model for Plant {
     }
 
     fn step(&mut self, time: f64, h: f64, _log: &mut Logger<'_>) -> Result<(), ModelError> {
+        if self.steps.is_multiple_of(self.steps_per_sample) {
+            // A sample interval starts: the actuator fault input set by the master at this
+            // communication point acts over the interval (the built-in fault is unchanged).
+            self.dtau_applied = self.actuator_fault(time);
+        }
         let tau = self.tau_cmd + self.dtau_applied;
         // Classical RK4 on (q, q̇) with the torque held over the step (zero-order hold).
         let (q, qd) = (self.q, self.qd);

@@ -186,17 +186,9 @@ def test_a_builtin_fault_appears_at_fault_time(plant_fmu, kind, joint, value, ou
     assert bitwise_equal(vec(result, "q_meas"), vec(result, "q") + vec(result, "dq_applied"))
 
 
-ONSET_DEFECT = pytest.mark.xfail(
-    strict=True,
-    reason="FMU defect: the sample instant is computed as start + steps*h + h in floating point "
-    "(1.1 s becomes 1.0999999999999999), and Fault::value_at compares it with fault_time without "
-    "tolerance, so the fault starts one sample late",
-)
-
-
 @pytest.mark.parametrize(
     "fault_time",
-    [0.5, 0.3, pytest.param(1.1, marks=ONSET_DEFECT), pytest.param(1.026, marks=ONSET_DEFECT)],
+    [0.5, 0.3, 1.1, 1.026],
 )
 def test_the_onset_is_the_first_sample_at_or_after_fault_time(plant_fmu, fault_time):
     start = {"fault_kind": 1, "fault_joint": 1, "fault_value": -50.0, "fault_time": fault_time}
@@ -229,11 +221,6 @@ def test_an_intermittent_fault(plant_fmu):
     assert np.all(vec(result, "dq_applied")[:, :2] == 0.0)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="FMU defect: with the sample time off by rounding, since.rem_euclid(period) < on_time "
-    "in Fault::value_at gives 51 samples in some periods and starts some periods 1 ms late",
-)
 def test_an_intermittent_fault_is_on_for_exactly_on_time_in_every_period(plant_fmu):
     start = {"fault_kind": 2, "fault_joint": 3, "fault_value": 0.05, "fault_time": 0.5,
              "fault_profile": 3, "fault_period": 0.2, "fault_on_time": 0.05}
@@ -258,9 +245,9 @@ def test_faults_through_the_inputs_add_to_the_builtin_one(plant_fmu):
     result = simulate(plant_fmu, 1.5, outputs, start_values=start, input=signals)
     k = sample_index(result["time"])
     dtau, dq = vec(result, "dtau_applied"), vec(result, "dq_applied")
-    # The plant samples at the end of each step, so an input set at the communication point
-    # t = 1.0 s enters the sample at 1.001 s (the sample at 1.0 s was taken before the master set
-    # it); the built-in fault, a function of time, enters the sample at 0.5 s itself.
+    # An input set at the communication point t = 1.0 s acts on the arm from 1.0 s on; the output
+    # dtau_applied at 1.0 s was read before the master set it, so it shows the new sum from the
+    # next output on. The built-in fault, a function of time, is in the output at 0.5 s itself.
     assert np.all(dtau[(k >= 500) & (k <= 1000), 2] == -10.0)
     assert np.allclose(dtau[k > 1000, 2], -6.0, rtol=0, atol=1e-14)
     assert np.all(dq[k <= 1000] == 0.0)
