@@ -1,0 +1,74 @@
+//! The fault-diagnosis (FD) block of Fig. 1 of the paper, generic over the number of joints `N`.
+//!
+//! One job per module:
+//!
+//! | module | paper |
+//! |---|---|
+//! | [`filter`] | low-pass filter (12), discrete at Ts = 1 ms |
+//! | [`differentiator`] | robust exact (Levant) differentiator of q̄, for e2 = q̇ − χ̂2 (DESIGN reading 3) |
+//! | [`laws`] | super-twisting (7), suboptimal (10)-(11), its peak detector of σ''_M |
+//! | [`uio`] | actuator unknown-input observer (4) |
+//! | [`gos`] | generalized observer scheme (15)-(18) |
+//! | [`residuals`] | residuals (13)/(21) and Table I / (19)-(20) |
+//! | [`isolation`] | fault-signature Table II |
+//! | [`params`] | the parameters of the whole block and their validation |
+//! | [`diagnoser`] | composition of all the above, one internal step at a time |
+//!
+//! Every piece of state derives `Clone, Debug, Serialize, Deserialize`, so the whole diagnoser can
+//! be snapshotted bit-exactly; nothing allocates per step.
+//!
+//! # Readings of the paper
+//!
+//! The DESIGN readings 1-7 (filter (12) discrete with b = 1 − 5a; filter on the per-sample mean
+//! of the injections; σ'' from a Levant differentiator and the Δσ_k·Δσ_{k−1} < 0 peak detector;
+//! position error as the super-twisting sliding variable; (18) as a PD on the position and
+//! velocity errors; thresholds and settling time as parameters; Table II as a fault code), plus:
+//!
+//! - **(16) integrates ρ̇**, like (10): the printed (16) assigns ρ_j itself, but the paper calls
+//!   the laws "analogous to that defined for the actuators" ([`gos`]).
+//! - **Second-order differentiator by default**: the first-order one chatters by ±1.1 L h at
+//!   h = 1 ms, which makes the suboptimal law diverge ([`differentiator`]).
+//! - **Saturated suboptimal injection** |z2_j| ≤ z_max,j: σ̈'' contains β (d − z2), so the
+//!   uncertainty the law must dominate grows with its own error ([`laws::LawGains::z_max`]).
+//! - **Latch**: the last confirmed definite isolation, replaced by a later different confirmed
+//!   one; t_fault = the first flag of the episode; −1 when nothing is latched ([`diagnoser`]).
+//! - **Joint indices are 0-based** in Rust types ([`Isolation::Actuator`]`(1)` is the paper's
+//!   actuator 2); the integer fault code follows the paper's 1-based numbering.
+
+#![forbid(unsafe_code)]
+
+pub mod diagnoser;
+pub mod differentiator;
+mod dynamics;
+pub mod filter;
+pub mod gos;
+pub mod isolation;
+pub mod laws;
+pub mod params;
+pub mod residuals;
+mod serde_array;
+pub mod uio;
+
+#[cfg(test)]
+mod test_models;
+
+pub use diagnoser::{Diagnoser, Event, Latch};
+pub use differentiator::{DiffOrder, Differentiator};
+pub use filter::{Filter12, FilterCoefficients, MatrixFilter, TS, VectorFilter};
+pub use isolation::{Isolation, isolate};
+pub use laws::{Law, LawGains};
+pub use params::{FdParamError, FdParams};
+
+use robot::Vector;
+
+/// What every observer sees in one internal step: the nominal torque τ, the measured positions
+/// q̄ and the differentiator's velocity estimate v̂, all held over the step.
+#[derive(Clone, Copy, Debug)]
+pub struct ObserverInputs<'a, const N: usize> {
+    /// τ \[N m\].
+    pub tau: &'a Vector<N>,
+    /// q̄ \[rad\].
+    pub q_bar: &'a Vector<N>,
+    /// v̂ ≈ q̄̇ \[rad/s\].
+    pub v_hat: &'a Vector<N>,
+}

@@ -1,0 +1,938 @@
+//! The whole FD block of Fig. 1: differentiator, actuator UIO (4), GOS bank (15), filters (12),
+//! residuals (13), (19)-(21), isolation (Table II), identification (14), and a latch of the
+//! isolated fault.
+//!
+//! Timing: [`Diagnoser::step`] advances the observers one internal step h with the inputs τ and
+//! q̄ held over it. Every Ts / h steps (Ts = 1 ms, the paper's controller sample) a *sample*
+//! completes: the means of B(q̄) z2 and of ρ^(i) over the sample's steps go through the filters
+//! (DESIGN reading 2, so the filter keeps its meaning whatever h is), then residuals, isolation
+//! and the latch are updated.
+//!
+//! Per step: the model is evaluated N + 1 times (B and n̂ once at q̄ for the UIO, with B(q̄)
+//! factorised once and shared with (14); B and n̂ once at each GOS observer's own estimate), and
+//! nothing allocates.
+
+#![forbid(unsafe_code)]
+
+use robot::{Manipulator, Matrix, Vector};
+use serde::de::DeserializeOwned;
+use serde::{Deserialize, Serialize};
+
+use super::ObserverInputs;
+use super::differentiator::Differentiator;
+use super::dynamics::InertiaFactor;
+use super::filter::{MatrixFilter, TS, VectorFilter};
+use super::gos::GosBank;
+use super::isolation::{Isolation, isolate};
+use super::params::{FdParamError, FdParams};
+use super::residuals::{actuator_residuals, sensor_residuals};
+use super::serde_array;
+use super::uio::Uio;
+
+/// A latched (isolated and confirmed) fault.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Latch {
+    /// The isolated fault.
+    pub isolation: Isolation,
+    /// Detection time: the sample at which the first residual of this episode was raised
+    /// (an episode ends when all residuals have been back at 0 for t_confirm) \[s\].
+    pub t_fault: f64,
+    /// The sample at which the isolation was confirmed and latched \[s\].
+    pub t_isolated: f64,
+}
+
+/// A new detection or isolation, reported by [`Diagnoser::step`] for the FMU's `logFault`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Event<const N: usize> {
+    /// Residuals were raised after all had been 0 for t_confirm (the start of an episode),
+    /// while no fault is latched.
+    Detected {
+        /// Sample time \[s\].
+        t: f64,
+        /// r_τ at that sample.
+        r_tau: [bool; N],
+        /// r_q at that sample.
+        r_q: [bool; N],
+    },
+    /// A fault was isolated and latched, or a latched result was replaced (see
+    /// [`Diagnoser::step`]).
+    Isolated {
+        /// Sample time of the latch \[s\].
+        t: f64,
+        /// The isolated fault.
+        isolation: Isolation,
+        /// Its code ([`Isolation::code`]).
+        code: i32,
+        /// Detection time of the episode \[s\].
+        t_fault: f64,
+        /// The fault estimate Δτ̂ (14) at that sample \[N m\].
+        dtau_hat: Vector<N>,
+    },
+}
+
+/// An isolation result waiting for confirmation.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+struct Candidate {
+    isolation: Isolation,
+    /// Consecutive samples it has been the result of Table II.
+    samples: u64,
+}
+
+/// Sums over the internal steps of the current sample.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+struct SampleAccumulator<const N: usize> {
+    b_z2: Vector<N>,
+    rho: Matrix<N>,
+    steps: u32,
+}
+
+impl<const N: usize> SampleAccumulator<N> {
+    fn new() -> Self {
+        Self {
+            b_z2: Vector::zeros(),
+            rho: Matrix::zeros(),
+            steps: 0,
+        }
+    }
+
+    /// The means over the sample; restarts the sums.
+    fn take_means(&mut self) -> (Vector<N>, Matrix<N>) {
+        let m = f64::from(self.steps.max(1));
+        let means = (self.b_z2 / m, self.rho / m);
+        *self = Self::new();
+        means
+    }
+}
+
+/// Whole samples in `duration` (tolerant to its decimal representation).
+fn samples_in(duration: f64) -> u64 {
+    (duration / TS - 1e-6).ceil().max(0.0) as u64
+}
+
+/// Does a newly confirmed result replace the latched one? The latch holds the last confirmed
+/// *definite* isolation: a first result always latches; a definite result (actuator, sensor,
+/// several actuators) replaces a different latched one, because the pattern a fault leaves in
+/// [r_τ, r_q] can pass through other rows of Table II while the filtered residuals rise (each
+/// crosses its threshold after its own share of the filter's lag) and settle; an unknown pattern
+/// replaces nothing. Residuals returning to 0 do not clear the latch
+/// ([`Diagnoser::reset_diagnosis`] does).
+fn supersedes(new: Isolation, latched: Option<Isolation>) -> bool {
+    match (new, latched) {
+        (Isolation::None, _) => false,
+        (_, None) => true,
+        (Isolation::Unknown, Some(_)) => false,
+        (definite, Some(old)) => definite != old,
+    }
+}
+
+/// The FD block for an N-joint manipulator with nominal model `R` (the f̂, B of (3), (14)).
+///
+/// All state is `Clone + Serialize + Deserialize`: a snapshot continues bit-identically.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Diagnoser<const N: usize, R> {
+    model: R,
+    params: FdParams<N>,
+    /// Ts / h.
+    substeps: u32,
+    /// Start time \[s\].
+    t0: f64,
+    /// Time reached by the last step \[s\].
+    t: f64,
+    /// Completed samples since the start.
+    samples: u64,
+    differentiator: Differentiator<N>,
+    uio: Uio<N>,
+    gos: GosBank<N>,
+    acc: SampleAccumulator<N>,
+    /// F * B(q̄) z2 = Δτ̂ (14).
+    dtau_filter: VectorFilter<N>,
+    /// F * ρ^(i), column i = observer i.
+    rho_filter: MatrixFilter<N>,
+    /// B(q̄) z2 of the last step.
+    b_z2: Vector<N>,
+    /// v̂ of the last step.
+    v_hat: Vector<N>,
+    #[serde(with = "serde_array")]
+    r_tau: [bool; N],
+    #[serde(with = "serde_array")]
+    r_q: [bool; N],
+    /// Table II on the last sample.
+    isolation: Isolation,
+    candidate: Option<Candidate>,
+    /// First flag of the current episode.
+    episode_start: Option<f64>,
+    /// Consecutive samples with every residual at 0.
+    clear_samples: u64,
+    latch: Option<Latch>,
+}
+
+impl<const N: usize, R> Diagnoser<N, R>
+where
+    R: Manipulator<N> + Clone + Serialize + DeserializeOwned,
+{
+    /// A diagnoser started at time `t0` with the measured positions `q0` = q̄(t0): every
+    /// observer at χ̂1 = q̄(0), χ̂2 = 0, the differentiator at z0 = q̄(0), z1 = 0, filters at
+    /// rest, no fault.
+    pub fn new(
+        model: R,
+        params: FdParams<N>,
+        q0: &Vector<N>,
+        t0: f64,
+    ) -> Result<Self, FdParamError> {
+        params.validate()?;
+        let filter = params.filter();
+        Ok(Self {
+            substeps: params.substeps(),
+            t0,
+            t: t0,
+            samples: 0,
+            differentiator: Differentiator::new(params.diff_order, params.diff_l, q0),
+            uio: Uio::new(params.law, q0),
+            gos: GosBank::new(params.law, q0),
+            acc: SampleAccumulator::new(),
+            dtau_filter: VectorFilter::new(filter),
+            rho_filter: MatrixFilter::new(filter),
+            b_z2: Vector::zeros(),
+            v_hat: Vector::zeros(),
+            r_tau: [false; N],
+            r_q: [false; N],
+            isolation: Isolation::None,
+            candidate: None,
+            episode_start: None,
+            clear_samples: 0,
+            latch: None,
+            model,
+            params,
+        })
+    }
+
+    /// Change parameters while running. The structural ones, `law`, `h` and `diff_order`, cannot change (the
+    /// observer states belong to them): error named after them. Everything else takes effect at
+    /// the next step; the state is kept.
+    pub fn set_params(&mut self, params: FdParams<N>) -> Result<(), FdParamError> {
+        params.validate()?;
+        if params.law != self.params.law {
+            return Err(FdParamError {
+                name: "law",
+                index: None,
+                value: f64::from(i32::from(params.law)),
+                requirement: "cannot change after the start",
+            });
+        }
+        if params.h != self.params.h {
+            return Err(FdParamError {
+                name: "h",
+                index: None,
+                value: params.h,
+                requirement: "cannot change after the start",
+            });
+        }
+        if params.diff_order != self.params.diff_order {
+            return Err(FdParamError {
+                name: "diff_order",
+                index: None,
+                value: f64::from(i32::from(params.diff_order)),
+                requirement: "cannot change after the start",
+            });
+        }
+        self.differentiator.set_bound(params.diff_l);
+        self.dtau_filter.set_coefficients(params.filter());
+        self.rho_filter.set_coefficients(params.filter());
+        self.params = params;
+        Ok(())
+    }
+
+    /// Advance one internal step h from time `t` with τ and q̄ held over it; `t + h` is the time
+    /// reached. When the step completes a 1 ms sample, the filters, residuals, isolation and latch
+    /// are updated; a new detection or isolation is returned for logging.
+    ///
+    /// Residuals stay 0 until t_settle after the start. An isolation result other than none is
+    /// latched once Table II has returned it for t_confirm. The latch then holds the last
+    /// confirmed definite isolation until [`reset_diagnosis`](Self::reset_diagnosis): a later
+    /// confirmed definite result that differs replaces it (the first pattern after a fault can
+    /// be a transient one), an unknown pattern replaces only "none"; each replacement is
+    /// reported as a new [`Event::Isolated`] with the same detection time t_fault.
+    ///
+    /// The inputs must be finite (the FMU layer holds the last valid input otherwise).
+    pub fn step(&mut self, t: f64, tau: &Vector<N>, q_meas: &Vector<N>) -> Option<Event<N>> {
+        let h = self.params.h;
+        let gains = self.params.law_gains();
+        self.v_hat = self.differentiator.step(q_meas, h);
+        let b = self.model.inertia(q_meas);
+        let inertia = InertiaFactor::new(&b);
+        let inputs = ObserverInputs {
+            tau,
+            q_bar: q_meas,
+            v_hat: &self.v_hat,
+        };
+        self.uio.step(&self.model, &inertia, inputs, &gains, h);
+        self.b_z2 = b * self.uio.z2();
+        let local = self.params.local_feedback();
+        self.gos.step(&self.model, inputs, &gains, &local, h);
+        self.acc.b_z2 += self.b_z2;
+        self.acc.rho += self.gos.rho();
+        self.acc.steps += 1;
+        self.t = t + h;
+        if self.acc.steps >= self.substeps {
+            self.complete_sample()
+        } else {
+            None
+        }
+    }
+
+    fn complete_sample(&mut self) -> Option<Event<N>> {
+        let (b_z2, rho) = self.acc.take_means();
+        let dtau_hat = self.dtau_filter.step(&b_z2);
+        let rho_filtered = self.rho_filter.step(&rho);
+        self.samples += 1;
+        if self.samples >= samples_in(self.params.t_settle) {
+            self.r_tau = actuator_residuals(&dtau_hat, &self.params.t_tau);
+            self.r_q = sensor_residuals(&rho_filtered, &self.params.t_q);
+        } else {
+            self.r_tau = [false; N];
+            self.r_q = [false; N];
+        }
+        self.isolation = isolate(&self.r_tau, &self.r_q, self.params.actuator_faults_only);
+        self.update_latch()
+    }
+
+    fn update_latch(&mut self) -> Option<Event<N>> {
+        let mut event = None;
+        let flagged = self.r_tau.iter().chain(&self.r_q).any(|&r| r);
+        let confirm = samples_in(self.params.t_confirm);
+        if !flagged {
+            // An episode ends when the residuals have stayed clear for t_confirm: a flag that
+            // flickers while a fault's pattern forms is one detection, not many.
+            self.clear_samples += 1;
+            if self.clear_samples > confirm {
+                self.episode_start = None;
+            }
+        } else if self.episode_start.is_none() {
+            self.episode_start = Some(self.t);
+            if self.latch.is_none() {
+                event = Some(Event::Detected {
+                    t: self.t,
+                    r_tau: self.r_tau,
+                    r_q: self.r_q,
+                });
+            }
+        }
+        if flagged {
+            self.clear_samples = 0;
+        }
+        self.candidate = match (self.isolation, self.candidate) {
+            (Isolation::None, _) => None,
+            (iso, Some(c)) if c.isolation == iso => Some(Candidate {
+                isolation: iso,
+                samples: c.samples + 1,
+            }),
+            (iso, _) => Some(Candidate {
+                isolation: iso,
+                samples: 1,
+            }),
+        };
+        if let Some(c) = self.candidate
+            && c.samples > confirm
+            && supersedes(c.isolation, self.latch.map(|l| l.isolation))
+        {
+            let latch = Latch {
+                isolation: c.isolation,
+                t_fault: self.episode_start.unwrap_or(self.t),
+                t_isolated: self.t,
+            };
+            self.latch = Some(latch);
+            event = Some(Event::Isolated {
+                t: self.t,
+                isolation: latch.isolation,
+                code: latch.isolation.code(N),
+                t_fault: latch.t_fault,
+                dtau_hat: *self.dtau_filter.output(),
+            });
+        }
+        event
+    }
+}
+
+impl<const N: usize, R> Diagnoser<N, R> {
+    /// Clear the latched fault (code 0, t_fault −1) and the pending confirmation; the observers,
+    /// filters and residuals keep running. A fault still present is latched again after
+    /// t_confirm.
+    pub fn reset_diagnosis(&mut self) {
+        self.latch = None;
+        self.candidate = None;
+        self.episode_start = None;
+        self.clear_samples = 0;
+    }
+
+    /// Δτ̂ (14), the filtered B(q̄) z2 \[N m\].
+    pub fn dtau_hat(&self) -> &Vector<N> {
+        self.dtau_filter.output()
+    }
+
+    /// The actuator residuals r_τ (13).
+    pub fn r_tau(&self) -> &[bool; N] {
+        &self.r_tau
+    }
+
+    /// The sensor residuals r_q (Table I).
+    pub fn r_q(&self) -> &[bool; N] {
+        &self.r_q
+    }
+
+    /// The filtered GOS injections ρ̃: column i is observer i, row k its component k; entry
+    /// (i, i) is the filtered local feedback (18).
+    pub fn rho_filtered(&self) -> &Matrix<N> {
+        self.rho_filter.output()
+    }
+
+    /// The latched fault code ([`Isolation::code`]), 0 when none is latched.
+    pub fn fault_code(&self) -> i32 {
+        self.latch.map_or(0, |l| l.isolation.code(N))
+    }
+
+    /// Detection time of the latched fault \[s\], −1.0 when none is latched.
+    pub fn t_fault(&self) -> f64 {
+        self.latch.map_or(-1.0, |l| l.t_fault)
+    }
+
+    /// The latched fault.
+    pub fn latch(&self) -> Option<Latch> {
+        self.latch
+    }
+
+    /// Table II on the last sample (not latched).
+    pub fn isolation(&self) -> Isolation {
+        self.isolation
+    }
+
+    /// χ̂1 of the UIO, the position estimate (q_hat).
+    pub fn q_hat(&self) -> &Vector<N> {
+        self.uio.chi1()
+    }
+
+    /// χ̂2 of the UIO, the velocity estimate (qd_hat).
+    pub fn qd_hat(&self) -> &Vector<N> {
+        self.uio.chi2()
+    }
+
+    /// Raw (unfiltered) z2 of the UIO over the last step.
+    pub fn z2(&self) -> &Vector<N> {
+        self.uio.z2()
+    }
+
+    /// Raw B(q̄) z2 over the last step.
+    pub fn b_z2(&self) -> &Vector<N> {
+        &self.b_z2
+    }
+
+    /// Raw (unfiltered) ρ^(i) over the last step, column i = observer i.
+    pub fn rho(&self) -> Matrix<N> {
+        self.gos.rho()
+    }
+
+    /// The differentiator's velocity estimate v̂ used in the last step.
+    pub fn v_hat(&self) -> &Vector<N> {
+        &self.v_hat
+    }
+
+    /// The actuator UIO.
+    pub fn uio(&self) -> &Uio<N> {
+        &self.uio
+    }
+
+    /// The GOS bank.
+    pub fn gos(&self) -> &GosBank<N> {
+        &self.gos
+    }
+
+    /// Time reached by the last step \[s\].
+    pub fn time(&self) -> f64 {
+        self.t
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &FdParams<N> {
+        &self.params
+    }
+
+    /// The nominal model.
+    pub fn model(&self) -> &R {
+        &self.model
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fd::laws::Law;
+    use crate::fd::residuals::{Activity, observer_activity};
+    use crate::fd::test_models::{Coupled3, DoubleIntegrator, rk4_step};
+    use nalgebra::Vector3;
+
+    /// The faults (Δτ, Δq) acting at time t.
+    type FaultFn = fn(f64) -> (Vector3<f64>, Vector3<f64>);
+
+    const T_ON: f64 = 2.0;
+
+    fn no_fault(_t: f64) -> (Vector3<f64>, Vector3<f64>) {
+        (Vector3::zeros(), Vector3::zeros())
+    }
+
+    /// Abrupt Δτ_2 = −20 N m (joint 2, index 1) from T_ON: the paper's second experiment.
+    fn actuator_2_fault(t: f64) -> (Vector3<f64>, Vector3<f64>) {
+        let on = if t >= T_ON { 1.0 } else { 0.0 };
+        (Vector3::new(0.0, -20.0 * on, 0.0), Vector3::zeros())
+    }
+
+    /// Step Δq_1 = 0.2 rad on sensor 1 (index 0) from T_ON.
+    fn sensor_1_fault(t: f64) -> (Vector3<f64>, Vector3<f64>) {
+        let on = if t >= T_ON { 1.0 } else { 0.0 };
+        (Vector3::zeros(), Vector3::new(0.2 * on, 0.0, 0.0))
+    }
+
+    /// The nominal torque: a smooth excitation of all three joints.
+    fn tau_nominal(t: f64) -> Vector3<f64> {
+        Vector3::new(
+            5.0 * (1.3 * t).sin(),
+            3.0 * (0.7 * t + 1.0).sin(),
+            2.0 * (2.0 * t).sin(),
+        )
+    }
+
+    /// Test parameters for the coupled test manipulator (exact model, no noise). α exceeds the
+    /// largest unknown acceleration of the tests, |B⁻¹ Δτ| ≈ 15 rad/s² for Δτ_2 = −20 N m.
+    /// Thresholds: fault-free maxima after t_settle (measured, see `Outcome`) are ≤ 0.65 N m
+    /// for Δτ̂ and ≤ 0.8 rad/s² for ρ̃; T_τ = 3 and T_q = 1.5 leave a margin of about 2–5×.
+    fn test_params(law: Law, h: f64) -> FdParams<3> {
+        FdParams {
+            law,
+            h,
+            lambda: Vector3::new(8.0, 9.0, 8.0),
+            alpha: Vector3::new(20.0, 30.0, 20.0),
+            u_m: Vector3::new(1000.0, 1000.0, 1000.0),
+            z_max: Vector3::new(25.0, 25.0, 25.0),
+            t_tau: Vector3::new(3.0, 3.0, 3.0),
+            t_q: Vector3::new(1.5, 1.5, 1.5),
+            ..FdParams::default()
+        }
+    }
+
+    /// Plant (RK4, τ + Δτ held over each 1 ms communication step) and diagnoser (Ts / h
+    /// internal steps per communication step, τ and q̄ = q + Δq held) in co-simulation.
+    struct Sim<R> {
+        plant: R,
+        faults: FaultFn,
+        q: Vector3<f64>,
+        qd: Vector3<f64>,
+        /// Communication steps done.
+        k: usize,
+        fd: Diagnoser<3, R>,
+        events: Vec<Event<3>>,
+        /// max_k |Δτ̂_k − Δτ_k| over the last 0.5 s before the end of `advance`.
+        dtau_err_end: f64,
+        /// Fault-free maxima (after t_settle, before T_ON) of |Δτ̂| and of |ρ̃_k^(i)|, k ≠ i.
+        fault_free_dtau: f64,
+        fault_free_rho: f64,
+    }
+
+    impl<R: Manipulator<3> + Clone + Serialize + DeserializeOwned> Sim<R> {
+        /// The plant starts moving (q̇(0) ≠ 0) while the observers start at χ̂2 = 0: a real
+        /// start error, as the FMU will see.
+        fn new(plant: R, params: FdParams<3>, faults: FaultFn) -> Self {
+            let (q, qd) = (Vector3::new(0.1, -0.2, 0.3), Vector3::new(0.5, -0.3, 0.2));
+            Self {
+                fd: Diagnoser::new(plant.clone(), params, &q, 0.0).unwrap(),
+                plant,
+                faults,
+                q,
+                qd,
+                k: 0,
+                events: Vec::new(),
+                dtau_err_end: 0.0,
+                fault_free_dtau: 0.0,
+                fault_free_rho: 0.0,
+            }
+        }
+
+        fn advance(&mut self, t_end: f64) -> &mut Self {
+            let (m, h, t_settle) = (self.fd.substeps, self.fd.params.h, self.fd.params.t_settle);
+            self.dtau_err_end = 0.0;
+            while (self.k as f64 * TS) < t_end - 0.5 * TS {
+                let t = self.k as f64 * TS;
+                let (dtau, dq) = (self.faults)(t);
+                let tau = tau_nominal(t);
+                let q_meas = self.q + dq;
+                for s in 0..m {
+                    self.events
+                        .extend(self.fd.step(t + f64::from(s) * h, &tau, &q_meas));
+                }
+                (self.q, self.qd) =
+                    rk4_step(&self.plant, &self.q, &self.qd, t, TS, 4, |_| tau + dtau);
+                self.k += 1;
+                let t_now = t + TS;
+                if t_now >= t_settle && t_now < T_ON {
+                    self.fault_free_dtau = self.fault_free_dtau.max(self.fd.dtau_hat().amax());
+                    let rho = self.fd.rho_filtered();
+                    for i in 0..3 {
+                        for kk in (0..3).filter(|&kk| kk != i) {
+                            self.fault_free_rho = self.fault_free_rho.max(rho[(kk, i)].abs());
+                        }
+                    }
+                }
+                if t_now > t_end - 0.5 {
+                    self.dtau_err_end = self.dtau_err_end.max((self.fd.dtau_hat() - dtau).amax());
+                }
+            }
+            self
+        }
+    }
+
+    fn run<R>(plant: R, params: FdParams<3>, faults: FaultFn, t_end: f64) -> Sim<R>
+    where
+        R: Manipulator<3> + Clone + Serialize + DeserializeOwned,
+    {
+        let mut sim = Sim::new(plant, params, faults);
+        sim.advance(t_end);
+        sim
+    }
+
+    fn activity_of<R>(fd: &Diagnoser<3, R>, i: usize) -> Activity {
+        observer_activity(
+            i,
+            &fd.rho_filtered().column(i).into_owned(),
+            &fd.params().t_q,
+        )
+    }
+
+    /// Every event after the fault, and the first of them a detection at most `delay` after it.
+    fn assert_no_false_alarm(events: &[Event<3>], delay: f64) {
+        let t_first = match events.first() {
+            Some(Event::Detected { t, .. } | Event::Isolated { t, .. }) => *t,
+            None => panic!("no detection"),
+        };
+        assert!(
+            (T_ON..T_ON + delay).contains(&t_first),
+            "first event at {t_first}: {events:?}"
+        );
+    }
+
+    #[test]
+    fn actuator_fault_on_joint_2_is_identified_and_isolated() {
+        for law in [Law::SuperTwisting, Law::Suboptimal] {
+            for h in [1e-3, 2.5e-4] {
+                let o = run(
+                    Coupled3::default(),
+                    test_params(law, h),
+                    actuator_2_fault,
+                    5.0,
+                );
+                let latch = o.fd.latch().expect("a latched fault");
+                println!(
+                    "actuator 2 fault, {law:?}, h = {h}: max |Δτ̂ − Δτ| in the last 0.5 s = \
+                     {:.3} N m ({:.1} %), fault-free max |Δτ̂| = {:.3}, max |ρ̃| = {:.3}; \
+                     detected at {:.3} s, isolated at {:.3} s",
+                    o.dtau_err_end,
+                    o.dtau_err_end / 20.0 * 100.0,
+                    o.fault_free_dtau,
+                    o.fault_free_rho,
+                    latch.t_fault,
+                    latch.t_isolated,
+                );
+                for e in &o.events {
+                    println!("   {e:?}");
+                }
+                // Identification (14) within 10 % of the 20 N m fault.
+                assert!(o.dtau_err_end < 2.0, "{law:?} h {h}: {}", o.dtau_err_end);
+                assert_eq!(o.fd.r_tau(), &[false, true, false], "{law:?} h {h}");
+                assert_eq!(o.fd.isolation(), Isolation::Actuator(1));
+                assert_eq!(latch.isolation, Isolation::Actuator(1));
+                assert_eq!(o.fd.fault_code(), 2);
+                assert_eq!(o.fd.t_fault(), latch.t_fault);
+                // Detected within 50 ms (the filter's rise to T_τ / |Δτ| = 15 % takes ~25 ms).
+                assert!(
+                    (T_ON..T_ON + 0.05).contains(&latch.t_fault),
+                    "{}",
+                    latch.t_fault
+                );
+                assert!(o.fault_free_dtau < 3.0 && o.fault_free_rho < 1.5);
+                assert_no_false_alarm(&o.events, 0.05);
+                // The last event is the isolation, with its code and estimate.
+                match o.events.last() {
+                    Some(Event::Isolated { code, dtau_hat, .. }) => {
+                        assert_eq!(*code, 2);
+                        assert!(dtau_hat[1] < -3.0);
+                    }
+                    other => panic!("{other:?}"),
+                }
+                // Coupling: every GOS observer sees the fault (B⁻¹ spreads Δτ_2 over all
+                // accelerations), so no r_q — the actuator row is the only fit.
+                for i in 0..3 {
+                    assert_eq!(activity_of(&o.fd, i), Activity::Active, "observer {i}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn sensor_fault_on_sensor_1_is_isolated_by_the_gos() {
+        for law in [Law::SuperTwisting, Law::Suboptimal] {
+            for h in [1e-3, 2.5e-4] {
+                let o = run(
+                    Coupled3::default(),
+                    test_params(law, h),
+                    sensor_1_fault,
+                    5.0,
+                );
+                let latch = o.fd.latch().expect("a latched fault");
+                println!(
+                    "sensor 1 fault, {law:?}, h = {h}: ρ̃ (column i = observer i) = {:.3?}, \
+                     Δτ̂ = {:.3?}; detected at {:.3} s, isolated at {:.3} s",
+                    o.fd.rho_filtered().as_slice(),
+                    o.fd.dtau_hat().as_slice(),
+                    latch.t_fault,
+                    latch.t_isolated,
+                );
+                for e in &o.events {
+                    println!("   {e:?}");
+                }
+                // Table I, column 1: observer 1 (index 0) quiet, observers 2 and 3 active.
+                assert_eq!(activity_of(&o.fd, 0), Activity::Quiet, "{law:?} h {h}");
+                assert_eq!(activity_of(&o.fd, 1), Activity::Active);
+                assert_eq!(activity_of(&o.fd, 2), Activity::Active);
+                assert_eq!(o.fd.r_q(), &[true, false, false]);
+                // The UIO sees the fault too: f̂ is evaluated at the wrong q̄, Δτ̂ → K Δq =
+                // [8, −4, 2] N m. Two r_τ set (not a unit vector): only the sensor row fits.
+                assert_eq!(o.fd.r_tau(), &[true, true, false]);
+                assert_eq!(latch.isolation, Isolation::Sensor(0));
+                assert_eq!(o.fd.fault_code(), 4);
+                assert_no_false_alarm(&o.events, 0.05);
+            }
+        }
+    }
+
+    #[test]
+    fn a_sensor_step_on_a_double_integrator_leaves_only_a_transient() {
+        // Physics: with f̂ independent of position, observers 2 and 3 follow the faulty q̄_1
+        // with an acceleration burst and then need no injection at all: a constant Δq_1 is
+        // invisible after the transient. The GOS needs f̂ to depend on the position of the
+        // faulty joint (gravity in a robot, the spring K here) to isolate sensor faults.
+        let plant = DoubleIntegrator::new([2.0, 1.5, 1.0]);
+        let o = run(
+            plant,
+            test_params(Law::Suboptimal, 1e-3),
+            sensor_1_fault,
+            5.0,
+        );
+        let rho_max = (0..3)
+            .flat_map(|i| (0..3).filter(move |&k| k != i).map(move |k| (k, i)))
+            .map(|ki| o.fd.rho_filtered()[ki].abs())
+            .fold(0.0, f64::max);
+        println!("sensor 1 fault on a double integrator: max |ρ̃| at 5 s = {rho_max:.2e}");
+        assert!(rho_max < 0.1 * 1.5, "{rho_max}");
+        assert_eq!(o.fd.r_q(), &[false, false, false]);
+        assert_eq!(o.fd.r_tau(), &[false, false, false]);
+    }
+
+    #[test]
+    fn several_actuator_faults_with_actuator_faults_only() {
+        fn faults(t: f64) -> (Vector3<f64>, Vector3<f64>) {
+            let mut dtau = Vector3::zeros();
+            if t >= T_ON {
+                dtau[0] = -10.0;
+            }
+            if t >= T_ON + 1.0 {
+                dtau[2] = 8.0;
+            }
+            (dtau, Vector3::zeros())
+        }
+        let mut p = test_params(Law::Suboptimal, 1e-3);
+        p.actuator_faults_only = true;
+        let o = run(Coupled3::default(), p.clone(), faults, 5.0);
+        assert_eq!(o.fd.r_tau(), &[true, false, true]);
+        assert_eq!(o.fd.isolation(), Isolation::SeveralActuators(0b101));
+        assert_eq!(o.fd.fault_code(), 7);
+        assert!(o.dtau_err_end < 1.0, "{}", o.dtau_err_end);
+        // First actuator 1 was latched, then superseded by the larger set.
+        let isolated: Vec<_> = o
+            .events
+            .iter()
+            .filter_map(|e| match e {
+                Event::Isolated { isolation, .. } => Some(*isolation),
+                _ => None,
+            })
+            .collect();
+        assert_eq!(
+            isolated,
+            [Isolation::Actuator(0), Isolation::SeveralActuators(0b101)]
+        );
+        // Without the hypothesis, two r_τ fit no row of Table II.
+        p.actuator_faults_only = false;
+        let o = run(Coupled3::default(), p, faults, 5.0);
+        assert_eq!(o.fd.isolation(), Isolation::Unknown);
+    }
+
+    #[test]
+    fn no_fault_no_event_and_residuals_held_during_settling() {
+        let p = test_params(Law::SuperTwisting, 1e-3);
+        let o = run(Coupled3::default(), p.clone(), no_fault, 3.0);
+        assert!(o.events.is_empty(), "{:?}", o.events);
+        assert_eq!(o.fd.fault_code(), 0);
+        assert_eq!(o.fd.t_fault(), -1.0);
+        assert_eq!(o.fd.latch(), None);
+        assert!((o.fd.time() - 3.0).abs() < 1e-9);
+        // Without the settling time the start transient (observers started with χ̂2 = 0 while
+        // the plant moves, filters from rest) raises residuals: that is what t_settle is for.
+        let mut p0 = p;
+        p0.t_settle = 0.0;
+        let o = run(Coupled3::default(), p0, no_fault, 3.0);
+        assert!(
+            matches!(o.events.first(), Some(Event::Detected { t, .. }) if *t < 0.5),
+            "{:?}",
+            o.events
+        );
+    }
+
+    #[test]
+    fn reset_diagnosis_clears_the_latch_only() {
+        let mut sim = run(
+            Coupled3::default(),
+            test_params(Law::Suboptimal, 1e-3),
+            actuator_2_fault,
+            3.0,
+        );
+        assert_eq!(sim.fd.fault_code(), 2);
+        let (q_hat, dtau) = (*sim.fd.q_hat(), *sim.fd.dtau_hat());
+        sim.fd.reset_diagnosis();
+        assert_eq!(sim.fd.fault_code(), 0);
+        assert_eq!(sim.fd.t_fault(), -1.0);
+        assert_eq!(sim.fd.latch(), None);
+        assert_eq!((*sim.fd.q_hat(), *sim.fd.dtau_hat()), (q_hat, dtau));
+        // The fault is still there: the next sample starts a new episode (a detection) and
+        // the pattern, unchanged, is latched again after t_confirm = 20 samples.
+        let n = sim.events.len();
+        sim.advance(3.1);
+        let new = &sim.events[n..];
+        assert!(
+            matches!(new[0], Event::Detected { t, .. } if (t - 3.001).abs() < 1e-9),
+            "{new:?}"
+        );
+        assert!(
+            matches!(new[1], Event::Isolated { code: 2, t, .. } if (t - 3.021).abs() < 1e-9),
+            "{new:?}"
+        );
+        assert_eq!(new.len(), 2);
+        assert_eq!(sim.fd.fault_code(), 2);
+        assert!(
+            (sim.fd.t_fault() - 3.001).abs() < 1e-9,
+            "{}",
+            sim.fd.t_fault()
+        );
+    }
+
+    #[test]
+    fn snapshot_continues_bit_identically() {
+        for law in [Law::SuperTwisting, Law::Suboptimal] {
+            let plant = Coupled3::default();
+            let mut p = test_params(law, 2.5e-4);
+            p.t_settle = 0.2;
+            let (mut q, mut qd) = (Vector3::new(0.1, -0.2, 0.3), Vector3::zeros());
+            let mut a = Diagnoser::new(plant.clone(), p, &q, 0.0).unwrap();
+            let mut b = None;
+            for k in 0..3000 {
+                let t = k as f64 * TS;
+                if k == 1500 {
+                    // Mid-run, mid-fault-transient would be at 2 s; here: mid-run, 0.5 s
+                    // before the fault, so the copy goes through detection and isolation.
+                    b = Some(a.clone());
+                }
+                let (dtau, dq) = if t >= 2.0 {
+                    (Vector3::new(0.0, -20.0, 0.0), Vector3::zeros())
+                } else {
+                    (Vector3::zeros(), Vector3::zeros())
+                };
+                let tau = tau_nominal(t);
+                let q_meas = q + dq;
+                for s in 0..4 {
+                    let ts = t + s as f64 * 2.5e-4;
+                    let ea = a.step(ts, &tau, &q_meas);
+                    if let Some(b) = b.as_mut() {
+                        let eb = b.step(ts, &tau, &q_meas);
+                        assert_eq!(format!("{ea:?}"), format!("{eb:?}"));
+                        let bits = |d: &Diagnoser<3, Coupled3>| {
+                            let mut v: Vec<u64> = Vec::new();
+                            for x in d
+                                .dtau_hat()
+                                .iter()
+                                .chain(d.rho_filtered().iter())
+                                .chain(d.q_hat().iter())
+                                .chain(d.qd_hat().iter())
+                                .chain(d.z2().iter())
+                                .chain(d.rho().iter())
+                                .chain(d.v_hat().iter())
+                            {
+                                v.push(x.to_bits());
+                            }
+                            v.push(d.t_fault().to_bits());
+                            v.push(d.fault_code() as u64);
+                            v
+                        };
+                        assert_eq!(bits(&a), bits(b), "{law:?} at t = {ts}");
+                        assert_eq!((a.r_tau(), a.r_q()), (b.r_tau(), b.r_q()));
+                    }
+                }
+                (q, qd) = rk4_step(&plant, &q, &qd, t, TS, 4, |_| tau + dtau);
+            }
+            assert_eq!(a.fault_code(), 2);
+        }
+    }
+
+    #[test]
+    fn diagnoser_state_is_serde() {
+        fn is_serde<T: Serialize + DeserializeOwned + Clone>() {}
+        is_serde::<Diagnoser<3, Coupled3>>();
+        is_serde::<Diagnoser<6, DoubleIntegrator<6>>>();
+    }
+
+    #[test]
+    fn new_validates_and_set_params_keeps_structure() {
+        let q0 = Vector3::zeros();
+        let bad = FdParams::<3> {
+            h: 3e-4,
+            ..FdParams::default()
+        };
+        let e = Diagnoser::new(Coupled3::default(), bad, &q0, 0.0).unwrap_err();
+        assert_eq!(e.name, "h");
+        let mut fd = Diagnoser::new(Coupled3::default(), FdParams::default(), &q0, 0.0).unwrap();
+        let mut p = FdParams::default();
+        p.t_tau[1] = 7.0;
+        p.diff_l = 50.0;
+        assert_eq!(fd.set_params(p.clone()), Ok(()));
+        assert_eq!(fd.params().t_tau[1], 7.0);
+        p.law = Law::Suboptimal;
+        assert_eq!(fd.set_params(p.clone()).unwrap_err().name, "law");
+        p.law = Law::SuperTwisting;
+        p.h = 5e-4;
+        assert_eq!(fd.set_params(p.clone()).unwrap_err().name, "h");
+        p.h = 1e-3;
+        p.t_q[2] = -1.0;
+        assert_eq!(fd.set_params(p).unwrap_err().name, "t_q");
+        assert_eq!(fd.params().t_q[2], FdParams::<3>::default().t_q[2]);
+    }
+
+    #[test]
+    fn supersede_rules() {
+        use Isolation::*;
+        let nothing: Option<Isolation> = Option::None;
+        assert!(supersedes(Actuator(0), nothing));
+        assert!(supersedes(Unknown, nothing));
+        assert!(!supersedes(Isolation::None, nothing));
+        assert!(supersedes(Sensor(1), Some(Unknown)));
+        assert!(!supersedes(Unknown, Some(Unknown)));
+        assert!(!supersedes(Unknown, Some(Actuator(0))));
+        assert!(!supersedes(Isolation::None, Some(Actuator(0))));
+        assert!(supersedes(Sensor(0), Some(Actuator(0))));
+        assert!(!supersedes(Sensor(0), Some(Sensor(0))));
+        assert!(supersedes(SeveralActuators(0b11), Some(Actuator(0))));
+        assert!(supersedes(Actuator(1), Some(SeveralActuators(0b11))));
+    }
+}

@@ -1,0 +1,215 @@
+//! The fifth-order low-pass filter (12) that turns the discontinuous (or chattering) observer
+//! injections z2, ρ^(i) into residuals and into the fault estimate Δτ̂ of (14).
+//!
+//! The paper writes (12) with the Laplace operator but the coefficients only make sense for a
+//! discrete filter at the controller sample Ts = 1 ms (DESIGN reading 1):
+//!
+//! ```text
+//! y[k] = b x[k] + a (y[k−1] + y[k−2] + y[k−3] + y[k−4] + y[k−5])
+//! ```
+//!
+//! DC gain b / (1 − 5a). With the printed a = 0.1961 and b = 15a the DC gain is about 151, which
+//! contradicts (14) (Δτ̂ must equal Δτ for a constant fault); the default is the unity-gain
+//! b = 1 − 5a = 0.0195 (the printed "15a" most likely lost a minus sign: "1−5a").
+
+#![forbid(unsafe_code)]
+
+use nalgebra::SMatrix;
+use serde::{Deserialize, Serialize};
+
+/// Sample time of the filter (12) and of the residual / isolation logic \[s\]: the paper's
+/// controller sample.
+pub const TS: f64 = 1e-3;
+
+/// Coefficients a, b of the filter (12).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FilterCoefficients {
+    /// Feedback coefficient a of each of the five past outputs.
+    pub a: f64,
+    /// Input gain b.
+    pub b: f64,
+}
+
+impl FilterCoefficients {
+    /// The paper's experimentally tuned a.
+    pub const PAPER_A: f64 = 0.1961;
+
+    /// Unity DC gain for a given a: b = 1 − 5a.
+    pub fn unity_gain(a: f64) -> Self {
+        Self {
+            a,
+            b: 1.0 - 5.0 * a,
+        }
+    }
+
+    /// The coefficients exactly as printed in the paper, b = 15a (DC gain ≈ 151; not the
+    /// default, see the module docs).
+    pub fn as_printed() -> Self {
+        Self {
+            a: Self::PAPER_A,
+            b: 15.0 * Self::PAPER_A,
+        }
+    }
+
+    /// Static gain b / (1 − 5a).
+    pub fn dc_gain(&self) -> f64 {
+        self.b / (1.0 - 5.0 * self.a)
+    }
+
+    /// A sufficient stability condition: the feedback coefficients have absolute sum 5|a| < 1,
+    /// so every pole lies inside the unit circle. (For a ≥ 0.2 a real pole sits at or beyond 1.)
+    pub fn is_stable(&self) -> bool {
+        5.0 * self.a.abs() < 1.0
+    }
+}
+
+impl Default for FilterCoefficients {
+    /// a = 0.1961 (the paper's), b = 1 − 5a = 0.0195 (unity DC gain, DESIGN reading 1).
+    fn default() -> Self {
+        Self::unity_gain(Self::PAPER_A)
+    }
+}
+
+/// The filter (12) applied element-wise to an R×C matrix signal: R×1 for a joint vector
+/// ([`VectorFilter`]), N×N for the GOS injections ρ^(i) of all N observers ([`MatrixFilter`]).
+///
+/// The state is the last five outputs; [`Filter12::step`] is one 1 ms sample.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Filter12<const R: usize, const C: usize> {
+    coeffs: FilterCoefficients,
+    /// y[k−1], y[k−2], …, y[k−5], newest first.
+    past: [SMatrix<f64, R, C>; 5],
+}
+
+/// The filter (12) on a joint vector (Δτ̂ of (14)).
+pub type VectorFilter<const N: usize> = Filter12<N, 1>;
+/// The filter (12) on the N×N injections ρ_k^(i) of the GOS bank.
+pub type MatrixFilter<const N: usize> = Filter12<N, N>;
+
+impl<const R: usize, const C: usize> Filter12<R, C> {
+    /// A filter at rest (all past outputs zero).
+    pub fn new(coeffs: FilterCoefficients) -> Self {
+        Self {
+            coeffs,
+            past: [SMatrix::zeros(); 5],
+        }
+    }
+
+    /// The coefficients.
+    pub fn coefficients(&self) -> FilterCoefficients {
+        self.coeffs
+    }
+
+    /// Change the coefficients, keeping the past outputs.
+    pub fn set_coefficients(&mut self, coeffs: FilterCoefficients) {
+        self.coeffs = coeffs;
+    }
+
+    /// Reset to rest (all past outputs zero).
+    pub fn reset(&mut self) {
+        self.past = [SMatrix::zeros(); 5];
+    }
+
+    /// Reset to the steady state whose output is `y`: all past outputs equal `y` (the steady
+    /// state of the constant input y / DC gain).
+    pub fn reset_to(&mut self, y: &SMatrix<f64, R, C>) {
+        self.past = [*y; 5];
+    }
+
+    /// One sample: `y[k] = b x[k] + a (y[k−1] + … + y[k−5])`. Returns `y[k]`.
+    pub fn step(&mut self, x: &SMatrix<f64, R, C>) -> SMatrix<f64, R, C> {
+        let [y1, y2, y3, y4, y5] = self.past;
+        let y = x * self.coeffs.b + (y1 + y2 + y3 + y4 + y5) * self.coeffs.a;
+        self.past = [y, y1, y2, y3, y4];
+        y
+    }
+
+    /// The latest output `y[k]` (zero before the first sample after a reset to rest).
+    pub fn output(&self) -> &SMatrix<f64, R, C> {
+        &self.past[0]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::{Matrix2, Vector1};
+
+    /// Step response of the default filter: samples until y first reaches `level`.
+    fn samples_to_reach(coeffs: FilterCoefficients, level: f64) -> usize {
+        let mut f = VectorFilter::<1>::new(coeffs);
+        let x = Vector1::new(1.0);
+        (1..100_000)
+            .find(|_| f.step(&x)[0] >= level)
+            .expect("step response reaches the level")
+    }
+
+    #[test]
+    fn default_is_unity_gain() {
+        let c = FilterCoefficients::default();
+        assert_eq!(c.a, 0.1961);
+        assert!((c.b - 0.0195).abs() < 1e-15);
+        assert!((c.dc_gain() - 1.0).abs() < 1e-12);
+        assert!(c.is_stable());
+    }
+
+    #[test]
+    fn step_response_converges_to_one() {
+        // The dominant pole is ≈ 1 − p(1)/p'(1) = 1 − 0.0195/3.039 ≈ 0.99358 (τ ≈ 156 samples),
+        // so after 10 000 samples the transient is e^(−64) of the step: far below 1e-9.
+        let mut f = VectorFilter::<1>::new(FilterCoefficients::default());
+        let x = Vector1::new(1.0);
+        let mut y = 0.0;
+        for _ in 0..10_000 {
+            y = f.step(&x)[0];
+        }
+        assert!((y - 1.0).abs() < 1e-9, "y = {y}");
+    }
+
+    #[test]
+    fn step_response_63_percent_in_about_150_ms() {
+        let k = samples_to_reach(FilterCoefficients::default(), 1.0 - (-1.0f64).exp());
+        let t = k as f64 * TS;
+        println!(
+            "filter (12): 63.2 % of a step after {k} samples = {:.0} ms",
+            t * 1e3
+        );
+        assert!((0.100..=0.200).contains(&t), "t63 = {t}");
+    }
+
+    #[test]
+    fn printed_coefficients_have_dc_gain_151() {
+        // b = 15a: gain 15·0.1961 / (1 − 5·0.1961) = 2.9415 / 0.0195 ≈ 150.8. A constant fault
+        // Δτ would be "identified" 151 times too large, contradicting (14); hence not the default.
+        let c = FilterCoefficients::as_printed();
+        assert!((c.dc_gain() - 150.846).abs() < 1e-2, "{}", c.dc_gain());
+        let mut f = VectorFilter::<1>::new(c);
+        let mut y = 0.0;
+        for _ in 0..10_000 {
+            y = f.step(&Vector1::new(1.0))[0];
+        }
+        assert!((y - c.dc_gain()).abs() < 1e-6, "y = {y}");
+    }
+
+    #[test]
+    fn matrix_filter_is_elementwise_and_resets() {
+        let mut m = MatrixFilter::<2>::new(FilterCoefficients::default());
+        let mut s = VectorFilter::<1>::new(FilterCoefficients::default());
+        let x = Matrix2::new(1.0, -2.0, 0.5, 3.0);
+        for _ in 0..300 {
+            let ym = m.step(&x);
+            let ys = s.step(&Vector1::new(1.0))[0];
+            for (xe, ye) in x.iter().zip(ym.iter()) {
+                assert!((ye - xe * ys).abs() <= 1e-14 * xe.abs().max(1.0));
+            }
+        }
+        // A reset to a steady value stays there under the matching input.
+        m.reset_to(&x);
+        for _ in 0..100 {
+            m.step(&x);
+        }
+        assert!((m.output() - x).amax() < 1e-12);
+        m.reset();
+        assert_eq!(*m.output(), Matrix2::zeros());
+    }
+}

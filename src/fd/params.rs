@@ -1,0 +1,351 @@
+//! Parameters of the whole FD block and their validation.
+
+#![forbid(unsafe_code)]
+
+use std::fmt;
+
+use robot::Vector;
+use serde::{Deserialize, Serialize};
+
+use super::differentiator::DiffOrder;
+use super::filter::{FilterCoefficients, TS};
+use super::gos::LocalFeedback;
+use super::laws::{Law, LawGains};
+
+/// The paper's super-twisting λ (Section VI-B), joints 1..3.
+pub const PAPER_LAMBDA: [f64; 3] = [7.0, 4.0, 17.0];
+/// The paper's super-twisting α (Section VI-B), joints 1..3.
+pub const PAPER_ALPHA: [f64; 3] = [1.6, 2.0, 2.4];
+/// The paper's suboptimal U_M (Section VI-B), joints 1..3.
+pub const PAPER_U_M: [f64; 3] = [362.0, 607.0, 10286.0];
+
+/// Parameters of the FD block. Vectors are per joint (index j = the paper's joint j + 1).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FdParams<const N: usize> {
+    /// Input law of all observers, UIO and GOS.
+    pub law: Law,
+    /// Internal integration step h of the observers and the differentiator \[s\]. Must divide the
+    /// filter sample Ts = 1 ms into an integer number of steps.
+    pub h: f64,
+    /// Super-twisting λ_j of (7), (17).
+    pub lambda: Vector<N>,
+    /// Super-twisting α_j of (7), (17) \[rad/s²\]: must exceed the bound of the unknown input
+    /// B⁻¹(Δτ − η) (8) for Δτ̂ to follow the fault rather than saturate at B α.
+    pub alpha: Vector<N>,
+    /// Suboptimal W_j = U_M,j of (10), (16) \[rad/s³\].
+    pub u_m: Vector<N>,
+    /// Suboptimal α* of (11), in (0, 3).
+    pub alpha_star: f64,
+    /// β > 0 of the suboptimal sliding variable σ'' = e2 + β e1 \[1/s\].
+    pub beta: f64,
+    /// Saturation z_max,j > 0 of the suboptimal injections z2_j, ρ_j \[rad/s²\] (see
+    /// [`LawGains::z_max`]). It must exceed the largest fault acceleration to identify, and
+    /// keep β z_max well below W = U_M.
+    pub z_max: Vector<N>,
+    /// Kp ≥ 0 of the GOS local feedback (18) \[1/s²\].
+    pub kp: f64,
+    /// Kd ≥ 0 of the GOS local feedback (18) \[1/s\].
+    pub kd: f64,
+    /// Order of the Levant differentiator of q̄ (see
+    /// [`Differentiator`](super::differentiator::Differentiator) for why 2 is the default).
+    pub diff_order: DiffOrder,
+    /// Bound L of the differentiator: |q̈| ≤ L for the first order \[rad/s²\], |q⃛| ≤ L for the
+    /// second \[rad/s³\].
+    pub diff_l: f64,
+    /// Filter (12) a.
+    pub filter_a: f64,
+    /// Filter (12) b.
+    pub filter_b: f64,
+    /// Actuator thresholds T_τ,j of (13), (21) \[N m\].
+    pub t_tau: Vector<N>,
+    /// Sensor (GOS) thresholds T_q,k of (19)-(20) \[rad/s²\].
+    pub t_q: Vector<N>,
+    /// Residuals are held at 0 for this long after the start (the observers start from an
+    /// error and the filter from rest) \[s\].
+    pub t_settle: f64,
+    /// An isolation result other than "none" must persist this long before it is latched \[s\]:
+    /// the filtered residuals cross their thresholds at different times after a fault (each
+    /// after its own share of the filter's ~150 ms rise), so the Table II pattern needs a few
+    /// samples to form after the first flag; a result seen in one sample only is not trusted.
+    pub t_confirm: f64,
+    /// Faults occur on actuators only: the r_q are ignored and several r_τ at once mean several
+    /// simultaneous actuator faults (Section VII).
+    pub actuator_faults_only: bool,
+}
+
+impl<const N: usize> Default for FdParams<N> {
+    /// Super-twisting, h = 1 ms, the paper's gains (Section VI-B: λ = [7, 4, 17],
+    /// α = [1.6, 2.0, 2.4], U_M = [362, 607, 10286], β = 10; for N ≠ 3 the third joint's value is
+    /// repeated beyond the third), α* = 1 (the paper gives none; with δ ≡ 1 the law needs
+    /// W > 2 F), z_max = U_M / (4β) = [9.05, 15.2, 257] rad/s² (so that β z_max = W / 4
+    /// leaves W = 4F for the self-induced part of F; above the paper's fault accelerations,
+    /// e.g. 20 N m / B_22), Kp = Kd = 4 (a small 2 rad/s critically damped loop), a second-order
+    /// differentiator with L = 100 rad/s³, the
+    /// unity-gain filter a = 0.1961, b = 1 − 5a, t_settle = 1 s, t_confirm = 20 ms.
+    ///
+    /// Thresholds: placeholders at about the fault-free maxima of the paper's Tables III–V,
+    /// T_τ = [20, 10, 3] N m, T_q = [0.35, 0.8, 2.0] rad/s²; they must be calibrated on fault-free
+    /// runs of the plant at hand (DESIGN reading 6).
+    fn default() -> Self {
+        let per_joint = |v: [f64; 3]| Vector::<N>::from_fn(|j, _| v[j.min(2)]);
+        let filter = FilterCoefficients::default();
+        Self {
+            law: Law::SuperTwisting,
+            h: 1e-3,
+            lambda: per_joint(PAPER_LAMBDA),
+            alpha: per_joint(PAPER_ALPHA),
+            u_m: per_joint(PAPER_U_M),
+            alpha_star: 1.0,
+            beta: 10.0,
+            z_max: per_joint(PAPER_U_M) / 40.0,
+            kp: 4.0,
+            kd: 4.0,
+            diff_order: DiffOrder::Second,
+            diff_l: 100.0,
+            filter_a: filter.a,
+            filter_b: filter.b,
+            t_tau: per_joint([20.0, 10.0, 3.0]),
+            t_q: per_joint([0.35, 0.8, 2.0]),
+            t_settle: 1.0,
+            t_confirm: 0.02,
+            actuator_faults_only: false,
+        }
+    }
+}
+
+/// A parameter value that [`FdParams::validate`] rejects.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FdParamError {
+    /// The parameter's field name in [`FdParams`].
+    pub name: &'static str,
+    /// The component (0-based) for a per-joint parameter.
+    pub index: Option<usize>,
+    /// The rejected value.
+    pub value: f64,
+    /// What the value must satisfy.
+    pub requirement: &'static str,
+}
+
+impl fmt::Display for FdParamError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self.index {
+            Some(j) => write!(f, "FD parameter {}[{}] = {}", self.name, j, self.value)?,
+            None => write!(f, "FD parameter {} = {}", self.name, self.value)?,
+        }
+        write!(f, ": {}", self.requirement)
+    }
+}
+
+impl std::error::Error for FdParamError {}
+
+fn check(
+    ok: bool,
+    name: &'static str,
+    index: Option<usize>,
+    value: f64,
+    requirement: &'static str,
+) -> Result<(), FdParamError> {
+    if ok {
+        Ok(())
+    } else {
+        Err(FdParamError {
+            name,
+            index,
+            value,
+            requirement,
+        })
+    }
+}
+
+fn positive(name: &'static str, index: Option<usize>, v: f64) -> Result<(), FdParamError> {
+    check(
+        v.is_finite() && v > 0.0,
+        name,
+        index,
+        v,
+        "must be finite and > 0",
+    )
+}
+
+fn non_negative(name: &'static str, index: Option<usize>, v: f64) -> Result<(), FdParamError> {
+    check(
+        v.is_finite() && v >= 0.0,
+        name,
+        index,
+        v,
+        "must be finite and >= 0",
+    )
+}
+
+impl<const N: usize> FdParams<N> {
+    /// Check every parameter; the error names the first bad one, its index and value.
+    pub fn validate(&self) -> Result<(), FdParamError> {
+        check(
+            (1..=64).contains(&N),
+            "N",
+            None,
+            N as f64,
+            "the number of joints must be in 1..=64",
+        )?;
+        positive("h", None, self.h)?;
+        check(
+            self.h <= TS * (1.0 + 1e-9) && self.substeps_unchecked().is_some(),
+            "h",
+            None,
+            self.h,
+            "must divide the filter sample Ts = 1 ms into an integer number of steps",
+        )?;
+        for j in 0..N {
+            positive("lambda", Some(j), self.lambda[j])?;
+            positive("alpha", Some(j), self.alpha[j])?;
+            positive("u_m", Some(j), self.u_m[j])?;
+            positive("z_max", Some(j), self.z_max[j])?;
+            positive("t_tau", Some(j), self.t_tau[j])?;
+            positive("t_q", Some(j), self.t_q[j])?;
+        }
+        check(
+            self.alpha_star.is_finite() && self.alpha_star > 0.0 && self.alpha_star < 3.0,
+            "alpha_star",
+            None,
+            self.alpha_star,
+            "must be in (0, 3) (11)",
+        )?;
+        positive("beta", None, self.beta)?;
+        non_negative("kp", None, self.kp)?;
+        non_negative("kd", None, self.kd)?;
+        positive("diff_l", None, self.diff_l)?;
+        check(
+            self.filter_a.is_finite() && self.filter().is_stable(),
+            "filter_a",
+            None,
+            self.filter_a,
+            "must satisfy |a| < 0.2 (filter (12) stable)",
+        )?;
+        check(
+            self.filter_b.is_finite() && self.filter_b != 0.0,
+            "filter_b",
+            None,
+            self.filter_b,
+            "must be finite and non-zero",
+        )?;
+        non_negative("t_settle", None, self.t_settle)?;
+        non_negative("t_confirm", None, self.t_confirm)?;
+        Ok(())
+    }
+
+    /// Ts / h if it is an integer (to 1e-9 relative).
+    fn substeps_unchecked(&self) -> Option<u32> {
+        let m = (TS / self.h).round();
+        ((1.0..=1e6).contains(&m) && (m * self.h - TS).abs() <= 1e-9 * TS).then_some(m as u32)
+    }
+
+    /// Number of internal steps h per filter sample Ts (1 if the parameters are invalid).
+    pub fn substeps(&self) -> u32 {
+        self.substeps_unchecked().unwrap_or(1)
+    }
+
+    /// The gains of the laws.
+    pub fn law_gains(&self) -> LawGains<N> {
+        LawGains {
+            lambda: self.lambda,
+            alpha: self.alpha,
+            u_m: self.u_m,
+            alpha_star: self.alpha_star,
+            beta: self.beta,
+            z_max: self.z_max,
+        }
+    }
+
+    /// The GOS local feedback (18).
+    pub fn local_feedback(&self) -> LocalFeedback {
+        LocalFeedback {
+            kp: self.kp,
+            kd: self.kd,
+        }
+    }
+
+    /// The filter (12) coefficients.
+    pub fn filter(&self) -> FilterCoefficients {
+        FilterCoefficients {
+            a: self.filter_a,
+            b: self.filter_b,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn default_is_valid_and_the_papers() {
+        let p = FdParams::<3>::default();
+        assert_eq!(p.validate(), Ok(()));
+        assert_eq!(p.substeps(), 1);
+        assert_eq!(p.lambda, Vector::<3>::from(PAPER_LAMBDA));
+        assert_eq!(p.u_m, Vector::<3>::from(PAPER_U_M));
+        let p6 = FdParams::<6>::default();
+        assert_eq!(p6.validate(), Ok(()));
+        assert_eq!(p6.alpha[5], PAPER_ALPHA[2]);
+    }
+
+    #[test]
+    fn substeps_must_divide_the_sample() {
+        let mut p = FdParams::<3>::default();
+        for (h, m) in [(1e-3, 1), (5e-4, 2), (2.5e-4, 4), (1e-4, 10), (1e-5, 100)] {
+            p.h = h;
+            assert_eq!(p.validate(), Ok(()), "h = {h}");
+            assert_eq!(p.substeps(), m);
+        }
+        for h in [3e-4, 2e-3, 0.0, -1e-3, f64::NAN, f64::INFINITY, 7e-4] {
+            p.h = h;
+            let e = p.validate().unwrap_err();
+            assert_eq!(e.name, "h", "h = {h}");
+        }
+    }
+
+    #[test]
+    fn errors_name_parameter_index_and_value() {
+        let mut p = FdParams::<3>::default();
+        p.alpha[2] = -1.0;
+        let e = p.validate().unwrap_err();
+        assert_eq!((e.name, e.index, e.value), ("alpha", Some(2), -1.0));
+        assert_eq!(
+            e.to_string(),
+            "FD parameter alpha[2] = -1: must be finite and > 0"
+        );
+
+        type Spoil = fn(&mut FdParams<3>);
+        let cases: [(Spoil, &str); 12] = [
+            (|p| p.lambda[0] = 0.0, "lambda"),
+            (|p| p.u_m[1] = f64::NAN, "u_m"),
+            (|p| p.t_tau[1] = 0.0, "t_tau"),
+            (|p| p.t_q[0] = -0.1, "t_q"),
+            (|p| p.alpha_star = 3.0, "alpha_star"),
+            (|p| p.beta = 0.0, "beta"),
+            (|p| p.kp = -1.0, "kp"),
+            (|p| p.kd = f64::INFINITY, "kd"),
+            (|p| p.diff_l = 0.0, "diff_l"),
+            (|p| p.filter_a = 0.2, "filter_a"),
+            (|p| p.filter_b = 0.0, "filter_b"),
+            (|p| p.t_confirm = -0.01, "t_confirm"),
+        ];
+        for (spoil, name) in cases {
+            let mut p = FdParams::<3>::default();
+            spoil(&mut p);
+            assert_eq!(p.validate().unwrap_err().name, name);
+        }
+        let p = FdParams::<3> {
+            kp: 0.0,
+            kd: 0.0,
+            t_settle: 0.0,
+            t_confirm: 0.0,
+            ..FdParams::default()
+        };
+        assert_eq!(
+            p.validate(),
+            Ok(()),
+            "zero local feedback and times are allowed"
+        );
+    }
+}
