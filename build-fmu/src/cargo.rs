@@ -107,9 +107,18 @@ pub fn build_release_lib(
     model: &str,
 ) -> Result<(), Error> {
     let mut cmd = Command::new(cargo);
-    cmd.args(["build", "--release", "--lib", "-p", package, "--features", "fmu-exports", "--target-dir"])
-        .arg(target_dir)
-        .current_dir(workspace);
+    cmd.args([
+        "build",
+        "--release",
+        "--lib",
+        "-p",
+        package,
+        "--features",
+        "fmu-exports",
+        "--target-dir",
+    ])
+    .arg(target_dir)
+    .current_dir(workspace);
     let command = command_line(&cmd);
     let status = cmd.status().map_err(|source| Error::Spawn {
         command: command.clone(),

@@ -53,12 +53,20 @@ macro_rules! model {
 
 /// The FMUs, in build order. The model crates are rlib dependencies of this crate; their
 /// `fmu-exports` feature (off by default) is switched on only for the cdylib builds.
-const MODELS: &[Entry] = &[model!(
-    manipulator_plant::Plant,
-    package = "manipulator-plant",
-    lib = "manipulator_plant",
-    dir = "plant"
-)];
+const MODELS: &[Entry] = &[
+    model!(
+        manipulator_plant::Plant,
+        package = "manipulator-plant",
+        lib = "manipulator_plant",
+        dir = "plant"
+    ),
+    model!(
+        manipulator_fd::fmu::ManipulatorFd,
+        package = "manipulator-fd",
+        lib = "manipulator_fd",
+        dir = "."
+    ),
+];
 
 const USAGE: &str = "usage: cargo build-fmu [--out <dir>] [--only <modelName>]...";
 

@@ -1,0 +1,104 @@
+//! Bounds of the unknown input of the observers on the default plant, for the gain rules (8)
+//! and (11): `cargo run --release --example fd_bounds`.
+//!
+//! With the true state (q, q̇) of the plant and the nominal model of the observers, the unknown
+//! input seen by the actuator UIO once it slides (χ̂1 = q̄, χ̂2 = q̇) is
+//! φ = B⁻¹(q)(τ + Δτ − n(q, q̇)) − B⁻¹(q̄)(τ − n̂(q̄, q̇)) = q̈ − f̂(τ, q̄, q̇), i.e. B⁻¹(Δτ − η) of
+//! (6). Printed per joint: max |φ| (the f⁺ of (8) for super-twisting) and max |φ̇| (the f⁺ of (11)
+//! for the suboptimal law, whose z2 must follow φ), fault-free and with the paper's actuator
+//! faults (−50, −20, −10 N·m), with default noise, and with the plant's masses and lengths off
+//! by ±10 %.
+
+use fmi2::log::LogSink;
+use fmi2::{InstanceContext, Logger, Model};
+use manipulator_fd::fmu::default_nominal;
+use manipulator_plant::Plant;
+use manipulator_plant::fault::{FaultKind, FaultProfile};
+use robot::{Manipulator, Planar3, Vector};
+
+struct Bounds {
+    phi: [f64; 3],
+    phi_dot: [f64; 3],
+}
+
+fn run(setup: impl Fn(&mut Plant), t_end: f64, t_from: f64) -> Bounds {
+    let sink = LogSink::silent();
+    let mut log = Logger::new(&sink);
+    let mut plant = Plant::new(&InstanceContext::default());
+    setup(&mut plant);
+    plant.initialize(0.0, &mut log).expect("plant parameters");
+    let nominal = Planar3::new(default_nominal()).expect("nominal");
+    let h = plant.fixed_step();
+    let n = (t_end / h).round() as usize;
+    let mut b = Bounds {
+        phi: [0.0; 3],
+        phi_dot: [0.0; 3],
+    };
+    let mut prev: Option<Vector<3>> = None;
+    for k in 0..n {
+        let t = k as f64 * h;
+        let (q, qd, tau, qm) = (*plant.q(), *plant.qd(), *plant.tau(), *plant.q_meas());
+        let applied = tau + plant.dtau_applied();
+        let true_arm = Planar3::new(plant.p.robot.clone()).expect("plant arm");
+        let qdd = true_arm.forward_dynamics(&q, &qd, &applied);
+        let phi = qdd - nominal.forward_dynamics(&qm, &qd, &tau);
+        if t >= t_from {
+            for j in 0..3 {
+                b.phi[j] = b.phi[j].max(phi[j].abs());
+                if let Some(p) = prev {
+                    b.phi_dot[j] = b.phi_dot[j].max(((phi[j] - p[j]) / h).abs());
+                }
+            }
+        }
+        prev = Some(phi);
+        plant.step(t, h, &mut log).expect("plant step");
+    }
+    b
+}
+
+fn main() {
+    let t_end = 10.0;
+    let print = |name: &str, b: &Bounds| {
+        println!(
+            "{name:<44} max|phi| = [{:8.3}, {:8.3}, {:8.3}] rad/s2   max|dphi/dt| = [{:9.1}, {:9.1}, {:9.1}] rad/s3",
+            b.phi[0], b.phi[1], b.phi[2], b.phi_dot[0], b.phi_dot[1], b.phi_dot[2]
+        )
+    };
+    let quiet = |p: &mut Plant| {
+        p.p.noise_std = [0.0; 3];
+    };
+    print("fault-free, no noise", &run(quiet, t_end, 1.0));
+    print("fault-free, default noise", &run(|_| {}, t_end, 1.0));
+    for (sign, label) in [(1.1, "+10 %"), (0.9, "-10 %")] {
+        let b = run(
+            |p: &mut Plant| {
+                for i in 0..3 {
+                    p.p.robot.m[i] *= sign;
+                    p.p.robot.inertia[i] *= sign;
+                    p.p.robot.fv[i] *= sign;
+                }
+            },
+            t_end,
+            1.0,
+        );
+        print(&format!("fault-free, masses/inertias/Fv {label}"), &b);
+    }
+    for (j, v) in [(1, -50.0), (2, -20.0), (3, -10.0)] {
+        let b = run(
+            |p: &mut Plant| {
+                p.p.fault.kind = FaultKind::Actuator;
+                p.p.fault.joint = j;
+                p.p.fault.value = v;
+                p.p.fault.time = 5.0;
+                p.p.fault.profile = FaultProfile::Step;
+                p.p.noise_std = [0.0; 3];
+            },
+            t_end,
+            1.0,
+        );
+        print(
+            &format!("actuator fault {v} N.m on joint {j} (no noise)"),
+            &b,
+        );
+    }
+}

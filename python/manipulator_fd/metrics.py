@@ -1,0 +1,86 @@
+"""What a run says about the diagnosis: detection, isolation, identification, FS/FT (22)-(24)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .master import Run
+from .scenarios import Scenario
+
+
+@dataclass
+class Outcome:
+    """The diagnosis of one run against the injected fault."""
+
+    scenario: Scenario
+    law: str
+    #: Latched fault code at the end of the run.
+    fault: int
+    #: Detection time reported by the FD (t_fault) [s], None if nothing was latched.
+    detected_at: float | None
+    #: Time of the first latched isolation [s].
+    isolated_at: float | None
+    #: A residual or a latched fault between t_settle and the fault onset.
+    false_alarm: bool
+    #: Mean |dtau_hat_j - dtau_j| / |dtau_j| over the last second (actuator faults).
+    dtau_error: float | None
+    #: FS (22) of dtau_hat_j for an actuator fault on j [N.m].
+    fs: float | None
+
+    @property
+    def delay(self) -> float | None:
+        if self.detected_at is None or not math.isfinite(self.scenario.t_fault):
+            return None
+        return self.detected_at - self.scenario.t_fault
+
+    @property
+    def correct(self) -> bool:
+        return self.fault == self.scenario.code and not self.false_alarm
+
+
+def fs(signal: np.ndarray, t: np.ndarray, t_fault: float, t_settle: float) -> tuple[float, float]:
+    """(max after, max before) of |signal|, the two terms of (22)/(23). The 'before' window starts
+    at t_settle: the observers' start transient is not a property of the fault."""
+    after = np.abs(signal[t > t_fault]).max()
+    before = np.abs(signal[(t > t_settle) & (t < t_fault)]).max()
+    return float(after), float(before)
+
+
+def evaluate(run: Run, scenario: Scenario, law: str, t_settle: float) -> Outcome:
+    t = run.t
+    fault = run["fault"]
+    latched = np.nonzero(fault != 0)[0]
+    isolated_at = float(t[latched[0]]) if latched.size else None
+    detected_at = float(run["t_fault"][-1]) if fault[-1] != 0 else None
+    before = (t > t_settle) & (t < scenario.t_fault)
+    flags = np.column_stack([run[f"r_tau[{i}]"] for i in (1, 2, 3)] + [run[f"r_q[{i}]"] for i in (1, 2, 3)])
+    false_alarm = bool(flags[before].any() or (fault[before] != 0).any())
+    dtau_error = fs_value = None
+    if scenario.kind == "actuator":
+        j = scenario.joint
+        last = t > scenario.t_end - 1.0
+        est = run[f"dtau_hat[{j}]"]
+        dtau_error = float(np.mean(np.abs(est[last] - scenario.value)) / abs(scenario.value))
+        a, b = fs(est, t, scenario.t_fault, t_settle)
+        fs_value = a - b
+    return Outcome(scenario, law, int(fault[-1]), detected_at, isolated_at, false_alarm, dtau_error, fs_value)
+
+
+def fs_ft_table(run: Run, scenario: Scenario, t_settle: float) -> list[list[str]]:
+    """Tables IV/V for one sensor experiment: rows FS(rho_j^(i)), columns Obs. (i). Off-diagonal
+    cells 'after-before=FS' (23); the column of the faulty sensor's observer gives FT (24) as its
+    first value; the diagonal (the local feedback (18)) is '='."""
+    rows = []
+    for j in (1, 2, 3):
+        row = []
+        for i in (1, 2, 3):
+            if i == j:
+                row.append("=")
+                continue
+            a, b = fs(run[f"rho[{i},{j}]"], run.t, scenario.t_fault, t_settle)
+            row.append(f"{a:.2f}-{b:.2f}={a - b:.2f}")
+        rows.append(row)
+    return rows

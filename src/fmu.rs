@@ -1,0 +1,503 @@
+//! `ManipulatorFD`: the fault-diagnosis block of Fig. 1 as an FMI 2.0 Co-Simulation model.
+//!
+//! Inputs τ (`tau`) and q̄ (`q_meas`), held over each communication step; the [`Diagnoser`]
+//! advances on its internal step h. This file is the model and its variable table only: the C
+//! ABI is `crates/fmi2`.
+
+#![deny(unsafe_code)]
+
+use crate::fd::differentiator::DiffOrder;
+use crate::fd::{Diagnoser, Event, FdParams, Isolation, Law};
+use fmi2::{
+    Category, DefaultExperiment, EnumItem, EnumerationType, InstanceContext, Logger, Model,
+    ModelError, ModelInfo, Shape, Table, Variable,
+};
+use robot::fmi::HasRobotParams;
+use robot::{Planar3, Planar3Params, Vector};
+use serde::{Deserialize, Serialize};
+
+/// Number of joints of the FMU (the paper's SMART3-S2 constrained to a vertical plane).
+pub const N: usize = 3;
+
+/// The `logFault` category: detections and isolations, with time, code and estimate.
+pub const LOG_FAULT: Category = Category(Category::FIRST_MODEL);
+
+/// The nominal model the observers use by default: the plant's default arm without Coulomb
+/// friction, which model (1) of the paper does not have (it becomes part of η).
+pub fn default_nominal() -> Planar3Params {
+    Planar3Params {
+        fc: [0.0; 3],
+        ..Planar3Params::default()
+    }
+}
+
+/// The FD FMU's model.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct ManipulatorFd {
+    params: FdParams<N>,
+    nominal: Planar3Params,
+    tau: [f64; N],
+    q_meas: [f64; N],
+    reset_diagnosis: bool,
+    diag: Option<Diagnoser<N, Planar3>>,
+}
+
+impl HasRobotParams for ManipulatorFd {
+    fn robot_params(&self) -> &Planar3Params {
+        &self.nominal
+    }
+    fn robot_params_mut(&mut self) -> &mut Planar3Params {
+        &mut self.nominal
+    }
+}
+
+impl ManipulatorFd {
+    /// The diagnoser (after initialization).
+    pub fn diagnoser(&self) -> Option<&Diagnoser<N, Planar3>> {
+        self.diag.as_ref()
+    }
+
+    fn out<T: Default>(&self, f: impl Fn(&Diagnoser<N, Planar3>) -> T) -> T {
+        self.diag.as_ref().map(f).unwrap_or_default()
+    }
+
+    /// Push changed tunable parameters (the thresholds) into a running diagnoser.
+    fn retune(&mut self) {
+        if let Some(d) = &mut self.diag {
+            // The table's ranges already hold each value; the set as a whole was valid at
+            // initialization and thresholds take part in no cross-parameter rule.
+            let _ = d.set_params(self.params.clone());
+        }
+    }
+
+    fn log_event(log: &mut Logger<'_>, e: &Event<N>, d: &Diagnoser<N, Planar3>) {
+        if !log.enabled(LOG_FAULT) {
+            return;
+        }
+        let dt = d.dtau_hat();
+        match e {
+            Event::Detected { t, r_tau, r_q } => log.info(
+                LOG_FAULT,
+                format_args!(
+                    "t = {t:.3} s: fault detected, r_tau = {r_tau:?}, r_q = {r_q:?}, dtau_hat = [{:.2}, {:.2}, {:.2}] N.m",
+                    dt[0], dt[1], dt[2]
+                ),
+            ),
+            Event::Isolated { t, isolation, .. } => log.info(
+                LOG_FAULT,
+                format_args!(
+                    "t = {t:.3} s: isolated {} (fault = {}), detected at t_fault = {:.3} s, dtau_hat = [{:.2}, {:.2}, {:.2}] N.m",
+                    describe(*isolation),
+                    isolation.code(N),
+                    d.t_fault(),
+                    dt[0], dt[1], dt[2]
+                ),
+            ),
+        }
+    }
+}
+
+fn describe(i: Isolation) -> &'static str {
+    match i {
+        Isolation::None => "no fault",
+        Isolation::Actuator(_) => "an actuator fault",
+        Isolation::Sensor(_) => "a sensor fault",
+        Isolation::SeveralActuators(_) => "several actuator faults",
+        Isolation::Unknown => "a pattern that fits no single row of Table II",
+    }
+}
+
+impl Model for ManipulatorFd {
+    fn info() -> ModelInfo {
+        let mut units = robot::fmi::units();
+        units.push(fmi2::UnitDefinition {
+            name: "1/s",
+            base: fmi2::BaseUnit {
+                s: -1,
+                ..Default::default()
+            },
+            display: vec![],
+        });
+        units.push(fmi2::UnitDefinition {
+            name: "1/s2",
+            base: fmi2::BaseUnit {
+                s: -2,
+                ..Default::default()
+            },
+            display: vec![],
+        });
+        units.push(fmi2::UnitDefinition {
+            name: "rad/s3",
+            base: fmi2::BaseUnit {
+                s: -3,
+                rad: 1,
+                ..Default::default()
+            },
+            display: vec![],
+        });
+        ModelInfo {
+            model_name: "ManipulatorFD",
+            model_identifier: "ManipulatorFD",
+            description: "Actuator and sensor fault diagnosis of a 3-link manipulator via higher order sliding-mode \
+                          observers (Brambilla, Capisani, Ferrara, Pisu): UIO (4), GOS (15)-(18), filter (12), \
+                          residuals (13), (19)-(21), isolation by Table II, identification (14)",
+            author: "manipulator-fd project",
+            version: env!("CARGO_PKG_VERSION"),
+            license: "MIT",
+            units,
+            enumerations: vec![EnumerationType {
+                name: "Law",
+                description: "Second-order sliding-mode input law of all observers",
+                items: vec![
+                    EnumItem {
+                        name: "super_twisting",
+                        value: 1,
+                        description: "Super-twisting (7), (17)",
+                    },
+                    EnumItem {
+                        name: "suboptimal",
+                        value: 2,
+                        description: "Suboptimal (10)-(11), (16)",
+                    },
+                ],
+            }],
+            log_categories: vec![(
+                "logFault",
+                "Each new detection and isolation, with time, code and estimate",
+            )],
+            default_experiment: DefaultExperiment {
+                start_time: 0.0,
+                stop_time: 10.0,
+                step_size: 1e-3,
+            },
+            documentation: include_str!("fmu_doc.html"),
+        }
+    }
+
+    fn variables() -> Vec<Variable<Self>> {
+        table()
+    }
+
+    fn new(_context: &InstanceContext) -> Self {
+        ManipulatorFd {
+            params: crate::defaults::params(),
+            nominal: default_nominal(),
+            tau: [0.0; N],
+            q_meas: [0.0; N],
+            reset_diagnosis: false,
+            diag: None,
+        }
+    }
+
+    fn fixed_step(&self) -> f64 {
+        self.params.h
+    }
+
+    fn initialize(&mut self, start_time: f64, log: &mut Logger<'_>) -> Result<(), ModelError> {
+        let arm = Planar3::new(self.nominal.clone())
+            .map_err(|e| ModelError(format!("nominal model: {e}")))?;
+        let q0 = Vector::<N>::from(self.q_meas);
+        let d = Diagnoser::new(arm, self.params.clone(), &q0, start_time)
+            .map_err(|e| ModelError(e.to_string()))?;
+        self.diag = Some(d);
+        log.info(
+            Category::EVENTS,
+            format_args!(
+                "diagnoser initialized at t = {start_time} from q_meas = {:?}, law {:?}, h = {} s",
+                self.q_meas, self.params.law, self.params.h
+            ),
+        );
+        Ok(())
+    }
+
+    fn step(&mut self, time: f64, _h: f64, log: &mut Logger<'_>) -> Result<(), ModelError> {
+        let Some(d) = self.diag.as_mut() else {
+            return Err(ModelError("stepped before initialization".into()));
+        };
+        if self.reset_diagnosis {
+            d.reset_diagnosis();
+        }
+        let tau = Vector::<N>::from(self.tau);
+        let q = Vector::<N>::from(self.q_meas);
+        if let Some(e) = d.step(time, &tau, &q) {
+            Self::log_event(log, &e, d);
+        }
+        Ok(())
+    }
+}
+
+/// The variable table of ManipulatorFD.
+fn table() -> Vec<Variable<ManipulatorFd>> {
+    let v3 = Shape::Vector(N);
+    let mut t = Table::<ManipulatorFd>::new();
+    // Inputs.
+    t.real("tau", v3, "", |m, i| m.tau[i])
+        .input(|m, i, x| m.tau[i] = x)
+        .unit("N.m")
+        .describe(|i| {
+            format!(
+                "Commanded torque of joint {} (controller output, without the unknown fault)",
+                i + 1
+            )
+        });
+    t.real("q_meas", v3, "", |m, i| m.q_meas[i])
+        .input(|m, i, x| m.q_meas[i] = x)
+        .unit("rad")
+        .display_unit("deg")
+        .describe(|i| format!("Measured position q̄ of joint {} (q + Δq)", i + 1));
+    t.boolean(
+        "reset_diagnosis",
+        Shape::Scalar,
+        "While true, the latched fault, t_fault and the detection episode are cleared at every step",
+        |m, _| m.reset_diagnosis,
+    )
+    .input(|m, _, x| m.reset_diagnosis = x);
+    // Outputs.
+    t.real("dtau_hat", v3, "", |m, i| m.out(|d| d.dtau_hat()[i]))
+        .output()
+        .unit("N.m")
+        .describe(|i| {
+            format!(
+                "Estimated actuator fault of joint {}: filtered B(q̄) z2, identification (14)",
+                i + 1
+            )
+        });
+    t.boolean("r_tau", v3, "", |m, i| m.out(|d| d.r_tau()[i]))
+        .output()
+        .describe(|i| {
+            format!(
+                "Actuator residual of joint {}: |dtau_hat| > T_tau (13)",
+                i + 1
+            )
+        });
+    t.boolean("r_q", v3, "", |m, i| m.out(|d| d.r_q()[i]))
+        .output()
+        .describe(|i| {
+            format!(
+                "Sensor residual of sensor {}: the column of Table I with (19)-(20)",
+                i + 1
+            )
+        });
+    t.real("rho", Shape::Matrix(N, N), "", |m, k| {
+        m.out(|d| d.rho_filtered()[(k % N, k / N)])
+    })
+    .output()
+    .unit("rad/s2")
+    .describe(|k| {
+        let (i, j) = (k / N + 1, k % N + 1);
+        if i == j {
+            format!("Filtered local PD feedback (18) of GOS observer {i} on its own component {j}")
+        } else {
+            format!(
+                "Filtered injection rho_{j}^({i}) of GOS observer {i} on component {j} (16)/(17)"
+            )
+        }
+    });
+    t.integer(
+        "fault",
+        Shape::Scalar,
+        "Isolated fault, latched until reset_diagnosis: 0 none, i = actuator i (1..3), 3 + i = sensor i (4..6), \
+         7 = several actuators (with actuator_faults_only), -1 = a pattern that fits no row of Table II",
+        |m, _| m.out(|d| d.fault_code()),
+    )
+    .output();
+    t.real(
+        "t_fault",
+        Shape::Scalar,
+        "Detection time of the latched fault (first residual raised in its episode); -1 while fault = 0",
+        |m, _| m.diag.as_ref().map_or(-1.0, |d| d.t_fault()),
+    )
+    .output()
+    .unit("s");
+    t.real("q_hat", v3, "", |m, i| m.out(|d| d.q_hat()[i]))
+        .output()
+        .unit("rad")
+        .display_unit("deg")
+        .describe(|i| format!("UIO position estimate χ̂1 of joint {} (4)", i + 1));
+    t.real("qd_hat", v3, "", |m, i| m.out(|d| d.qd_hat()[i]))
+        .output()
+        .unit("rad/s")
+        .describe(|i| format!("UIO velocity estimate χ̂2 of joint {} (4)", i + 1));
+    // Parameters: law and step.
+    t.enumeration(
+        "law",
+        Shape::Scalar,
+        "Law",
+        "Input law of the UIO and of the GOS observers",
+        |m, _| i32::from(m.params.law),
+    )
+    .parameter(|m, _, x| m.params.law = Law::try_from(x).unwrap_or_default());
+    t.real(
+        "internal_step",
+        Shape::Scalar,
+        "Internal step h of the observers; must divide the 1 ms sample of the filter (12)",
+        |m, _| m.params.h,
+    )
+    .parameter(|m, _, x| m.params.h = x)
+    .unit("s")
+    .range(1e-5, 1e-3);
+    // The nominal robot model: the same names as the plant's robot parameters.
+    robot::fmi::add_robot_parameters(&mut t, "nominal model of the observers");
+    // Gains.
+    t.real("lambda", v3, "", |m, i| m.params.lambda[i])
+        .parameter(|m, i, x| m.params.lambda[i] = x)
+        .range(0.0, 1e6)
+        .unit("1/s")
+        .describe(|i| {
+            format!(
+                "Super-twisting gain lambda of component {} (7), (17); (8) gives its lower bound",
+                i + 1
+            )
+        });
+    t.real("alpha", v3, "", |m, i| m.params.alpha[i])
+        .parameter(|m, i, x| m.params.alpha[i] = x)
+        .range(0.0, 1e6)
+        .unit("rad/s2")
+        .describe(|i| {
+            format!(
+                "Super-twisting gain alpha of component {} (7), (17): alpha > f+ (8)",
+                i + 1
+            )
+        });
+    t.real("U_M", v3, "", |m, i| m.params.u_m[i])
+        .parameter(|m, i, x| m.params.u_m[i] = x)
+        .range(0.0, 1e9)
+        .unit("rad/s3")
+        .describe(|i| {
+            format!(
+                "Suboptimal gain W = U_M of component {} (10), (16); bound (11)",
+                i + 1
+            )
+        });
+    t.real(
+        "alpha_star",
+        Shape::Scalar,
+        "Suboptimal alpha* of (11), in (0, 3)",
+        |m, _| m.params.alpha_star,
+    )
+    .parameter(|m, _, x| m.params.alpha_star = x)
+    .range(1e-6, 3.0 - 1e-9);
+    t.real(
+        "beta",
+        Shape::Scalar,
+        "beta > 0 of the suboptimal sliding variable e2 + beta e1",
+        |m, _| m.params.beta,
+    )
+    .parameter(|m, _, x| m.params.beta = x)
+    .unit("1/s")
+    .range(1e-6, 1e6);
+    t.real(
+        "Kp",
+        Shape::Scalar,
+        "Proportional gain of the GOS local feedback (18)",
+        |m, _| m.params.kp,
+    )
+    .parameter(|m, _, x| m.params.kp = x)
+    .unit("1/s2")
+    .range(0.0, 1e6);
+    t.real(
+        "Kd",
+        Shape::Scalar,
+        "Derivative gain of the GOS local feedback (18)",
+        |m, _| m.params.kd,
+    )
+    .parameter(|m, _, x| m.params.kd = x)
+    .unit("1/s")
+    .range(0.0, 1e6);
+    t.real(
+        "diff_L",
+        Shape::Scalar,
+        "Lipschitz constant L of the robust exact differentiator of q_meas (a bound on the magnitude of the highest derivative it does not estimate)",
+        |m, _| m.params.diff_l,
+    )
+    .parameter(|m, _, x| m.params.diff_l = x)
+    .range(1e-6, 1e9);
+    t.real("z_max", v3, "", |m, i| m.params.z_max[i])
+        .parameter(|m, i, x| m.params.z_max[i] = x)
+        .unit("rad/s2")
+        .range(1e-9, 1e9)
+        .describe(|i| {
+            format!("Saturation of the suboptimal injection |z2| (and GOS rho) of component {}: keeps the law inside its domain after large transients", i + 1)
+        });
+    t.integer(
+        "diff_order",
+        Shape::Scalar,
+        "Order of the robust exact differentiator of q_meas (1 or 2; 2 gives a smooth velocity at h = 1 ms)",
+        |m, _| i32::from(m.params.diff_order),
+    )
+    .parameter(|m, _, x| m.params.diff_order = DiffOrder::try_from(x).unwrap_or(DiffOrder::Second))
+    .int_range(1, 2);
+    // Filter (12).
+    t.real(
+        "filter_a",
+        Shape::Scalar,
+        "a of the filter (12): y[k] = b x[k] + a (y[k-1] + ... + y[k-5])",
+        |m, _| m.params.filter_a,
+    )
+    .parameter(|m, _, x| m.params.filter_a = x)
+    .range(0.0, 0.2);
+    t.real(
+        "filter_b",
+        Shape::Scalar,
+        "b of the filter (12); 1 - 5a gives unity DC gain",
+        |m, _| m.params.filter_b,
+    )
+    .parameter(|m, _, x| m.params.filter_b = x)
+    .range(0.0, 100.0);
+    // Thresholds (tunable: a user may retune them on line).
+    t.real("T_tau", v3, "", |m, i| m.params.t_tau[i])
+        .tunable(|m, i, x| {
+            m.params.t_tau[i] = x;
+            m.retune();
+        })
+        .unit("N.m")
+        .range(0.0, 1e6)
+        .describe(|i| {
+            format!(
+                "Threshold T_tau of joint {} on |dtau_hat| (13), (21)",
+                i + 1
+            )
+        });
+    t.real("T_q", v3, "", |m, i| m.params.t_q[i])
+        .tunable(|m, i, x| {
+            m.params.t_q[i] = x;
+            m.retune();
+        })
+        .unit("rad/s2")
+        .range(0.0, 1e6)
+        .describe(|i| {
+            format!(
+                "Threshold T_k of component {} on the filtered GOS injections (19)-(20)",
+                i + 1
+            )
+        });
+    t.real(
+        "t_settle",
+        Shape::Scalar,
+        "Residuals are held at 0 for this time after the start",
+        |m, _| m.params.t_settle,
+    )
+    .parameter(|m, _, x| m.params.t_settle = x)
+    .unit("s")
+    .range(0.0, 1e6);
+    t.real(
+        "t_confirm",
+        Shape::Scalar,
+        "An isolation result must persist this long before fault is latched",
+        |m, _| m.params.t_confirm,
+    )
+    .parameter(|m, _, x| m.params.t_confirm = x)
+    .unit("s")
+    .range(0.0, 10.0);
+    t.boolean(
+        "actuator_faults_only",
+        Shape::Scalar,
+        "Faults occur on actuators only: r_q is ignored and several r_tau at once isolate several actuator faults (fault = 7)",
+        |m, _| m.params.actuator_faults_only,
+    )
+    .parameter(|m, _, x| m.params.actuator_faults_only = x);
+    t.build()
+}
+
+#[cfg(feature = "fmu-exports")]
+fmi2::export_fmu!(crate::fmu::ManipulatorFd);
