@@ -112,3 +112,15 @@ def new_plant(plant_dir, plant_md):
     yield make
     for fmu, _ in created:
         fmu.freeInstance()
+
+
+@pytest.fixture(scope="session")
+def fd_fmu(dist):
+    """Path of dist/ManipulatorFD.fmu."""
+    return _fmu(dist, "ManipulatorFD")
+
+
+# The Python side of the project (master, scenarios, metrics) lives in python/.
+import sys  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "python"))

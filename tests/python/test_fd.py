@@ -1,0 +1,138 @@
+"""ManipulatorFD coupled with ManipulatorPlant through the project's FMPy master (1 ms steps):
+the acceptance of the diagnoser against injected faults, read like the paper's experiments."""
+
+import math
+
+import numpy as np
+import pytest
+from fmpy.validation import validate_fmu
+
+from manipulator_fd.calibrate import fault_free_set
+from manipulator_fd.master import simulate
+from manipulator_fd.metrics import evaluate
+from manipulator_fd.scenarios import LAWS, PAPER, T_FAULT, actuator
+
+T_SETTLE = 1.0  # the FMU's default t_settle
+#: Detection delay bound of the issue; the filter (12) alone takes ~150 ms to reach 63 %.
+MAX_DELAY = 0.3
+#: Identification tolerance: |dtau_hat - dtau| <= 10 % of |dtau|, mean over the last second.
+MAX_ID_ERROR = 0.10
+
+FAULT_FREE = fault_free_set()
+
+
+def test_the_fd_fmu_validates(fd_fmu):
+    assert validate_fmu(fd_fmu) == []
+
+
+@pytest.mark.parametrize("law", LAWS)
+@pytest.mark.parametrize("case", FAULT_FREE, ids=[c[0] for c in FAULT_FREE])
+def test_no_alarm_without_fault(plant_fmu, fd_fmu, law, case):
+    """10 s fault-free with noise, nominal and with model error: no flag after t_settle."""
+    _, plant = case
+    run = simulate(plant_fmu, fd_fmu, 10.0, plant_params=plant, fd_params={"law": LAWS[law]})
+    after = run.t > T_SETTLE
+    for name in [f"r_tau[{j}]" for j in (1, 2, 3)] + [f"r_q[{j}]" for j in (1, 2, 3)]:
+        assert not run[name][after].any(), f"{name} raised at t = {run.t[after][run[name][after]][0]:.3f} s"
+    assert (run["fault"] == 0).all()
+
+
+@pytest.mark.parametrize("law", LAWS)
+@pytest.mark.parametrize("scenario", PAPER, ids=[s.name for s in PAPER])
+def test_the_papers_experiments(plant_fmu, fd_fmu, law, scenario):
+    run = simulate(plant_fmu, fd_fmu, scenario.t_end, plant_params=scenario.plant, fd_params={"law": LAWS[law]})
+    o = evaluate(run, scenario, law, T_SETTLE)
+    assert not o.false_alarm, "a residual was raised before the fault"
+    assert o.fault == scenario.code, f"isolated as {o.fault}, injected {scenario.code}"
+    assert 0.0 <= o.delay < MAX_DELAY, f"detected after {o.delay * 1e3:.0f} ms"
+    print(f"{scenario.name} {law}: detected after {o.delay * 1e3:.0f} ms, fault = {o.fault}")
+    if scenario.kind == "actuator":
+        assert o.dtau_error <= MAX_ID_ERROR, f"identification error {100 * o.dtau_error:.1f} %"
+
+
+@pytest.mark.parametrize("law", LAWS)
+def test_two_simultaneous_actuator_faults(plant_fmu, fd_fmu, law):
+    """-50 N.m on actuator 1 (built-in) and -10 N.m on actuator 3 (the plant's dtau input) from
+    t = 4 s, with actuator_faults_only: both flags, both estimates, fault = 7."""
+    sc = actuator(1, -50.0)
+
+    def second_fault(t, plant, fd):
+        if t >= T_FAULT - 1e-9:
+            plant.set_many({"dtau[3]": -10.0})
+
+    run = simulate(plant_fmu, fd_fmu, sc.t_end, plant_params=sc.plant,
+                   fd_params={"law": LAWS[law], "actuator_faults_only": True}, inputs=second_fault)
+    assert run["fault"][-1] == 7
+    last = run.t > sc.t_end - 1.0
+    assert run["r_tau[1]"][-1] and run["r_tau[3]"][-1] and not run["r_tau[2]"][-1]
+    assert np.mean(np.abs(run["dtau_hat[1]"][last] + 50.0)) <= 5.0
+    assert np.mean(np.abs(run["dtau_hat[3]"][last] + 10.0)) <= 1.0
+
+
+def test_fault_is_logged_under_log_fault(plant_fmu, fd_fmu):
+    sc = PAPER[0]
+    run = simulate(plant_fmu, fd_fmu, 5.0, plant_params=sc.plant, fd_params={"law": 1}, fd_logging=True)
+    faults = [r.message for r in run.fd_log if r.category == "logFault"]
+    assert any("isolated" in m and "fault = 1" in m for m in faults), faults
+
+
+def test_reset_diagnosis_clears_the_latch(plant_fmu, fd_fmu):
+    sc = actuator(1, -50.0, t_end=5.0)
+
+    def reset_at_end(t, plant, fd):
+        fd.set_many({"reset_diagnosis": t > 4.9})
+
+    run = simulate(plant_fmu, fd_fmu, sc.t_end, plant_params=sc.plant, inputs=reset_at_end)
+    assert run["fault"][int(4.8 / 1e-3)] == 1
+    assert run["fault"][-1] in (0, 1)  # cleared, and latched again while the fault persists
+    assert run["fault"][int(4.95 / 1e-3)] == 0
+
+
+def test_a_nan_torque_is_rejected_and_the_diagnosis_carries_on(plant_fmu, fd_fmu):
+    def nan_at_2s(t, plant, fd):
+        if abs(t - 2.0) < 1e-9:
+            fd.slave.setReal(fd.vrs(["tau[1]"]), [math.nan])  # status fmi2Warning: FMPy carries on
+
+    ref = simulate(plant_fmu, fd_fmu, 3.0)
+    run = simulate(plant_fmu, fd_fmu, 3.0, inputs=nan_at_2s)
+    warnings = [r for r in run.fd_log if r.status == 1]
+    assert any("tau[1] = NaN" in r.message and "t = 2" in r.message for r in warnings), warnings
+    # The master sets tau again right after the hook, so nothing was lost: same results.
+    assert np.array_equal(ref["dtau_hat[1]"], run["dtau_hat[1]"])
+
+
+def test_fmu_state_round_trip_mid_run(plant_fmu, fd_fmu):
+    from manipulator_fd.fmu import Fmu, vector
+
+    plant = Fmu(plant_fmu, name="p").start({"fault_kind": 1, "fault_joint": 2, "fault_value": -20.0, "fault_time": 1.5})
+    fd = Fmu(fd_fmu, name="f")
+    fd.slave.instantiate(callbacks=fd._callbacks)
+    fd.slave.setupExperiment(startTime=0.0)
+    fd.slave.enterInitializationMode()
+    io = vector("tau") + vector("q_meas")
+    fd.slave.setReal(fd.vrs(io), plant.slave.getReal(plant.vrs(io)))
+    fd.slave.exitInitializationMode()
+    out = fd.vrs(vector("dtau_hat") + vector("q_hat"))
+
+    def advance(k0, k1):
+        rows = []
+        for k in range(k0, k1):
+            fd.slave.setReal(fd.vrs(io), plant.slave.getReal(plant.vrs(io)))
+            plant.slave.doStep(k * 1e-3, 1e-3)
+            fd.slave.doStep(k * 1e-3, 1e-3)
+            rows.append(fd.slave.getReal(out))
+        return np.array(rows)
+
+    advance(0, 1000)
+    sp, sf = plant.slave.getFMUstate(), fd.slave.getFMUstate()
+    first = advance(1000, 2500)
+    plant.slave.setFMUstate(sp)
+    fd.slave.setFMUstate(sf)
+    again = advance(1000, 2500)
+    assert np.array_equal(first, again)
+    data = fd.slave.serializeFMUstate(sf)
+    plant.slave.setFMUstate(sp)
+    fd.slave.setFMUstate(fd.slave.deSerializeFMUstate(data))
+    assert np.array_equal(advance(1000, 2500), first)
+    plant.close()
+    fd.close()
