@@ -607,7 +607,13 @@ pub struct BaseUnit {
 impl Default for BaseUnit {
     /// Dimensionless with factor 1.
     fn default() -> Self {
-        BaseUnit { kg: 0, m: 0, s: 0, rad: 0, factor: 1.0 }
+        BaseUnit {
+            kg: 0,
+            m: 0,
+            s: 0,
+            rad: 0,
+            factor: 1.0,
+        }
     }
 }
 

@@ -1,0 +1,73 @@
+"""What a user gets in dist/: reproducible FMUs whose binaries export exactly the FMI 2.0
+Co-Simulation functions and need nothing beyond the C runtime."""
+
+import hashlib
+import os
+import re
+import subprocess
+import zipfile
+
+import pytest
+
+FMUS = ["ManipulatorPlant", "ManipulatorFD"]
+
+FMI2_FUNCTIONS = sorted(
+    "fmi2" + n
+    for n in """GetTypesPlatform GetVersion SetDebugLogging Instantiate FreeInstance SetupExperiment
+    EnterInitializationMode ExitInitializationMode Terminate Reset GetReal GetInteger GetBoolean GetString
+    SetReal SetInteger SetBoolean SetString GetFMUstate SetFMUstate FreeFMUstate SerializedFMUstateSize
+    SerializeFMUstate DeSerializeFMUstate GetDirectionalDerivative SetRealInputDerivatives
+    GetRealOutputDerivatives DoStep CancelStep GetStatus GetRealStatus GetIntegerStatus GetBooleanStatus
+    GetStringStatus""".split()
+)
+
+
+def sha256(path):
+    return hashlib.sha256(open(path, "rb").read()).hexdigest()
+
+
+@pytest.fixture(scope="module")
+def rebuilt(repo_root, tmp_path_factory):
+    """The FMUs built a second time into a fresh folder."""
+    out = tmp_path_factory.mktemp("dist2")
+    subprocess.run(["cargo", "build-fmu", "--out", str(out)], cwd=repo_root, check=True)
+    return out
+
+
+@pytest.mark.parametrize("name", FMUS)
+def test_building_twice_gives_byte_identical_fmus(dist, rebuilt, name):
+    assert sha256(dist / f"{name}.fmu") == sha256(rebuilt / f"{name}.fmu")
+
+
+@pytest.mark.parametrize("name", FMUS)
+def test_the_fmu_layout(dist, name):
+    with zipfile.ZipFile(dist / f"{name}.fmu") as z:
+        names = set(z.namelist())
+    assert {"modelDescription.xml", f"binaries/linux64/{name}.so", "documentation/index.html"} <= names
+
+
+@pytest.mark.parametrize("name", FMUS)
+def test_the_binary_exports_the_fmi2_functions_and_needs_only_the_c_runtime(dist, tmp_path, name):
+    with zipfile.ZipFile(dist / f"{name}.fmu") as z:
+        so = z.extract(f"binaries/linux64/{name}.so", tmp_path)
+    nm = subprocess.run(["nm", "-D", "--defined-only", so], capture_output=True, text=True, check=True).stdout
+    exported = sorted(line.split()[-1] for line in nm.splitlines() if " T " in line)
+    assert exported == FMI2_FUNCTIONS
+    ldd = subprocess.run(["ldd", so], capture_output=True, text=True, check=True).stdout
+    libs = {re.split(r"\s", line.strip())[0] for line in ldd.splitlines() if line.strip()}
+    assert libs <= {"linux-vdso.so.1", "libgcc_s.so.1", "libm.so.6", "libc.so.6", "/lib64/ld-linux-x86-64.so.2"}, libs
+    objdump = subprocess.run(["objdump", "-T", so], capture_output=True, text=True, check=True).stdout
+    glibc = max((tuple(map(int, v.split("."))) for v in re.findall(r"GLIBC_([0-9.]+)", objdump)))
+    print(f"{name}.so needs GLIBC_{'.'.join(map(str, glibc))}")
+    assert glibc <= (2, 34)
+
+
+def test_the_documentation_lists_every_variable(dist):
+    from fmpy import read_model_description
+
+    for name in FMUS:
+        md = read_model_description(str(dist / f"{name}.fmu"))
+        with zipfile.ZipFile(dist / f"{name}.fmu") as z:
+            html = z.read("documentation/index.html").decode()
+        for v in md.modelVariables:
+            assert v.name in html, f"{name}: {v.name} missing from documentation/index.html"
