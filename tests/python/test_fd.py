@@ -9,7 +9,7 @@ from fmpy.validation import validate_fmu
 
 from manipulator_fd.calibrate import fault_free_set
 from manipulator_fd.master import simulate
-from manipulator_fd.metrics import evaluate
+from manipulator_fd.metrics import evaluate, fs, fs_ft_table
 from manipulator_fd.scenarios import LAWS, PAPER, T_FAULT, actuator
 
 T_SETTLE = 1.0  # the FMU's default t_settle
@@ -37,10 +37,20 @@ def test_no_alarm_without_fault(plant_fmu, fd_fmu, law, case):
     assert (run["fault"] == 0).all()
 
 
+@pytest.fixture(scope="module")
+def paper_runs(plant_fmu, fd_fmu):
+    """The six experiments with both laws, run once for the tests below: {(law, name): run}."""
+    return {
+        (law, sc.name): simulate(plant_fmu, fd_fmu, sc.t_end, plant_params=sc.plant, fd_params={"law": code})
+        for law, code in LAWS.items()
+        for sc in PAPER
+    }
+
+
 @pytest.mark.parametrize("law", LAWS)
 @pytest.mark.parametrize("scenario", PAPER, ids=[s.name for s in PAPER])
-def test_the_papers_experiments(plant_fmu, fd_fmu, law, scenario):
-    run = simulate(plant_fmu, fd_fmu, scenario.t_end, plant_params=scenario.plant, fd_params={"law": LAWS[law]})
+def test_the_papers_experiments(paper_runs, law, scenario):
+    run = paper_runs[(law, scenario.name)]
     o = evaluate(run, scenario, law, T_SETTLE)
     assert not o.false_alarm, "a residual was raised before the fault"
     assert o.fault == scenario.code, f"isolated as {o.fault}, injected {scenario.code}"
@@ -136,3 +146,22 @@ def test_fmu_state_round_trip_mid_run(plant_fmu, fd_fmu):
     assert np.array_equal(advance(1000, 2500), first)
     plant.close()
     fd.close()
+
+
+def test_fs_and_ft_indices_in_the_layout_of_tables_iii_to_v(paper_runs):
+    """FS (22) of each actuator experiment is positive (the fault is visible above the fault-free
+    level, the paper's criterion); Tables IV/V are printed for both laws (run pytest -s)."""
+    print("\nTable III: FS of the actuator FD (22) [N.m]\n" + f"{'':<16}{'suboptimal':>12}{'super-twisting':>16}")
+    for sc in PAPER[:3]:
+        cells = []
+        for law in ("suboptimal", "super_twisting"):
+            run = paper_runs[(law, sc.name)]
+            after, before = fs(run[f"dtau_hat[{sc.joint}]"], run.t, sc.t_fault, T_SETTLE)
+            assert after - before > 0, f"{sc.name} {law}: FS = {after:.2f} - {before:.2f}"
+            cells.append(f"{after:.1f}-{before:.1f}={after - before:.1f}")
+        print(f"FS(dtau_hat_{sc.joint}){'':<4}{cells[0]:>12}{cells[1]:>16}")
+    for law in ("suboptimal", "super_twisting"):
+        print(f"\nTable {'IV' if law == 'suboptimal' else 'V'} ({law}): FS/FT of the sensor FD (23)-(24) [rad/s2]")
+        for sc in PAPER[3:]:
+            table = fs_ft_table(paper_runs[(law, sc.name)], sc, T_SETTLE)
+            print(f"  {sc.name}: " + " | ".join("  ".join(f"{c:>17}" for c in row) for row in table))
