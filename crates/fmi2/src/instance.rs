@@ -7,7 +7,7 @@ use crate::log::{Category, LogSink, Logger};
 use crate::model::{InstanceContext, Model};
 use crate::snapshot::{self, Sim};
 use crate::state::{Func, State};
-use crate::variables::{Causality, Kind, Variability, Variable};
+use crate::variables::{Causality, EnumerationType, Kind, Variability, Variable};
 use std::ffi::CString;
 
 /// Relative tolerance on communication points: a master that accumulates `t += h` drifts by
@@ -35,6 +35,8 @@ pub struct Instance<M: Model> {
     pub(crate) states: Vec<Box<Sim<M>>>,
     /// Strings returned by the last `fmi2GetString`, kept alive until the next call.
     pub(crate) strings: Vec<CString>,
+    /// The model's enumeration types, for range checks of `fmi2SetInteger`.
+    pub(crate) enumerations: Vec<EnumerationType>,
 }
 
 /// Magic value of a live instance.
@@ -56,6 +58,7 @@ impl<M: Model> Instance<M> {
             sim: Sim::new(model),
             states: Vec::new(),
             strings: Vec::new(),
+            enumerations: M::info().enumerations,
         }
     }
 
@@ -419,7 +422,6 @@ impl<M: Model> Instance<M> {
     /// `fmi2SetInteger` (Integer and Enumeration variables, range-checked).
     pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Outcome {
         self.enter(Func::SetInteger)?;
-        let info = M::info();
         for (k, &vr) in vrs.iter().enumerate() {
             let idx = self.lookup(Func::SetInteger, vr, "Integer")?;
             self.check_settable(Func::SetInteger, idx)?;
@@ -438,7 +440,7 @@ impl<M: Model> Instance<M> {
                     ));
                 }
                 Kind::Enumeration { declared_type, .. } => {
-                    let ok = info
+                    let ok = self
                         .enumerations
                         .iter()
                         .find(|e| e.name == declared_type)
