@@ -22,13 +22,15 @@ pub const N: usize = 3;
 /// The `logFault` category: detections and isolations, with time, code and estimate.
 pub const LOG_FAULT: Category = Category(Category::FIRST_MODEL);
 
-/// The nominal model the observers use by default: the plant's default arm without Coulomb
-/// friction, which model (1) of the paper does not have (it becomes part of η).
+/// The nominal model the observers use by default: the identified model n̂ of (3), taken equal to
+/// the default plant's arm, Coulomb friction included (the paper assumes n(q, q̇) identified, e.g.
+/// by the procedure of its [4], which identifies friction too). η of (3) is then the model error
+/// of a real plant (parameters off from the identified ones) plus the sensor noise and
+/// quantisation. Without the Coulomb term, the fault-free Δτ̂_1 reaches 15–22 N·m (joint 1's
+/// Fc = 10 N·m reverses with the velocity), which makes the identification error of the paper's
+/// −50 N·m fault 20–28 %; with it, the fault-free residuals stay below 5 N·m on the nominal plant.
 pub fn default_nominal() -> Planar3Params {
-    Planar3Params {
-        fc: [0.0; 3],
-        ..Planar3Params::default()
-    }
+    Planar3Params::default()
 }
 
 /// The FD FMU's model.
@@ -139,7 +141,7 @@ impl Model for ManipulatorFd {
             model_name: "ManipulatorFD",
             model_identifier: "ManipulatorFD",
             description: "Actuator and sensor fault diagnosis of a 3-link manipulator via higher order sliding-mode \
-                          observers (Brambilla, Capisani, Ferrara, Pisu): UIO (4), GOS (15)-(18), filter (12), \
+                          observers (the paper of that title): UIO (4), GOS (15)-(18), filter (12), \
                           residuals (13), (19)-(21), isolation by Table II, identification (14)",
             author: "manipulator-fd project",
             version: env!("CARGO_PKG_VERSION"),
@@ -170,7 +172,7 @@ impl Model for ManipulatorFd {
                 stop_time: 10.0,
                 step_size: 1e-3,
             },
-            documentation: include_str!("fmu_doc.html"),
+            documentation: include_str!("fmu_doc.txt"),
         }
     }
 

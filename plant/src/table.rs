@@ -12,7 +12,7 @@ pub fn info() -> ModelInfo {
     ModelInfo {
         model_name: "ManipulatorPlant",
         model_identifier: "ManipulatorPlant",
-        description: "3-link planar arm in a vertical plane (COMAU SMART3-S2 constrained as in Brambilla et al.), \
+        description: "3-link planar arm in a vertical plane (COMAU SMART3-S2 constrained to a vertical plane as in the paper), \
                       joint controller at 1 kHz, actuator and sensor fault injection, sensor model",
         author: "manipulator-fd project",
         version: env!("CARGO_PKG_VERSION"),
@@ -84,13 +84,12 @@ pub fn info() -> ModelInfo {
             stop_time: 10.0,
             step_size: 1e-3,
         },
-        documentation: "The plant of the fault-diagnosis test bench. Outputs <code>tau</code> (the torque the \
-            controller commands, what a diagnoser sees) and <code>q_meas</code> (the measured positions \
-            q&#772; = Q(q + noise) + &Delta;q) are to be connected to the inputs of ManipulatorFD. The true \
-            state <code>q</code>, <code>qd</code> and the faults actually applied are outputs for checking. \
-            The controller samples at 1 ms with zero-order hold; the arm is integrated by RK4 on \
-            <code>internal_step</code>. Parameters are representative of the SMART3-S2 (the identified values \
-            are not published).",
+        documentation: "The plant of the fault-diagnosis test bench. Outputs tau (the torque the controller \
+            commands, what a diagnoser sees) and q_meas (the measured positions, quantised(q + noise) + dq) are \
+            to be connected to the inputs of ManipulatorFD. The true state q, qd and the faults actually \
+            applied are outputs for checking. The controller samples at 1 ms with zero-order hold; the arm is \
+            integrated by RK4 on internal_step. Parameters are representative of the SMART3-S2 (the \
+            identified values are not published).",
     }
 }
 

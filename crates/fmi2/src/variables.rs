@@ -702,6 +702,6 @@ pub struct ModelInfo {
     pub log_categories: Vec<(&'static str, &'static str)>,
     /// DefaultExperiment.
     pub default_experiment: DefaultExperiment,
-    /// Free text (HTML-safe) for the documentation page: what the model is.
+    /// Plain text for the documentation page (escaped when written): what the model is.
     pub documentation: &'static str,
 }
