@@ -368,16 +368,18 @@ impl<M: Model> Instance<M> {
             let v = &self.table[idx];
             let is_input = v.causality == Causality::Input;
             if let Kind::Real { min, max, .. } = v.kind {
-                let name = v.name.clone();
+                // Names are cloned on the error paths only: a valid call allocates nothing.
                 if !x.is_finite() {
                     if is_input {
                         continue;
                     }
+                    let name = v.name.clone();
                     return Err(
                         self.error(Func::SetReal, format_args!("{name} = {x} is not finite"))
                     );
                 }
                 if min.is_some_and(|lo| x < lo) || max.is_some_and(|hi| x > hi) {
+                    let name = v.name.clone();
                     let lo = min.map_or("-inf".into(), |m| m.to_string());
                     let hi = max.map_or("inf".into(), |m| m.to_string());
                     return Err(self.error(
@@ -427,11 +429,11 @@ impl<M: Model> Instance<M> {
             self.check_settable(Func::SetInteger, idx)?;
             let x = values[k];
             let v = &self.table[idx];
-            let name = v.name.clone();
             match v.kind {
                 Kind::Integer { min, max, .. }
                     if min.is_some_and(|lo| x < lo) || max.is_some_and(|hi| x > hi) =>
                 {
+                    let name = v.name.clone();
                     let lo = min.map_or("-inf".into(), |m| m.to_string());
                     let hi = max.map_or("inf".into(), |m| m.to_string());
                     return Err(self.error(
@@ -446,6 +448,7 @@ impl<M: Model> Instance<M> {
                         .find(|e| e.name == declared_type)
                         .is_some_and(|e| e.contains(x));
                     if !ok {
+                        let name = v.name.clone();
                         return Err(self.error(
                             Func::SetInteger,
                             format_args!(

@@ -1,0 +1,185 @@
+//! No heap allocation per step: the FD block and the plant in-process, and the FD through its
+//! C-ABI functions (`fmi2SetReal` + `fmi2DoStep` + `fmi2GetReal`) with logging off.
+
+use fmi2::ffi::{FMI2_COSIMULATION, Fmi2Status};
+use fmi2::log::LogSink;
+use fmi2::{InstanceContext, Logger, Model};
+use manipulator_fd::fmu::ManipulatorFd;
+use manipulator_plant::Plant;
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
+/// Counts the allocations of the current thread (the test harness runs others concurrently).
+struct Counting;
+
+thread_local! {
+    static ALLOCS: Cell<u64> = const { Cell::new(0) };
+}
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCS.with(|c| c.set(c.get() + 1));
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCS.with(|c| c.set(c.get() + 1));
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn allocations() -> u64 {
+    ALLOCS.with(|c| c.get())
+}
+
+fn vr(name: &str) -> u32 {
+    ManipulatorFd::variables()
+        .iter()
+        .find(|v| v.name == name)
+        .map(|v| v.vr.0)
+        .expect(name)
+}
+
+#[test]
+fn ten_thousand_plant_and_fd_steps_allocate_nothing() {
+    let sink = LogSink::silent();
+    let mut log = Logger::new(&sink);
+    let ctx = InstanceContext::default();
+    let mut plant = Plant::new(&ctx);
+    plant.p.fault.kind = manipulator_plant::fault::FaultKind::Actuator;
+    plant.p.fault.time = 5.0;
+    plant.p.fault.value = -50.0;
+    plant.initialize(0.0, &mut log).unwrap();
+    // The FD through the FMU's model, with its inputs set like an importer would.
+    let fd_vars = ManipulatorFd::variables();
+    let set = |fd: &mut ManipulatorFd, name: &str, x: f64| {
+        let v = fd_vars.iter().find(|v| v.name == name).unwrap();
+        if let fmi2::Kind::Real { set: Some(set), .. } = v.kind {
+            set(fd, v.index, x)
+        }
+    };
+    let names = [
+        "tau[1]",
+        "tau[2]",
+        "tau[3]",
+        "q_meas[1]",
+        "q_meas[2]",
+        "q_meas[3]",
+    ];
+    let mut fd = ManipulatorFd::new(&ctx);
+    for (k, n) in names.iter().enumerate() {
+        let x = if k < 3 {
+            plant.tau()[k]
+        } else {
+            plant.q_meas()[k - 3]
+        };
+        set(&mut fd, n, x);
+    }
+    fd.initialize(0.0, &mut log).unwrap();
+    let h = 1e-3;
+    let before = allocations();
+    for k in 0..10_000 {
+        let t = k as f64 * h;
+        for (i, n) in names.iter().enumerate() {
+            let x = if i < 3 {
+                plant.tau()[i]
+            } else {
+                plant.q_meas()[i - 3]
+            };
+            set(&mut fd, n, x);
+        }
+        plant.step(t, h, &mut log).unwrap();
+        fd.step(t, h, &mut log).unwrap();
+    }
+    assert_eq!(allocations() - before, 0, "allocations in 10 000 steps");
+    assert_ne!(
+        fd.diagnoser().unwrap().fault_code(),
+        0,
+        "and the fault at 5 s was diagnosed"
+    );
+}
+
+#[test]
+fn the_c_abi_steps_allocate_nothing_with_logging_off() {
+    use fmi2::abi;
+    let guid = std::ffi::CString::new(fmi2::guid::guid::<ManipulatorFd>()).unwrap();
+    unsafe {
+        let c = abi::instantiate::<ManipulatorFd>(
+            c"fd".as_ptr(),
+            FMI2_COSIMULATION,
+            guid.as_ptr(),
+            std::ptr::null(),
+            std::ptr::null(),
+            0,
+            0,
+        );
+        assert!(!c.is_null());
+        assert_eq!(
+            abi::setup_experiment::<ManipulatorFd>(c, 0, 0.0, 0.0, 0, 0.0),
+            Fmi2Status::Ok
+        );
+        assert_eq!(
+            abi::enter_initialization_mode::<ManipulatorFd>(c),
+            Fmi2Status::Ok
+        );
+        let inputs: Vec<u32> = [
+            "tau[1]",
+            "tau[2]",
+            "tau[3]",
+            "q_meas[1]",
+            "q_meas[2]",
+            "q_meas[3]",
+        ]
+        .iter()
+        .map(|n| vr(n))
+        .collect();
+        let outputs: Vec<u32> = [
+            "dtau_hat[1]",
+            "dtau_hat[2]",
+            "dtau_hat[3]",
+            "q_hat[1]",
+            "t_fault",
+        ]
+        .iter()
+        .map(|n| vr(n))
+        .collect();
+        let mut u = [300.0, 100.0, 5.0, 0.3, -0.6, 0.5];
+        assert_eq!(
+            abi::set_real::<ManipulatorFd>(c, inputs.as_ptr(), 6, u.as_ptr()),
+            Fmi2Status::Ok
+        );
+        assert_eq!(
+            abi::exit_initialization_mode::<ManipulatorFd>(c),
+            Fmi2Status::Ok
+        );
+        let mut y = [0.0; 5];
+        let before = allocations();
+        for k in 0..10_000 {
+            u[0] = 300.0 + (k as f64 * 1e-3).sin();
+            assert_eq!(
+                abi::set_real::<ManipulatorFd>(c, inputs.as_ptr(), 6, u.as_ptr()),
+                Fmi2Status::Ok
+            );
+            assert_eq!(
+                abi::do_step::<ManipulatorFd>(c, k as f64 * 1e-3, 1e-3, 1),
+                Fmi2Status::Ok
+            );
+            assert_eq!(
+                abi::get_real::<ManipulatorFd>(c, outputs.as_ptr(), 5, y.as_mut_ptr()),
+                Fmi2Status::Ok
+            );
+        }
+        assert_eq!(
+            allocations() - before,
+            0,
+            "allocations in 10 000 set/step/get cycles"
+        );
+        assert!(y.iter().all(|x| x.is_finite()));
+        abi::free_instance::<ManipulatorFd>(c);
+    }
+}
