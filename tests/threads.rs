@@ -1,0 +1,103 @@
+//! Instances share nothing: 8 FD instances stepped on 4 threads give bit-identical outputs to a
+//! sequential run with the same inputs.
+
+use fmi2::abi;
+use fmi2::ffi::{FMI2_COSIMULATION, Fmi2Component, Fmi2Status};
+use fmi2::{Kind, Model};
+use manipulator_fd::fmu::ManipulatorFd;
+
+fn vr(name: &str) -> u32 {
+    ManipulatorFd::variables()
+        .iter()
+        .find(|v| v.name == name)
+        .map(|v| v.vr.0)
+        .expect(name)
+}
+
+/// A deterministic input signal per instance: a torque step on joint `1 + id % 3` at 1 s.
+fn inputs(id: usize, k: usize) -> [f64; 6] {
+    let t = k as f64 * 1e-3;
+    let mut u = [300.0 + 5.0 * t.sin(), 100.0, 5.0, 0.3, -0.6 + 0.01 * t, 0.5];
+    if t >= 1.0 {
+        u[id % 3] += 20.0;
+    }
+    u
+}
+
+/// Runs instance `id` for 2 s and returns every output it produced, as bits.
+fn run(id: usize) -> Vec<u64> {
+    let guid = std::ffi::CString::new(fmi2::guid::guid::<ManipulatorFd>()).unwrap();
+    let ins: Vec<u32> = [
+        "tau[1]",
+        "tau[2]",
+        "tau[3]",
+        "q_meas[1]",
+        "q_meas[2]",
+        "q_meas[3]",
+    ]
+    .iter()
+    .map(|n| vr(n))
+    .collect();
+    let outs: Vec<u32> = ManipulatorFd::variables()
+        .iter()
+        .filter(|v| matches!(v.kind, Kind::Real { .. }) && v.causality == fmi2::Causality::Output)
+        .map(|v| v.vr.0)
+        .collect();
+    let mut bits = Vec::new();
+    unsafe {
+        let c: Fmi2Component = abi::instantiate::<ManipulatorFd>(
+            c"fd".as_ptr(),
+            FMI2_COSIMULATION,
+            guid.as_ptr(),
+            std::ptr::null(),
+            std::ptr::null(),
+            0,
+            0,
+        );
+        assert!(!c.is_null());
+        abi::enter_initialization_mode::<ManipulatorFd>(c);
+        let u = inputs(id, 0);
+        abi::set_real::<ManipulatorFd>(c, ins.as_ptr(), 6, u.as_ptr());
+        assert_eq!(
+            abi::exit_initialization_mode::<ManipulatorFd>(c),
+            Fmi2Status::Ok
+        );
+        let mut y = vec![0.0; outs.len()];
+        for k in 0..2000 {
+            let u = inputs(id, k);
+            abi::set_real::<ManipulatorFd>(c, ins.as_ptr(), 6, u.as_ptr());
+            assert_eq!(
+                abi::do_step::<ManipulatorFd>(c, k as f64 * 1e-3, 1e-3, 1),
+                Fmi2Status::Ok
+            );
+            abi::get_real::<ManipulatorFd>(c, outs.as_ptr(), outs.len(), y.as_mut_ptr());
+            bits.extend(y.iter().map(|x| x.to_bits()));
+        }
+        abi::free_instance::<ManipulatorFd>(c);
+    }
+    bits
+}
+
+#[test]
+fn eight_instances_on_four_threads_match_a_sequential_run() {
+    let sequential: Vec<Vec<u64>> = (0..8).map(run).collect();
+    let parallel: Vec<Vec<u64>> = std::thread::scope(|s| {
+        let handles: Vec<_> = (0..4)
+            .map(|t| s.spawn(move || [t, t + 4].map(run)))
+            .collect();
+        let mut out = vec![Vec::new(); 8];
+        for (t, h) in handles.into_iter().enumerate() {
+            let [a, b] = h.join().unwrap();
+            out[t] = a;
+            out[t + 4] = b;
+        }
+        out
+    });
+    for id in 0..8 {
+        assert!(sequential[id] == parallel[id], "instance {id} differs");
+    }
+    assert!(
+        sequential[0] != sequential[1],
+        "the instances were given different inputs"
+    );
+}
