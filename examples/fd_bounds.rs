@@ -1,13 +1,17 @@
 //! Bounds of the unknown input of the observers on the default plant, for the gain rules (8)
-//! and (11): `cargo run --release --example fd_bounds`.
+//! and (11): `cargo run --release --example fd_bounds` (the numbers are quoted in
+//! src/defaults.rs).
 //!
-//! With the true state (q, q̇) of the plant and the nominal model of the observers, the unknown
-//! input seen by the actuator UIO once it slides (χ̂1 = q̄, χ̂2 = q̇) is
+//! With the true state (q, q̇) of the plant and the nominal model of the observers
+//! ([`default_nominal`], the plant's arm with its Coulomb friction), the unknown input seen by
+//! the actuator UIO once it slides (χ̂1 = q̄, χ̂2 = q̇) is
 //! φ = B⁻¹(q)(τ + Δτ − n(q, q̇)) − B⁻¹(q̄)(τ − n̂(q̄, q̇)) = q̈ − f̂(τ, q̄, q̇), i.e. B⁻¹(Δτ − η) of
-//! (6). Printed per joint: max |φ| (the f⁺ of (8) for super-twisting) and max |φ̇| (the f⁺ of (11)
-//! for the suboptimal law, whose z2 must follow φ), fault-free and with the paper's actuator
-//! faults (−50, −20, −10 N·m), with default noise, and with the plant's masses and lengths off
-//! by ±10 %.
+//! (6). Printed per joint: max |φ| (the f⁺ of (8)) and max |φ̇| (the rate part of the uncertainty
+//! of the suboptimal law (11)), after 1 s: fault-free (without and with the default noise, and
+//! with the plant's masses, inertias and viscous frictions all +10 % and all −10 %, the corners
+//! of the ±10 % model-error box for gravity and inertia), and with the paper's actuator faults
+//! (−50, −20, −10 N·m on joints 1, 2, 3 at 5 s, no noise) on the nominal and on both ±10 % plants,
+//! since the observers must follow a fault on a plant with model error too.
 
 use fmi2::log::LogSink;
 use fmi2::{InstanceContext, Logger, Model};
@@ -83,22 +87,26 @@ fn main() {
         );
         print(&format!("fault-free, masses/inertias/Fv {label}"), &b);
     }
-    for (j, v) in [(1, -50.0), (2, -20.0), (3, -10.0)] {
-        let b = run(
-            |p: &mut Plant| {
-                p.p.fault.kind = FaultKind::Actuator;
-                p.p.fault.joint = j;
-                p.p.fault.value = v;
-                p.p.fault.time = 5.0;
-                p.p.fault.profile = FaultProfile::Step;
-                p.p.noise_std = [0.0; 3];
-            },
-            t_end,
-            1.0,
-        );
-        print(
-            &format!("actuator fault {v} N.m on joint {j} (no noise)"),
-            &b,
-        );
+    for (scale, plant) in [(1.0, "nominal"), (1.1, "+10 %"), (0.9, "-10 %")] {
+        for (j, v) in [(1, -50.0), (2, -20.0), (3, -10.0)] {
+            let b = run(
+                |p: &mut Plant| {
+                    for i in 0..3 {
+                        p.p.robot.m[i] *= scale;
+                        p.p.robot.inertia[i] *= scale;
+                        p.p.robot.fv[i] *= scale;
+                    }
+                    p.p.fault.kind = FaultKind::Actuator;
+                    p.p.fault.joint = j;
+                    p.p.fault.value = v;
+                    p.p.fault.time = 5.0;
+                    p.p.fault.profile = FaultProfile::Step;
+                    p.p.noise_std = [0.0; 3];
+                },
+                t_end,
+                1.0,
+            );
+            print(&format!("actuator {v} N.m on joint {j}, {plant} plant"), &b);
+        }
     }
 }

@@ -1,38 +1,129 @@
-//! Default parameters of the FMU for the default plant: gains from the bounds of the unknown
+//! Default parameters of the FMU for the default plant: gains from measured bounds of the unknown
 //! input by the rules (8) and (11), thresholds from the fault-free calibration.
 //!
-//! The bounds are measured by `cargo run --release --example fd_bounds` on the default plant
-//! (noise on), fault-free with masses, inertias and viscous friction off by ±10 %, and with the
-//! paper's actuator faults −50, −20, −10 N·m on joints 1, 2, 3: the unknown input of (6) once the
-//! observer slides, φ = B⁻¹(Δτ − η) = q̈ − f̂(τ, q̄, q̇), and its rate φ̇ (fault-free: a step
-//! fault has no bounded rate; the sliding is lost for a few ms at its onset, which is what makes
-//! it visible).
-
+//! # Measured bounds
+//!
+//! `cargo run --release --example fd_bounds` runs the default plant with the default nominal
+//! model of the observers ([`crate::fmu::default_nominal`], the plant's arm with its Coulomb
+//! friction) and prints, per joint, the unknown input of (6) once the observer slides,
+//! φ = B⁻¹(Δτ − η) = q̈ − f̂(τ, q̄, q̇), and its rate φ̇: fault-free (noise on, and with masses,
+//! inertias and viscous frictions all +10 % and all −10 %, the corners of the model-error box
+//! for gravity and inertia), and with the paper's actuator faults −50, −20, −10 N·m on joints
+//! 1, 2, 3 on the nominal plant and on both ±10 % plants. It printed (rad/s², rad/s³):
+//!
+//! ```text
+//! fault-free, default noise                    max|phi| = [0.000, 0.000, 0.001]  max|dphi/dt| = [ 0.1,  0.5,  0.9]
+//! fault-free, masses/inertias/Fv +10 %         max|phi| = [0.852, 0.973, 2.367]  max|dphi/dt| = [24.1, 45.4, 41.6]
+//! fault-free, masses/inertias/Fv -10 %         max|phi| = [0.852, 0.975, 2.368]  max|dphi/dt| = [26.2, 54.0, 45.9]
+//! actuator -50 N.m on joint 1, nominal plant   max|phi| = [1.695, 2.952, 1.775]
+//! actuator -20 N.m on joint 2, nominal plant   max|phi| = [1.180, 5.091, 5.872]
+//! actuator -10 N.m on joint 3, nominal plant   max|phi| = [0.345, 2.949, 55.023]
+//! actuator -50 N.m on joint 1, +10 % plant     max|phi| = [2.423, 2.784, 2.958]
+//! actuator -20 N.m on joint 2, +10 % plant     max|phi| = [0.806, 5.570, 7.444]
+//! actuator -10 N.m on joint 3, -10 % plant     max|phi| = [1.038, 3.896, 56.796]
+//! ```
+//!
+//! (the other fault rows are below these). The actuator faults dominate f⁺ (link 3 has
+//! B33 ≈ 0.2 kg·m², so 10 N·m is 55 rad/s²); a step fault has no bounded rate (the sliding is
+//! lost for a few ms at its onset, which is what makes it visible), so φ̇ is bounded fault-free
+//! only. With the Coulomb friction in the nominal model the fault-free φ̇ is model error only;
+//! without it the friction reversals gave φ̇ up to [92, 245, 1089] rad/s³.
+//!
+//! # Thresholds
+//!
+//! [`T_TAU`], [`T_Q`] = margin 1.25 × the largest fault-free residual after t_settle over the
+//! fault-free set of `python/manipulator_fd/calibrate.py` (nominal plant with noise seeds 1..3,
+//! five plants with m, I, Jm, Fv each off by an independent uniform draw in ±10 %, seed 2024;
+//! 10 s each), for both laws; the default is the larger of the two laws' values, so that one set
+//! serves both. Reproduce with `cargo build-fmu` then
+//! `PYTHONPATH=python python -m manipulator_fd.calibrate` (it reads the residual signals Δτ̂ and
+//! ρ̃, which the thresholds do not affect). See [`T_TAU`] for the numbers.
+//!
+//! Not covered: a *coherent* ±10 % on all masses, inertias, rotor inertias and viscous
+//! frictions. Measured with these defaults (10 s fault-free): max |Δτ̂_1| = 47.2 / 45.0 N·m
+//! (+10 % / −10 %, super-twisting) and 43.5 / 42.8 N·m (suboptimal), mostly the gravity
+//! error of the nominal model: as large as the paper's −50 N·m actuator-1 fault itself, so no
+//! fixed threshold on |Δτ̂| (13) tells them apart (a threshold above 1.25 × 47 = 59 N·m would
+//! never see the fault). That needs a better identified model or adaptive thresholds, not a
+//! different threshold; the independent draws of the calibration give 18–34 N·m.
+//!
+//! # What the defaults achieve, and what they cannot
+//!
+//! On the default plant (coupled FMUs, `python -m manipulator_fd.demo`, and the paper's six
+//! faults injected at 3, 4, 5 and 6 s): no flag fault-free, also over 40 s; every actuator fault
+//! isolated with both laws (first read as "sensor j" for up to 0.7 s: the GOS flags before the
+//! UIO and observer j, which runs its own component on the model, is quiet; see
+//! [`Diagnoser::step`](crate::fd::Diagnoser::step)); sensor 2 and sensor 3 faults isolated with
+//! both laws. Sensor 1 (+8°) is isolated with super-twisting when injected at 3 or 4 s and
+//! not with the suboptimal law: it is read as sensor 1 for ~0.6–1 s, then as sensor 2, because
+//! observer 1 follows the faulty q̄_1 through (18) within ~0.7 s and the signature of a q̄_1
+//! error then lies in component 2 only (|ρ̃_2| up to 1.5 T_q2 in observers 1 and 3, components 1
+//! and 3 below 0.9 T): observer 2, which tests components 1 and 3, is the quiet one, Table I's
+//! column 2. A weaker loop (Kp = 4) keeps observer 1 quiet and isolates sensor 1, but drifts
+//! (see [`params`]).
 use crate::fd::FdParams;
 use crate::fmu::N;
 use robot::Vector;
 
-/// f⁺ of (8): max |φ_j| over the scenarios above [rad/s²] (the actuator faults dominate:
-/// 2.24 on joint 1 with −50 N·m, 7.09 on joint 2 with −20 N·m, 59.3 on joint 3 with −10 N·m, whose
-/// link has B33 ≈ 0.2 kg·m²; fault-free with ±10 % model error: 1.40, 2.62, 6.33).
-pub const F_PLUS: [f64; N] = [2.25, 7.1, 59.3];
+/// f⁺ of (8): max |φ_j| over the scenarios above, rounded up \[rad/s²\].
+pub const F_PLUS: [f64; N] = [2.43, 5.58, 56.8];
 
-/// f⁺ of (11): max |φ̇_j| fault-free with ±10 % model error [rad/s³] (Coulomb friction reversals
-/// dominate).
-pub const F_PLUS_DOT: [f64; N] = [92.1, 244.5, 1088.5];
+/// Fault-free max |φ̇_j| over the scenarios above \[rad/s³\] (the rate part of the uncertainty of
+/// the suboptimal law, [`suboptimal_f`]).
+pub const F_PLUS_DOT: [f64; N] = [26.2, 54.0, 45.9];
 
 /// Margin on the measured bounds: the gains are set for 1.5 × the largest value seen.
 pub const MARGIN: f64 = 1.5;
 
 /// ν of (8), 0 < ν < 1.
-pub const NU: f64 = 0.5;
+///
+/// The bound (8) on λ grows with (1 + ν)/(1 − ν): 3 at ν = 0.5, 1.105 at ν = 0.05. λ multiplies
+/// √|e1| in z1; on the 1 ms discrete observer a large λ overshoots (the λ of ν = 0.5 gave
+/// identification errors of 10–44 %), so ν is taken small to keep λ near its smallest value.
+pub const NU: f64 = 0.05;
+
+/// λ is set this much above the smallest value (8) allows.
+pub const LAMBDA_OVER_BOUND: f64 = 1.05;
 
 /// α* of (11): with α* = 1 the two bounds of (11) coincide at W > 2 f⁺.
 pub const ALPHA_STAR: f64 = 1.0;
 
-/// Super-twisting α of (8): α > f⁺, with the margin.
+/// Internal step h of the observers \[s\]: 0.25 ms, four steps per 1 ms sample of the filter
+/// (12) (DESIGN reading 2: the filter runs on the per-sample mean of the injections, so its
+/// meaning does not change).
+///
+/// Why not the paper's 1 ms: the super-twisting injections z2 = α sign e1 switch once per
+/// step, and at h = 1 ms that chattering passes the filter (12) as a ripple on Δτ̂ and ρ̃: on
+/// the nominal plant, fault-free, Δτ̂_1 ripple 3.8 N·m rms and ρ̃_3 never below 1.39 rad/s²
+/// (0.0163 α_3, the filter's gain at the Nyquist frequency times the switching amplitude). The
+/// sensor-3 fault (+11°), whose GOS signature is ρ̃_3 of observers 1 and 2, was then never
+/// isolated with super-twisting (0 of 4 injections, at 3, 4, 5, 6 s, for α/f⁺ from 1.3 to 3),
+/// and α had to stay at 1.5 f⁺ (at 2 f⁺ the shared T_τ1 = 44 N·m, 88 % of the −50 N·m fault,
+/// and that fault was isolated as sensor 1 when injected at 5 s). With four steps per sample
+/// the mean of z2 over the sample averages the switching: ripple 0.38 N·m rms, sensor 3
+/// isolated 4 of 4 times with super-twisting, the other faults as before. The suboptimal law
+/// isolates the same faults at both steps (its Δτ̂_1 ripple grows from 1.4 to 2.8 N·m rms, its
+/// identification errors from 2.5, 1.6, 0.3 % to 3.5, 1.7, 0.3 %). Cost: 4 steps of ~1.3 µs per
+/// 1 ms sample.
+pub const H: f64 = 2.5e-4;
+
+/// Super-twisting α / f⁺ of (8).
+///
+/// For fixed f⁺ the bound (8) on λ, √(2/(α − f⁺))(α + f⁺)(1 + ν)/(1 − ν), is smallest at
+/// α = 3 f⁺ (2.83 √(2f⁺) (1+ν)/(1−ν)), 6 % larger at 2 f⁺ and 25 % larger at 1.5 f⁺; α is the
+/// amplitude of the switching injection, so a larger α means more ripple on Δτ̂ and ρ̃. Measured
+/// at h = 0.25 ms (identification error of the paper's faults; fault-free max |Δτ̂| over the
+/// calibration set; Δτ̂_1 ripple on the nominal plant):
+/// - 1.5 f⁺: 4.5, 13.1, 8.9 %; [32.6, 11.1, 0.83] N·m; 0.27 N·m rms. Too close to f⁺ for the
+///   discrete observer: it loses the sliding on joint 2 (1.3 f⁺: 8–13 % on every joint).
+/// - 2 f⁺: 4.0, 5.4, 3.4 %; [33.5, 11.4, 0.85] N·m; 0.38 N·m rms.
+/// - 3 f⁺: 4.4, 5.4, 3.1 %; [36.5, 11.9, 0.92] N·m; 0.58 N·m rms (T_τ1 = 45.6 N·m, 91 % of the
+///   −50 N·m fault).
+pub const ALPHA_OVER_F_PLUS: f64 = 2.0;
+
+/// Super-twisting α of (8): [`ALPHA_OVER_F_PLUS`] × f⁺ (α > f⁺).
 pub fn alpha() -> Vector<N> {
-    Vector::<N>::from_fn(|j, _| MARGIN * F_PLUS[j])
+    Vector::<N>::from_fn(|j, _| ALPHA_OVER_F_PLUS * F_PLUS[j])
 }
 
 /// The smallest λ that (8) allows for α and f⁺: √(2/(α − f⁺)) (α + f⁺)(1 + ν)/(1 − ν).
@@ -40,34 +131,108 @@ pub fn lambda_min(alpha: f64, f_plus: f64) -> f64 {
     (2.0 / (alpha - f_plus)).sqrt() * (alpha + f_plus) * (1.0 + NU) / (1.0 - NU)
 }
 
-/// Super-twisting λ of (8), 10 % above its bound.
+/// Super-twisting λ of (8), [`LAMBDA_OVER_BOUND`] above its bound.
 pub fn lambda() -> Vector<N> {
     let a = alpha();
-    Vector::<N>::from_fn(|j, _| 1.1 * lambda_min(a[j], F_PLUS[j]))
+    Vector::<N>::from_fn(|j, _| LAMBDA_OVER_BOUND * lambda_min(a[j], F_PLUS[j]))
 }
 
-/// The smallest W that (11) allows: max(f⁺/α*, 4f⁺/(3 − α*)).
-pub fn w_min(f_plus_dot: f64) -> f64 {
-    (f_plus_dot / ALPHA_STAR).max(4.0 * f_plus_dot / (3.0 - ALPHA_STAR))
+/// The smallest W that (11) allows for an uncertainty bound F: max(F/α*, 4F/(3 − α*)).
+pub fn w_min(f: f64) -> f64 {
+    (f / ALPHA_STAR).max(4.0 * f / (3.0 - ALPHA_STAR))
 }
 
-/// Suboptimal W = U_M of (11), with the margin.
-pub fn u_m() -> Vector<N> {
-    Vector::<N>::from_fn(|j, _| MARGIN * w_min(F_PLUS_DOT[j]))
+/// The bound F of the uncertain part of σ̈'' that the suboptimal law (10)-(11) must dominate.
+///
+/// σ'' = e2 + β e1 with ė1 = e2, ė2 = φ − z2 gives σ̈'' = φ̇ − ż2 + β (φ − z2): the uncertain part
+/// is φ̇ + β (φ − z2), bounded by f⁺_dot + β (f⁺ + z_max) with the saturation |z2| ≤ z_max
+/// ([`crate::fd::LawGains::z_max`]). The β term is what a step fault excites (φ jumps by up to
+/// f⁺ while z2 is still at the fault-free value), so W from this F also sets how fast z2
+/// reaches a step fault: ~ f⁺ / W = 9, 10, 13 ms on joints 1, 2, 3.
+pub fn suboptimal_f(j: usize, beta: f64, z_max: f64) -> f64 {
+    F_PLUS_DOT[j] + beta * (F_PLUS[j] + z_max)
 }
+
+/// Suboptimal saturation z_max = [`MARGIN`] × f⁺: the injection must reach the fault accelerations
+/// f⁺ (with margin); above that it only feeds the transient ([`crate::fd::LawGains::z_max`]).
+pub fn z_max() -> Vector<N> {
+    Vector::<N>::from_fn(|j, _| MARGIN * F_PLUS[j])
+}
+
+/// Suboptimal W = U_M of (11): MARGIN × the bound of (11) for F = [`suboptimal_f`].
+pub fn u_m(beta: f64) -> Vector<N> {
+    let z = z_max();
+    Vector::<N>::from_fn(|j, _| MARGIN * w_min(suboptimal_f(j, beta, z[j])))
+}
+
+/// Actuator thresholds T_τ of (13) \[N·m\]: 1.25 × the fault-free max |Δτ̂_j| of the calibration
+/// (see the module docs), the larger of the two laws.
+///
+/// `python -m manipulator_fd.calibrate` printed (fault-free max over the set, N·m):
+/// super-twisting [33.54, 11.36, 0.85], suboptimal [30.65, 10.82, 0.69]; both from the
+/// plant with m2, m3 +9.3 %, +8.0 % (draw #4), i.e. the gravity error. T_τ1 is 84 % of the
+/// paper's −50 N·m fault: the filter (12) alone takes ~280 ms to reach that; the detection
+/// comes earlier (95–130 ms, and first by the GOS) because the injection overshoots while the
+/// observer regains the sliding.
+pub const T_TAU: [f64; N] = [41.93, 14.21, 1.06];
+
+/// Sensor thresholds T_q,k of (19)-(20) \[rad/s²\]: 1.25 × the fault-free max over observers
+/// i ≠ k of |ρ̃_k^(i)|, the larger of the two laws.
+///
+/// `python -m manipulator_fd.calibrate` printed (fault-free max over the set, rad/s²):
+/// super-twisting [0.629, 1.322, 4.026], suboptimal [0.646, 1.102, 3.099].
+pub const T_Q: [f64; N] = [0.808, 1.653, 5.033];
+
+/// GOS local feedback (18) Kp \[1/s²\]: the smallest gain that keeps the ignored component
+/// of observers 1 and 2 stable, with a 20 % margin (see [`params`]).
+pub const KP: f64 = 12.0;
+
+/// GOS local feedback (18) Kd \[1/s\]: critically damped with [`KP`], 2 √Kp.
+pub const KD: f64 = 7.0;
 
 /// The FMU's default parameter set.
+///
+/// Everything not set here is [`FdParams::default`]: β = 10 (the paper's), the second-order differentiator with L = 100 rad/s³, the unity-gain
+/// filter (12), t_settle = 1 s, t_confirm = 20 ms.
+///
+/// **GOS local feedback (18), Kp = 12 s⁻², Kd = 7 s⁻¹**, chosen on evidence. Component i of
+/// observer i runs on the model with ρ_i = Kp e_i + Kd ė_i; linearised,
+/// ë_i + Kd ė_i + (Kp − G_i) e_i = φ_i with G_i = ∂f̂_i/∂q_i, the gravity stiffness of joint i
+/// (positive = destabilising). Along the default trajectory G_i reaches [5.2, 10.3, 22.5] s⁻²
+/// (finite differences of the independent sympy model, tests/python/reference_arm.py).
+/// Table I needs the faulty sensor's observer to keep following the model rather than the
+/// faulty q̄_i, which asks for a weak loop; the loop must still be stable. Measured with
+/// thresholds recalibrated for each Kp, the paper's six faults injected at 3, 4, 5, 6 s:
+/// - Kp = 4, Kd = 4 (the former default, below G_2): fault-free, the ignored components drift
+///   under model error: max |ρ̃_k| over the calibration set [0.66, 2.40, 4.24] rad/s² over
+///   1–10 s but [0.72, 8.37, 26.9] over 10–40 s (suboptimal; super-twisting [0.67, 2.47,
+///   5.28] and [0.68, 11.2, 20.8]): false alarms in any run longer than the calibration. (It
+///   isolates sensor 1 at all four times, but sensors 2 and 3 at 1–2 of 4.)
+/// - Kp = 12, Kd = 7 (above G_1, G_2 with a 20 % margin; critically damped): [0.65, 1.10, 3.10]
+///   over 1–10 s and [0.76, 1.13, 3.16] over 10–40 s (suboptimal; super-twisting
+///   [0.63, 1.32, 4.03] and [0.69, 1.32, 4.18]): no drift, below the thresholds. Link 3 is
+///   light and weakly coupled, so the residual drift of observer 3's own component hardly
+///   reaches its components 1 and 2. Actuator faults and sensor 2, 3 faults isolated at all
+///   four times with both laws; sensor 1 at 2 of 4 (super-twisting) and 0 of 4 (suboptimal):
+///   observer 1 follows the faulty q̄_1 within ~0.7 s, after which Table I's column 2 holds
+///   (see the module docs).
+/// - Kp = 25 or 36 (above every G_i): as Kp = 12, but sensor 1 isolated 0 of 4 times with
+///   either law.
+/// - Kp = 2, Kd = 3: the components drift within 10 s (fault-free max |ρ̃_3| 36–47 rad/s²).
 pub fn params() -> FdParams<N> {
-    let u_m = u_m();
+    let base = FdParams::<N>::default();
     FdParams {
+        h: H,
         alpha: alpha(),
         lambda: lambda(),
-        u_m,
+        u_m: u_m(base.beta),
         alpha_star: ALPHA_STAR,
-        // The suboptimal injection must reach the fault accelerations f⁺ (with margin): above
-        // that it only feeds the transient (fd::params::FdParams::z_max).
-        z_max: alpha(),
-        ..FdParams::default()
+        z_max: z_max(),
+        kp: KP,
+        kd: KD,
+        t_tau: Vector::<N>::from(T_TAU),
+        t_q: Vector::<N>::from(T_Q),
+        ..base
     }
 }
 
@@ -84,13 +249,51 @@ mod tests {
                 p.lambda[j] > lambda_min(p.alpha[j], F_PLUS[j]),
                 "(8): lambda bound"
             );
-            assert!(p.u_m[j] > w_min(F_PLUS_DOT[j]), "(11): W bound");
+            assert!(
+                p.u_m[j] > w_min(F_PLUS_DOT[j]),
+                "(11): W bound, fault-free rate"
+            );
+            assert!(
+                p.u_m[j] > w_min(suboptimal_f(j, p.beta, p.z_max[j])),
+                "(11): W bound with the beta term"
+            );
             assert!(
                 p.z_max[j] > F_PLUS[j],
                 "the saturation leaves the fault reachable"
             );
+            assert!(p.t_tau[j] > 0.0 && p.t_q[j] > 0.0);
         }
+        const { assert!(NU > 0.0 && NU < 1.0) };
         assert!(p.alpha_star > 0.0 && p.alpha_star < 3.0);
+        assert_eq!(p.substeps(), 4, "h = 0.25 ms");
+        assert!(
+            (p.kd - 2.0 * p.kp.sqrt()).abs() < 0.1,
+            "critically damped (18)"
+        );
         p.validate().expect("valid");
+    }
+
+    #[test]
+    fn the_default_gains_are_the_documented_ones() {
+        let p = params();
+        let close = |a: f64, b: f64, tol: f64| (a - b).abs() <= tol;
+        // α = 2 f⁺, λ = 1.05 λ_min(ν = 0.05), W = 1.5 · 2 · (ḟ⁺ + β (f⁺ + z_max)) with
+        // z_max = 1.5 f⁺.
+        for (j, (a, l, w)) in [
+            (4.86, 7.67, 260.8),
+            (11.16, 11.63, 580.5),
+            (113.6, 37.1, 4397.7),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            assert!(
+                close(p.alpha[j], a, 1e-9) && close(p.z_max[j], 0.75 * a, 1e-9),
+                "alpha[{j}] = {}",
+                p.alpha[j]
+            );
+            assert!(close(p.lambda[j], l, 0.05), "lambda[{j}] = {}", p.lambda[j]);
+            assert!(close(p.u_m[j], w, 0.1), "u_m[{j}] = {}", p.u_m[j]);
+        }
     }
 }

@@ -30,8 +30,12 @@
 //!   h = 1 ms, which makes the suboptimal law diverge ([`differentiator`]).
 //! - **Saturated suboptimal injection** |z2_j| ≤ z_max,j: σ̈'' contains β (d − z2), so the
 //!   uncertainty the law must dominate grows with its own error ([`laws::LawGains::z_max`]).
-//! - **Latch**: the last confirmed definite isolation, replaced by a later different confirmed
-//!   one; t_fault = the first flag of the episode; −1 when nothing is latched ([`diagnoser`]).
+//! - **Latch**: the row of Table II that stays consistent: each row's run of consecutive samples
+//!   in which the pattern fits it (alone or with another row) is counted; a row is latched when
+//!   its run exceeds t_confirm and the longest run of the latched row; a pattern that fits no
+//!   row, or two rows equally long, is "unknown". t_fault = the first flag of the episode (an
+//!   episode ends after the filter's 95 % settling time with every residual at 0); −1 when
+//!   nothing is latched ([`Diagnoser::step`]). Table II itself ([`isolate`]) is the paper's.
 //! - **Joint indices are 0-based** in Rust types ([`Isolation::Actuator`]`(1)` is the paper's
 //!   actuator 2); the integer fault code follows the paper's 1-based numbering.
 
@@ -55,7 +59,7 @@ mod test_models;
 pub use diagnoser::{Diagnoser, Event, Latch};
 pub use differentiator::{DiffOrder, Differentiator};
 pub use filter::{Filter12, FilterCoefficients, MatrixFilter, TS, VectorFilter};
-pub use isolation::{Isolation, isolate};
+pub use isolation::{Isolation, fitting_rows, isolate};
 pub use laws::{Law, LawGains};
 pub use params::{FdParamError, FdParams};
 

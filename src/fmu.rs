@@ -24,7 +24,7 @@ pub const LOG_FAULT: Category = Category(Category::FIRST_MODEL);
 
 /// The nominal model the observers use by default: the identified model n̂ of (3), taken equal to
 /// the default plant's arm, Coulomb friction included (the paper assumes n(q, q̇) identified, e.g.
-/// by the procedure of its [4], which identifies friction too). η of (3) is then the model error
+/// by the procedure of its ref. \[4\], which identifies friction too). η of (3) is then the model error
 /// of a real plant (parameters off from the identified ones) plus the sensor noise and
 /// quantisation. Without the Coulomb term, the fault-free Δτ̂_1 reaches 15–22 N·m (joint 1's
 /// Fc = 10 N·m reverses with the velocity), which makes the identification error of the paper's
@@ -485,7 +485,7 @@ fn table() -> Vec<Variable<ManipulatorFd>> {
     t.real(
         "t_confirm",
         Shape::Scalar,
-        "An isolation result must persist this long before fault is latched",
+        "A row of Table II must fit the residual pattern without interruption for longer than this before fault is latched (and, to replace the latched row, for longer than that row did)",
         |m, _| m.params.t_confirm,
     )
     .parameter(|m, _, x| m.params.t_confirm = x)

@@ -3,10 +3,23 @@ after the settling time, over fault-free runs of the default plant with noise an
 
     python -m manipulator_fd.calibrate [--dist dist] [--margin 1.25]
 
-The fault-free set: the nominal plant and noise seeds 1..3; masses, inertias, rotor inertias and
-viscous friction all +10 % and all -10 %; three plants with each of those parameters off by an
-independent uniform draw in [-10 %, +10 %] (seeded). Each runs 10 s; the residual signals
-|dtau_hat_j| (13) and |rho_k^(i)|, k != i (19)-(20), are taken after t_settle.
+The fault-free set (`fault_free_set`, also the acceptance set of tests/python/test_fd.py): the
+nominal plant with noise seeds 1..3, and five plants whose masses m, inertias I, rotor inertias
+Jm and viscous frictions Fv are each off by an independent uniform draw in [-10 %, +10 %]
+(numpy default_rng(2024), noise seeds 10..14). Each runs 10 s with the FD's default parameters
+and the law under test; the residual signals |dtau_hat_j| (13) and |rho_k^(i)|, k != i
+(19)-(20), are taken after t_settle = 1 s. They do not depend on the thresholds, so one
+calibration run per law gives the maxima; the thresholds printed last are margin x the larger
+of the two laws' maxima, the one set the FMU uses for both (src/defaults.rs).
+
+Why no coherent +-10 % plant: all masses, inertias, rotor inertias and viscous frictions +10 %
+(or -10 %) together give a fault-free max |dtau_hat_1| of 43-47 N.m with the default parameters
+(super-twisting 47.2 / 45.0, suboptimal 43.5 / 42.8 N.m for +10 / -10 %), mostly the gravity
+error of the nominal model: as large as the paper's -50 N.m actuator-1 fault. A threshold above
+it (1.25 x 47 = 59 N.m) would never detect that fault, so no fixed threshold on |dtau_hat| (13)
+can serve both: a limit of fixed thresholds on (13) with a +-10 % model error, stated in
+src/defaults.rs, not a case a calibration can cover. Independent draws (the errors of an
+identification are not all of one sign) give 18-34 N.m.
 """
 
 from __future__ import annotations
@@ -23,6 +36,10 @@ from .scenarios import LAWS
 ERROR_PARAMS = ("m", "I", "Jm", "Fv")
 DEFAULT_ROBOT = {"m": [30.0, 20.0, 5.0], "I": [30 * 0.65**2 / 12, 20 * 0.66**2 / 12, 5 * 0.2**2 / 12],
                  "Jm": [4e-4, 4e-4, 1e-4], "Fv": [30.0, 10.0, 1.0]}
+#: Number of random model-error plants.
+N_DRAWS = 5
+#: Residuals are held at 0 this long after the start (the FMU's default t_settle) [s].
+T_SETTLE = 1.0
 
 
 def model_error(factors: dict[str, list[float]]) -> dict:
@@ -34,18 +51,18 @@ def model_error(factors: dict[str, list[float]]) -> dict:
     return out
 
 
-def fault_free_set(seed: int = 2024) -> list[tuple[str, dict]]:
+def fault_free_set(seed: int = 2024, draws: int = N_DRAWS) -> list[tuple[str, dict]]:
+    """(name, plant parameters) of the fault-free runs: nominal with three noise seeds, then
+    `draws` plants with independent uniform model errors in +-10 % (see the module docs)."""
     rng = np.random.default_rng(seed)
     cases = [(f"nominal, noise seed {s}", {"noise_seed": s}) for s in (1, 2, 3)]
-    for sign in (+1, -1):
-        cases.append((f"model error {sign * 10:+d} %", model_error({p: [1 + sign * 0.1] * 3 for p in ERROR_PARAMS})))
-    for k in range(3):
+    for k in range(draws):
         f = {p: list(1 + rng.uniform(-0.1, 0.1, 3)) for p in ERROR_PARAMS}
         cases.append((f"random model error #{k + 1}", {**model_error(f), "noise_seed": 10 + k}))
     return cases
 
 
-def residual_maxima(run, t_settle: float) -> tuple[np.ndarray, np.ndarray]:
+def residual_maxima(run, t_settle: float = T_SETTLE) -> tuple[np.ndarray, np.ndarray]:
     """max |dtau_hat_j| and max over i != k of |rho_k^(i)| per component k, after t_settle."""
     after = run.t > t_settle
     tau = np.array([np.abs(run[f"dtau_hat[{j}]"][after]).max() for j in (1, 2, 3)])
@@ -53,7 +70,8 @@ def residual_maxima(run, t_settle: float) -> tuple[np.ndarray, np.ndarray]:
     return tau, rho
 
 
-def calibrate(plant: str, fd: str, law: str, t_end: float = 10.0, t_settle: float = 1.0, verbose=True):
+def calibrate(plant: str, fd: str, law: str, t_end: float = 10.0, t_settle: float = T_SETTLE, verbose=True):
+    """Fault-free maxima (dtau_hat [N.m], rho [rad/s2]) of one law over `fault_free_set()`."""
     tau_max, rho_max = np.zeros(3), np.zeros(3)
     for name, params in fault_free_set():
         run = simulate(plant, fd, t_end, plant_params=params, fd_params={"law": LAWS[law]})
@@ -75,8 +93,13 @@ def main(argv=None):
     for law in LAWS:
         results[law] = calibrate(plant, fd, law)
     print()
+    fmt = lambda v, p: np.array2string(v, precision=p, floatmode="fixed")  # noqa: E731
     for law, (tau, rho) in results.items():
-        print(f"{law:<15} T_tau = {np.array2string(args.margin * tau, precision=3)} N.m   T_q = {np.array2string(args.margin * rho, precision=3)} rad/s2")
+        print(f"{law:<15} fault-free max |dtau_hat| = {fmt(tau, 2)} N.m   max |rho| = {fmt(rho, 3)} rad/s2")
+        print(f"{'':<15} x {args.margin}: T_tau = {fmt(args.margin * tau, 2)} N.m   T_q = {fmt(args.margin * rho, 3)} rad/s2")
+    tau = np.maximum(*[r[0] for r in results.values()])
+    rho = np.maximum(*[r[1] for r in results.values()])
+    print(f"{'both laws':<15} T_tau = {fmt(args.margin * tau, 2)} N.m   T_q = {fmt(args.margin * rho, 3)} rad/s2")
     return 0
 
 

@@ -56,6 +56,24 @@ impl FilterCoefficients {
         self.b / (1.0 - 5.0 * self.a)
     }
 
+    /// Samples until the step response first reaches `1 − tolerance` of its final value
+    /// b / (1 − 5a) (the response of the default filter rises monotonically: a > 0, so every
+    /// impulse-response sample is ≥ 0). 470 for the default filter and tolerance 0.05: the time
+    /// it takes to forget an input. Capped at 10⁶ (an unstable filter never settles).
+    pub fn settling_samples(&self, tolerance: f64) -> u64 {
+        let target = (1.0 - tolerance) * self.dc_gain().abs();
+        let mut past = [0.0f64; 5];
+        for k in 1..=1_000_000u64 {
+            let y = self.b + self.a * past.iter().sum::<f64>();
+            past.rotate_right(1);
+            past[0] = y;
+            if y.abs() >= target {
+                return k;
+            }
+        }
+        1_000_000
+    }
+
     /// A sufficient stability condition: the feedback coefficients have absolute sum 5|a| < 1,
     /// so every pole lies inside the unit circle. (For a ≥ 0.2 a real pole sits at or beyond 1.)
     pub fn is_stable(&self) -> bool {
@@ -175,6 +193,21 @@ mod tests {
             t * 1e3
         );
         assert!((0.100..=0.200).contains(&t), "t63 = {t}");
+    }
+
+    #[test]
+    fn settling_samples_of_the_default_filter() {
+        let c = FilterCoefficients::default();
+        assert_eq!(c.settling_samples(0.05), samples_to_reach(c, 0.95) as u64);
+        assert_eq!(
+            c.settling_samples((-1.0f64).exp()),
+            samples_to_reach(c, 1.0 - (-1.0f64).exp()) as u64
+        );
+        println!(
+            "filter (12): 95 % after {} samples",
+            c.settling_samples(0.05)
+        );
+        assert!((400..=550).contains(&c.settling_samples(0.05)));
     }
 
     #[test]

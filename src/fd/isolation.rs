@@ -106,19 +106,27 @@ fn table_ii_rows<const N: usize>() -> impl Iterator<Item = Isolation> {
         .chain((0..N).map(Isolation::Sensor))
 }
 
-/// Isolate from [r_τ, r_q] by Table II (see the module docs). N ≤ 64.
-pub fn isolate<const N: usize>(
+/// The rows of Table II that [r_τ, r_q] fits: at most two, since an actuator row needs
+/// r_τ = e_i and a sensor row r_q = e_k (r_τ = e_i, r_q = e_k fits both "actuator i" and
+/// "sensor k"), and the all-zero pattern fits "none" only. With the actuator-faults-only
+/// hypothesis the r_q are ignored and the one row is the r_τ mask: none, actuator i, or
+/// several actuators. N ≤ 64.
+///
+/// [`isolate`] is the unique fitting row; the diagnoser's latch also follows each fitting row
+/// over time ([`Diagnoser`](super::diagnoser::Diagnoser)).
+pub fn fitting_rows<const N: usize>(
     r_tau: &[bool; N],
     r_q: &[bool; N],
     actuator_faults_only: bool,
-) -> Isolation {
+) -> [Option<Isolation>; 2] {
     if actuator_faults_only {
         let mask = mask_of(r_tau);
-        return match mask.count_ones() {
+        let row = match mask.count_ones() {
             0 => Isolation::None,
             1 => Isolation::Actuator(mask.trailing_zeros() as usize),
             _ => Isolation::SeveralActuators(mask),
         };
+        return [Some(row), None];
     }
     let fits = |row: Isolation| {
         (0..N).all(|k| {
@@ -127,8 +135,18 @@ pub fn isolate<const N: usize>(
         })
     };
     let mut fitting = table_ii_rows::<N>().filter(|&row| fits(row));
-    match (fitting.next(), fitting.next()) {
-        (Some(row), None) => row,
+    [fitting.next(), fitting.next()]
+}
+
+/// Isolate from [r_τ, r_q] by Table II (see the module docs): the row the pattern fits if it
+/// fits exactly one, otherwise [`Isolation::Unknown`]. N ≤ 64.
+pub fn isolate<const N: usize>(
+    r_tau: &[bool; N],
+    r_q: &[bool; N],
+    actuator_faults_only: bool,
+) -> Isolation {
+    match fitting_rows(r_tau, r_q, actuator_faults_only) {
+        [Some(row), None] => row,
         // No row, or two rows the pattern cannot tell apart.
         _ => Isolation::Unknown,
     }
@@ -255,6 +273,27 @@ mod tests {
         assert_eq!(Isolation::SeveralActuators(0b101).actuator_mask(), 0b101);
         assert_eq!(Isolation::Actuator(2).actuator_mask(), 0b100);
         assert_eq!(Isolation::Sensor(2).actuator_mask(), 0);
+    }
+
+    #[test]
+    fn fitting_rows_lists_both_rows_of_an_ambiguous_pattern() {
+        assert_eq!(
+            fitting_rows(&bits(0b100), &bits(0b100), false),
+            [Some(Isolation::Actuator(2)), Some(Isolation::Sensor(2))]
+        );
+        assert_eq!(
+            fitting_rows(&bits(0b001), &bits(0b011), false),
+            [Some(Isolation::Actuator(0)), None]
+        );
+        assert_eq!(
+            fitting_rows(&bits(0), &bits(0), false),
+            [Some(Isolation::None), None]
+        );
+        assert_eq!(fitting_rows(&bits(0b011), &bits(0), false), [None, None]);
+        assert_eq!(
+            fitting_rows(&bits(0b101), &bits(0b010), true),
+            [Some(Isolation::SeveralActuators(0b101)), None]
+        );
     }
 
     #[test]

@@ -63,10 +63,12 @@ pub struct FdParams<const N: usize> {
     /// Residuals are held at 0 for this long after the start (the observers start from an
     /// error and the filter from rest) \[s\].
     pub t_settle: f64,
-    /// An isolation result other than "none" must persist this long before it is latched \[s\]:
-    /// the filtered residuals cross their thresholds at different times after a fault (each
-    /// after its own share of the filter's ~150 ms rise), so the Table II pattern needs a few
-    /// samples to form after the first flag; a result seen in one sample only is not trusted.
+    /// A row of Table II must have fitted the residual pattern without interruption for longer
+    /// than this before it is latched (and, to replace a latched row, for longer than that row
+    /// ever did; see [`Diagnoser::step`](super::diagnoser::Diagnoser::step)) \[s\]: the filtered
+    /// residuals cross their thresholds at different times after a fault (each after its own
+    /// share of the filter's ~150 ms rise) and flicker near them, so a row seen for a few
+    /// samples only is not trusted.
     pub t_confirm: f64,
     /// Faults occur on actuators only: the r_q are ignored and several r_τ at once mean several
     /// simultaneous actuator faults (Section VII).
