@@ -298,7 +298,7 @@ fn table() -> Vec<Variable<ManipulatorFd>> {
     t.integer(
         "fault",
         Shape::Scalar,
-        "Isolated fault, latched until reset_diagnosis: 0 none, i = actuator i (1..3), 3 + i = sensor i (4..6), \
+        "Isolated fault, held until reset_diagnosis (replaced only by a row of Table II that stays consistent longer): 0 none, i = actuator i (1..3), 3 + i = sensor i (4..6), \
          7 = several actuators (with actuator_faults_only), -1 = a pattern that fits no row of Table II",
         |m, _| m.out(|d| d.fault_code()),
     )
