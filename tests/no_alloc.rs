@@ -1,13 +1,16 @@
 //! No heap allocation per step: the FD block and the plant in-process, and the FD through its
 //! C-ABI functions (`fmi2SetReal` + `fmi2DoStep` + `fmi2GetReal`) with logging off.
 
-use fmi2::ffi::{FMI2_COSIMULATION, Fmi2Status};
+use fmi2::ffi::Fmi2Status;
 use fmi2::log::LogSink;
 use fmi2::{InstanceContext, Logger, Model};
 use manipulator_fd::fmu::ManipulatorFd;
 use manipulator_plant::Plant;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
+
+mod common;
+use common::{INPUTS, fd_in_initialization_mode, vrs};
 
 /// Counts the allocations of the current thread (the test harness runs others concurrently).
 struct Counting;
@@ -35,14 +38,6 @@ static GLOBAL: Counting = Counting;
 
 fn allocations() -> u64 {
     ALLOCS.with(|c| c.get())
-}
-
-fn vr(name: &str) -> u32 {
-    ManipulatorFd::variables()
-        .iter()
-        .find(|v| v.name == name)
-        .map(|v| v.vr.0)
-        .expect(name)
 }
 
 #[test]
@@ -94,60 +89,34 @@ fn ten_thousand_plant_and_fd_steps_allocate_nothing() {
             set(&mut fd, n, x);
         }
         plant.step(t, h, &mut log).unwrap();
-        fd.step(t, h, &mut log).unwrap();
+        // The FD advances on its own internal step, several per 1 ms sample, as fmi2DoStep does.
+        let hf = fd.fixed_step();
+        let n = (h / hf).round() as usize;
+        for i in 0..n {
+            fd.step(t + i as f64 * hf, hf, &mut log).unwrap();
+        }
     }
     assert_eq!(allocations() - before, 0, "allocations in 10 000 steps");
-    assert_ne!(
+    assert_eq!(
         fd.diagnoser().unwrap().fault_code(),
-        0,
-        "and the fault at 5 s was diagnosed"
+        1,
+        "and the -50 N.m fault on actuator 1 at 5 s was isolated"
     );
 }
 
 #[test]
 fn the_c_abi_steps_allocate_nothing_with_logging_off() {
     use fmi2::abi;
-    let guid = std::ffi::CString::new(fmi2::guid::guid::<ManipulatorFd>()).unwrap();
+    let c = fd_in_initialization_mode();
     unsafe {
-        let c = abi::instantiate::<ManipulatorFd>(
-            c"fd".as_ptr(),
-            FMI2_COSIMULATION,
-            guid.as_ptr(),
-            std::ptr::null(),
-            std::ptr::null(),
-            0,
-            0,
-        );
-        assert!(!c.is_null());
-        assert_eq!(
-            abi::setup_experiment::<ManipulatorFd>(c, 0, 0.0, 0.0, 0, 0.0),
-            Fmi2Status::Ok
-        );
-        assert_eq!(
-            abi::enter_initialization_mode::<ManipulatorFd>(c),
-            Fmi2Status::Ok
-        );
-        let inputs: Vec<u32> = [
-            "tau[1]",
-            "tau[2]",
-            "tau[3]",
-            "q_meas[1]",
-            "q_meas[2]",
-            "q_meas[3]",
-        ]
-        .iter()
-        .map(|n| vr(n))
-        .collect();
-        let outputs: Vec<u32> = [
+        let inputs = vrs(&INPUTS);
+        let outputs = vrs(&[
             "dtau_hat[1]",
             "dtau_hat[2]",
             "dtau_hat[3]",
             "q_hat[1]",
             "t_fault",
-        ]
-        .iter()
-        .map(|n| vr(n))
-        .collect();
+        ]);
         let mut u = [300.0, 100.0, 5.0, 0.3, -0.6, 0.5];
         assert_eq!(
             abi::set_real::<ManipulatorFd>(c, inputs.as_ptr(), 6, u.as_ptr()),

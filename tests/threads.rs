@@ -2,17 +2,12 @@
 //! sequential run with the same inputs.
 
 use fmi2::abi;
-use fmi2::ffi::{FMI2_COSIMULATION, Fmi2Component, Fmi2Status};
+use fmi2::ffi::Fmi2Status;
 use fmi2::{Kind, Model};
 use manipulator_fd::fmu::ManipulatorFd;
 
-fn vr(name: &str) -> u32 {
-    ManipulatorFd::variables()
-        .iter()
-        .find(|v| v.name == name)
-        .map(|v| v.vr.0)
-        .expect(name)
-}
+mod common;
+use common::{INPUTS, fd_in_initialization_mode, vrs};
 
 /// A deterministic input signal per instance: a torque step on joint `1 + id % 3` at 1 s.
 fn inputs(id: usize, k: usize) -> [f64; 6] {
@@ -26,18 +21,7 @@ fn inputs(id: usize, k: usize) -> [f64; 6] {
 
 /// Runs instance `id` for 2 s and returns every output it produced, as bits.
 fn run(id: usize) -> Vec<u64> {
-    let guid = std::ffi::CString::new(fmi2::guid::guid::<ManipulatorFd>()).unwrap();
-    let ins: Vec<u32> = [
-        "tau[1]",
-        "tau[2]",
-        "tau[3]",
-        "q_meas[1]",
-        "q_meas[2]",
-        "q_meas[3]",
-    ]
-    .iter()
-    .map(|n| vr(n))
-    .collect();
+    let ins = vrs(&INPUTS);
     let outs: Vec<u32> = ManipulatorFd::variables()
         .iter()
         .filter(|v| matches!(v.kind, Kind::Real { .. }) && v.causality == fmi2::Causality::Output)
@@ -45,17 +29,7 @@ fn run(id: usize) -> Vec<u64> {
         .collect();
     let mut bits = Vec::new();
     unsafe {
-        let c: Fmi2Component = abi::instantiate::<ManipulatorFd>(
-            c"fd".as_ptr(),
-            FMI2_COSIMULATION,
-            guid.as_ptr(),
-            std::ptr::null(),
-            std::ptr::null(),
-            0,
-            0,
-        );
-        assert!(!c.is_null());
-        abi::enter_initialization_mode::<ManipulatorFd>(c);
+        let c = fd_in_initialization_mode();
         let u = inputs(id, 0);
         abi::set_real::<ManipulatorFd>(c, ins.as_ptr(), 6, u.as_ptr());
         assert_eq!(

@@ -109,7 +109,6 @@ def test_reset_diagnosis_clears_the_latch(plant_fmu, fd_fmu):
 
     run = simulate(plant_fmu, fd_fmu, sc.t_end, plant_params=sc.plant, inputs=reset_at_end)
     assert run["fault"][int(4.8 / 1e-3)] == 1
-    assert run["fault"][-1] in (0, 1)  # cleared, and latched again while the fault persists
     assert run["fault"][int(4.95 / 1e-3)] == 0
 
 
