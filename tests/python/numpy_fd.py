@@ -1,0 +1,381 @@
+"""An independent NumPy implementation of the FD block of Fig. 1 of the paper (ManipulatorFD).
+
+Written from the paper (Sections III-V), DESIGN.md's "Reading of the paper" and the README's
+readings and discretisation, not from the Rust code. It serves as the oracle of
+tests/python/test_oracle.py and as the baseline of scripts/bench.
+
+The model (3): f(tau, q, qd) = B(q)^-1 (tau - n(q, qd)), n = C(q, qd) qd + g(q) + F_v qd
++ F_c tanh(qd / v_c), for the 3-link planar arm in a vertical plane (gravity along -y, q1
+absolute from the horizontal, q2, q3 relative). B is built from the link Jacobians,
+B = sum_i m_i J_P,i^T J_P,i + I_i J_O,i^T J_O,i + diag(kr^2 Jm); C q_dot from the Christoffel
+symbols of the first kind of B, with dB/dq_k from the second derivatives of the link positions;
+g = dU/dq. Nothing here shares a formula with crates/robot (which expands B in cosines).
+
+Discrete-time choices (the README's / DESIGN's documented discretisation):
+
+* every observer, the differentiator and the suboptimal integrators use explicit Euler on the
+  internal step h, with tau and q_bar held over the 1 ms sample, Ts / h steps per sample;
+* the laws are evaluated at the start of each step from the errors at that instant; the
+  suboptimal z2 (rho) applied over a step is the integrator's value at its start;
+* the velocity of q_bar comes from a Levant differentiator (order 1 or 2), whose output used in
+  a step is z1 at the start of that step;
+* the peak detector takes sigma''_M = sigma_{k-1} when the sampled sigma'' changes direction
+  (a plateau neither turns nor hides a turn), starting from sigma''(0) = 0 (the observers start
+  at chi1 = q_bar(0), chi2 = 0 and the differentiator at z1 = 0, so e1 = e2 = 0 at t = 0);
+* the suboptimal injection is saturated at +-z_max;
+* the filter (12) is y[k] = b x[k] + a (y[k-1] + ... + y[k-5]) at Ts = 1 ms, fed with the mean
+  over the sample's steps of B(q_bar) z2 (for (14)) and of rho^(i) (for (19)-(20));
+* residuals are 0 until t_settle (the first ceil(t_settle / Ts) - 1 samples), then
+  r_tau,i = |dtau_hat_i| > T_tau,i and r_q,i = Table I's column i with (19)-(20).
+
+The GOS observers use the model at their own estimate (15), their own component i with the
+local PD (18), rho_i^(i) = Kp e_i + Kd e_dot_i, and the chosen law on the others (16)/(17):
+super-twisting on the position error e_j, suboptimal on sigma = e_dot_j + beta e_j integrating
+rho_dot (DESIGN readings 4, 5). e_dot = v_hat - chi2 with v_hat from the differentiator.
+
+The four model evaluations of a step (UIO at (q_bar, chi2), GOS i at (chi1^(i), chi2^(i))) are
+done as one batch of shape (4, 3).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+TS = 1e-3
+N = 3
+
+SUPER_TWISTING = 1
+SUBOPTIMAL = 2
+
+
+@dataclass
+class Params:
+    """The FD parameters, under their FMU variable names (vectors as arrays of 3)."""
+
+    law: int
+    internal_step: float
+    l: np.ndarray
+    lc: np.ndarray
+    m: np.ndarray
+    I: np.ndarray  # noqa: E741 (the FMU's name)
+    Jm: np.ndarray
+    kr: np.ndarray
+    Fv: np.ndarray
+    Fc: np.ndarray
+    coulomb_velocity: float
+    g: float
+    lambda_: np.ndarray
+    alpha: np.ndarray
+    U_M: np.ndarray
+    alpha_star: float
+    beta: float
+    z_max: np.ndarray
+    Kp: float
+    Kd: float
+    diff_order: int
+    diff_L: float
+    filter_a: float
+    filter_b: float
+    T_tau: np.ndarray
+    T_q: np.ndarray
+    t_settle: float
+
+    VECTORS = ("l", "lc", "m", "I", "Jm", "kr", "Fv", "Fc", "lambda", "alpha", "U_M", "z_max", "T_tau", "T_q")
+    SCALARS = ("internal_step", "coulomb_velocity", "g", "alpha_star", "beta", "Kp", "Kd", "diff_L",
+               "filter_a", "filter_b", "t_settle")
+    INTEGERS = ("law", "diff_order")
+
+    @classmethod
+    def from_values(cls, values: dict) -> "Params":
+        """From a name -> value map with the FMU's variable names (`l[1]`, `lambda[2]`, ...)."""
+        kw = {}
+        for name in cls.VECTORS:
+            kw["lambda_" if name == "lambda" else name] = np.array(
+                [float(values[f"{name}[{i}]"]) for i in range(1, N + 1)])
+        for name in cls.SCALARS:
+            kw[name] = float(values[name])
+        for name in cls.INTEGERS:
+            kw[name] = int(values[name])
+        return cls(**kw)
+
+    @classmethod
+    def from_model_description(cls, md, overrides: dict | None = None) -> "Params":
+        """The FMU's defaults: the start values of its modelDescription, then `overrides`."""
+        values = {v.name: v.start for v in md.modelVariables if v.start is not None}
+        values.update(overrides or {})
+        return cls.from_values(values)
+
+
+class Arm:
+    """The nominal model n_hat, B of (3) for a batch of configurations (shape (k, 3))."""
+
+    def __init__(self, p: Params):
+        self.l, self.lc, self.mass, self.inertia = p.l, p.lc, p.m, p.I
+        self.rotor = p.kr ** 2 * p.Jm
+        self.fv, self.fc, self.vc, self.grav = p.Fv, p.Fc, p.coulomb_velocity, p.g
+        # lower[j, i] = 1 if joint j moves link i (j <= i): theta = q @ lower.
+        self.lower = np.triu(np.ones((N, N)))
+
+    def _links(self, q):
+        """Absolute angles theta_i = q_1 + ... + q_i and their cos, sin; shapes (k, 3)."""
+        theta = q @ self.lower
+        return np.cos(theta), np.sin(theta)
+
+    def jacobians(self, c, s):
+        """Position Jacobians of the link centres of mass, J[b, i, x, j] = d p_ci,x / d q_j."""
+        k = c.shape[0]
+        J = np.zeros((k, N, 2, N))
+        for i in range(N):
+            # p_ci = sum_{m < i} l_m u(theta_m) + lc_i u(theta_i), u = (cos, sin); d u(theta_m) /
+            # d q_j = (-sin, cos)(theta_m) for j <= m.
+            for m in range(i + 1):
+                r = self.lc[i] if m == i else self.l[m]
+                dx, dy = -r * s[:, m], r * c[:, m]
+                for j in range(m + 1):
+                    J[:, i, 0, j] += dx
+                    J[:, i, 1, j] += dy
+        return J
+
+    def inertia_matrix(self, q):
+        c, s = self._links(q)
+        J = self.jacobians(c, s)
+        B = np.einsum("i,bixj,bixk->bjk", self.mass, J, J)
+        # J_O,i = [1 (j <= i), 0 (j > i)] (planar: every joint up to i turns link i).
+        JO = self.lower.T  # JO[i, j] = 1 if j <= i
+        B += np.einsum("i,ij,ik->jk", self.inertia, JO, JO)[None]
+        B += np.diag(self.rotor)[None]
+        return B
+
+    def d_inertia(self, q):
+        """dB/dq_k, shape (batch, k, 3, 3)."""
+        c, s = self._links(q)
+        J = self.jacobians(c, s)
+        k = q.shape[0]
+        # Second derivatives of p_ci: d^2 u(theta_m) / dq_j dq_n = -(cos, sin)(theta_m) for
+        # j, n <= m.
+        H = np.zeros((k, N, 2, N, N))  # H[b, i, x, j, n]
+        for i in range(N):
+            for m in range(i + 1):
+                r = self.lc[i] if m == i else self.l[m]
+                hx, hy = -r * c[:, m], -r * s[:, m]
+                for j in range(m + 1):
+                    for n in range(m + 1):
+                        H[:, i, 0, j, n] += hx
+                        H[:, i, 1, j, n] += hy
+        # d(J^T J)/dq_n = H_n^T J + J^T H_n; the rotational and rotor parts are constant.
+        dB = np.einsum("i,bixjn,bixk->bnjk", self.mass, H, J)
+        return dB + np.swapaxes(dB, 2, 3)
+
+    def coriolis_times_qd(self, q, qd):
+        """C(q, qd) qd: (C qd)_i = sum_jk (dB_ij/dq_k - 1/2 dB_jk/dq_i) qd_j qd_k."""
+        dB = self.d_inertia(q)  # [b, k, i, j] = dB_ij / dq_k
+        term1 = np.einsum("bkij,bj,bk->bi", dB, qd, qd)
+        term2 = np.einsum("bijk,bj,bk->bi", dB, qd, qd)
+        return term1 - 0.5 * term2
+
+    def gravity(self, q):
+        """g(q) = dU/dq with U = sum_i m_i g y_ci."""
+        c, s = self._links(q)
+        J = self.jacobians(c, s)
+        return self.grav * np.einsum("i,bij->bj", self.mass, J[:, :, 1, :])
+
+    def friction(self, qd):
+        return self.fv * qd + self.fc * np.tanh(qd / self.vc)
+
+    def n(self, q, qd):
+        return self.coriolis_times_qd(q, qd) + self.gravity(q) + self.friction(qd)
+
+
+def sign(x):
+    return np.sign(x)  # sign(0) = 0
+
+
+class Differentiator:
+    """Levant's robust exact differentiator of q_bar (first or second order), explicit Euler."""
+
+    def __init__(self, order: int, L: float, q0):
+        self.order, self.L = order, L
+        self.z0 = np.array(q0, dtype=float)
+        self.z1 = np.zeros(N)
+        self.z2 = np.zeros(N)
+
+    def step(self, q_bar, h):
+        """One step on the sample q_bar; returns z1 at the start of the step (the estimate of q_dot)."""
+        v_hat = self.z1.copy()
+        L = self.L
+        if self.order == 1:
+            e = self.z0 - q_bar
+            v0 = self.z1 - 1.5 * np.sqrt(L) * np.sqrt(np.abs(e)) * sign(e)
+            self.z0 = self.z0 + h * v0
+            self.z1 = self.z1 - h * 1.1 * L * sign(e)
+        else:
+            e0 = self.z0 - q_bar
+            v0 = self.z1 - 2.0 * np.cbrt(L) * np.cbrt(np.abs(e0)) ** 2 * sign(e0)
+            e1 = self.z1 - v0
+            v1 = self.z2 - 1.5 * np.sqrt(L) * np.sqrt(np.abs(e1)) * sign(e1)
+            e2 = self.z2 - v1
+            self.z0 = self.z0 + h * v0
+            self.z1 = self.z1 + h * v1
+            self.z2 = self.z2 - h * 1.1 * L * sign(e2)
+        return v_hat
+
+
+class FilterBank:
+    """The filter (12) on an array signal: y[k] = b x[k] + a (y[k-1] + ... + y[k-5])."""
+
+    def __init__(self, a, b, shape):
+        self.a, self.b = a, b
+        self.past = [np.zeros(shape) for _ in range(5)]  # newest first
+
+    def step(self, x):
+        y1, y2, y3, y4, y5 = self.past
+        y = self.b * x + self.a * ((((y1 + y2) + y3) + y4) + y5)
+        self.past = [y, y1, y2, y3, y4]
+        return y
+
+    @property
+    def output(self):
+        return self.past[0]
+
+
+class NumpyFD:
+    """The FD block: UIO (4), GOS bank (15)-(18), filters (12), residuals (13), (19)-(21).
+
+    Observers are stacked as rows of (4, 3) arrays: row 0 the actuator UIO, row 1 + i GOS observer
+    i. Component i of GOS observer i (the `local` mask) runs the local PD (18), every other entry
+    the law.
+    """
+
+    def __init__(self, p: Params, q0):
+        self.p = p
+        self.arm = Arm(p)
+        self.h = p.internal_step
+        self.m = int(round(TS / self.h))
+        q0 = np.asarray(q0, dtype=float)
+        self.chi1 = np.tile(q0, (N + 1, 1))
+        self.chi2 = np.zeros((N + 1, N))
+        self.diff = Differentiator(p.diff_order, p.diff_L, q0)
+        self.local = np.zeros((N + 1, N), dtype=bool)
+        self.local[1:] = np.eye(N, dtype=bool)
+        self.law_mask = ~self.local
+        # Suboptimal state per entry: integrator, sigma''_M, previous sigma, direction (+1, -1, 0).
+        self.z2_int = np.zeros((N + 1, N))
+        self.sigma_m = np.zeros((N + 1, N))
+        self.sigma_prev = np.zeros((N + 1, N))
+        self.direction = np.zeros((N + 1, N))
+        self.filter_dtau = FilterBank(p.filter_a, p.filter_b, (N,))
+        self.filter_rho = FilterBank(p.filter_a, p.filter_b, (N, N))  # [i, k]: observer i, component k
+        self.sum_bz2 = np.zeros(N)
+        self.sum_rho = np.zeros((N, N))
+        self.steps_in_sample = 0
+        self.samples = 0
+        self.settle_samples = int(np.ceil(p.t_settle / TS - 1e-6))
+        self.r_tau = np.zeros(N, dtype=bool)
+        self.r_q = np.zeros(N, dtype=bool)
+
+    # -- laws ------------------------------------------------------------------------------------
+    def _law(self, e, e_dot):
+        """(z1, z2) of every entry from the errors (the local entries are overwritten by (18))."""
+        p, h = self.p, self.h
+        if p.law == SUPER_TWISTING:
+            s = sign(e)
+            return p.lambda_ * np.sqrt(np.abs(e)) * s, p.alpha * s
+        sigma = e_dot + p.beta * e
+        # Peak detector on the sampled sigma''.
+        up, down = sigma > self.sigma_prev, sigma < self.sigma_prev
+        turned = (up & (self.direction < 0)) | (down & (self.direction > 0))
+        sigma_m = np.where(turned, self.sigma_prev, self.sigma_m)
+        direction = np.where(up, 1.0, np.where(down, -1.0, self.direction))
+        s = sigma - 0.5 * sigma_m
+        delta = np.where(s * (sigma_m - sigma) > 0.0, p.alpha_star, 1.0)
+        z2 = self.z2_int.copy()
+        z2_next = np.clip(self.z2_int + h * delta * p.U_M * sign(s), -p.z_max, p.z_max)
+        keep = self.law_mask
+        self.sigma_m = np.where(keep, sigma_m, self.sigma_m)
+        self.direction = np.where(keep, direction, self.direction)
+        self.sigma_prev = np.where(keep, sigma, self.sigma_prev)
+        self.z2_int = np.where(keep, z2_next, self.z2_int)
+        return np.zeros_like(e), z2
+
+    # -- one internal step -----------------------------------------------------------------------
+    def step(self, tau, q_bar):
+        """One internal step h with tau, q_bar held; completes a sample every Ts / h steps."""
+        p, h = self.p, self.h
+        tau = np.asarray(tau, dtype=float)
+        q_bar = np.asarray(q_bar, dtype=float)
+        v_hat = self.diff.step(q_bar, h)
+        e = q_bar - self.chi1
+        e_dot = v_hat - self.chi2
+        z1, z2 = self._law(e, e_dot)
+        z1 = np.where(self.local, 0.0, z1)
+        z2 = np.where(self.local, p.Kp * e + p.Kd * e_dot, z2)
+        # Model: the UIO at the measured position, each GOS observer at its own estimate.
+        q_eval = self.chi1.copy()
+        q_eval[0] = q_bar
+        B = self.arm.inertia_matrix(q_eval)
+        rhs = tau[None, :] - self.arm.n(q_eval, self.chi2)
+        f_hat = np.linalg.solve(B, rhs[..., None])[..., 0]
+        self.chi1 = self.chi1 + h * (self.chi2 + z1)
+        self.chi2 = self.chi2 + h * (f_hat + z2)
+        self.sum_bz2 += B[0] @ z2[0]
+        self.sum_rho += z2[1:]
+        self.steps_in_sample += 1
+        if self.steps_in_sample == self.m:
+            self._complete_sample()
+
+    def _complete_sample(self):
+        p = self.p
+        dtau = self.filter_dtau.step(self.sum_bz2 / self.m)
+        rho = self.filter_rho.step(self.sum_rho / self.m)
+        self.sum_bz2 = np.zeros(N)
+        self.sum_rho = np.zeros((N, N))
+        self.steps_in_sample = 0
+        self.samples += 1
+        if self.samples >= self.settle_samples:
+            self.r_tau = np.abs(dtau) > p.T_tau
+            mag = np.abs(rho)  # [i, k]
+            off = ~np.eye(N, dtype=bool)
+            active = np.any((mag > p.T_q) & off, axis=1)  # (19)
+            quiet = np.all((mag < p.T_q) | ~off, axis=1)  # (20)
+            self.r_q = np.array([quiet[i] and all(active[j] for j in range(N) if j != i)
+                                 for i in range(N)])
+        else:
+            self.r_tau = np.zeros(N, dtype=bool)
+            self.r_q = np.zeros(N, dtype=bool)
+
+    def sample(self, tau, q_bar):
+        """One 1 ms sample: Ts / h internal steps with tau, q_bar held."""
+        for _ in range(self.m):
+            self.step(tau, q_bar)
+
+    # -- outputs under the FMU's names -----------------------------------------------------------
+    @property
+    def dtau_hat(self):
+        return self.filter_dtau.output
+
+    @property
+    def rho_filtered(self):
+        """[i, k] = filtered rho_k^(i): the FMU's `rho[i+1,k+1]`."""
+        return self.filter_rho.output
+
+    @property
+    def q_hat(self):
+        return self.chi1[0]
+
+    @property
+    def qd_hat(self):
+        return self.chi2[0]
+
+    def outputs(self) -> dict:
+        out = {}
+        for i in range(N):
+            out[f"dtau_hat[{i + 1}]"] = self.dtau_hat[i]
+            out[f"q_hat[{i + 1}]"] = self.q_hat[i]
+            out[f"qd_hat[{i + 1}]"] = self.qd_hat[i]
+            out[f"r_tau[{i + 1}]"] = bool(self.r_tau[i])
+            out[f"r_q[{i + 1}]"] = bool(self.r_q[i])
+            for k in range(N):
+                out[f"rho[{i + 1},{k + 1}]"] = self.rho_filtered[i, k]
+        return out

@@ -1,0 +1,135 @@
+"""The FD FMU against the independent NumPy implementation (numpy_fd.py), for both laws.
+
+The inputs (tau, q_meas at every 1 ms communication point) are recorded from a coupled fault run
+of the FMPy master (python/manipulator_fd/master.py): the default plant with the paper's
+-20 N.m actuator-2 fault at 3 s and a +11 deg sensor-3 fault (the plant's dq input) from 4.5 s.
+They are fed to a fresh FD FMU through FMPy, stepped on the FD's own internal step h (so every
+output is compared after every internal step), and to NumPy; every parameter of both comes from
+the FMU's modelDescription start values (the FMU's defaults), the law being the only one set.
+
+Compared: q_hat, qd_hat, dtau_hat, rho[i,j] within 1e-9 relative to the signal's largest
+magnitude over the run (|fmu - numpy| <= 1e-9 * max_t |numpy|; a pointwise relative error means
+nothing where a signal crosses 0), and the residual flags r_tau, r_q exactly, except at samples
+where the filtered value lies within that same tolerance of its threshold (a flag is a
+comparison of a float with its threshold, so it can flip with the last bits; the test bounds
+where that may happen). Measured: at most a few 1e-14 relative (last-bit differences of the
+model evaluation and of the Cholesky vs LU solve, which the sliding-mode laws do not amplify on
+this run); no flag differs. Not compared: `fault` and `t_fault` (the latch logic is not part of
+the oracle).
+
+The FMU replay is also checked bit-identical to the master's own 1 ms recording of the FD
+outputs: the FMU gives the same results however the importer cuts time.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pytest
+from fmpy import read_model_description
+
+from manipulator_fd.fmu import Fmu, vector
+from manipulator_fd.master import simulate
+from numpy_fd import TS, NumpyFD, Params
+
+T_END = 6.0
+REL = 1e-9
+REALS = vector("dtau_hat") + [f"rho[{i},{j}]" for i in range(1, 4) for j in range(1, 4)] \
+    + vector("q_hat") + vector("qd_hat")
+BOOLS = vector("r_tau") + vector("r_q")
+PLANT = {"fault_kind": 1, "fault_joint": 2, "fault_value": -20.0, "fault_time": 3.0}
+SENSOR_3 = (4.5, np.deg2rad(11.0))
+
+
+def sensor_fault(t, plant, fd):
+    """Sensor 3 fault through the plant's dq input (enters the next measurement)."""
+    t_on, dq = SENSOR_3
+    plant.set_many({"dq[3]": dq if t >= t_on - 1e-9 else 0.0})
+
+
+def numpy_reals(fd: NumpyFD) -> np.ndarray:
+    return np.concatenate([fd.dtau_hat, fd.rho_filtered.ravel(), fd.q_hat, fd.qd_hat])
+
+
+def numpy_bools(fd: NumpyFD) -> np.ndarray:
+    return np.concatenate([fd.r_tau, fd.r_q])
+
+
+@pytest.mark.parametrize("law", [1, 2], ids=["super_twisting", "suboptimal"])
+def test_fmu_matches_numpy(plant_fmu, fd_fmu, law):
+    t_start = time.perf_counter()
+    run = simulate(plant_fmu, fd_fmu, t_end=T_END, plant_params=PLANT, fd_params={"law": law},
+                   inputs=sensor_fault)
+    tau, q_meas = run.stack("tau"), run.stack("q_meas")
+    n = len(run.t) - 1
+
+    md = read_model_description(fd_fmu)
+    params = Params.from_model_description(md, {"law": law})
+    h, m = params.internal_step, int(round(TS / params.internal_step))
+    assert m * h == pytest.approx(TS)
+
+    ref = NumpyFD(params, q_meas[0])
+    fmu = Fmu(fd_fmu, name="oracle")
+    s = fmu.slave
+    vr_in = fmu.vrs(vector("tau") + vector("q_meas"))
+    vr_r, vr_b = fmu.vrs(REALS), fmu.vrs(BOOLS)
+    got_r = np.empty((n * m, len(REALS)))
+    got_b = np.empty((n * m, len(BOOLS)), dtype=bool)
+    exp_r = np.empty_like(got_r)
+    exp_b = np.empty_like(got_b)
+    at_sample = np.empty((n, len(REALS)))
+    try:
+        s.instantiate(callbacks=fmu._callbacks, loggingOn=False)
+        s.setupExperiment(startTime=0.0, stopTime=T_END)
+        s.enterInitializationMode()
+        fmu.set_many({"law": law})
+        s.setReal(vr_in, list(np.concatenate([tau[0], q_meas[0]])))
+        s.exitInitializationMode()
+        t = 0.0
+        for k in range(n):
+            u = list(np.concatenate([tau[k], q_meas[k]]))
+            for i in range(m):
+                s.setReal(vr_in, u)
+                s.doStep(currentCommunicationPoint=t, communicationStepSize=h)
+                t += h
+                j = k * m + i
+                got_r[j] = s.getReal(vr_r)
+                got_b[j] = s.getBoolean(vr_b)
+                ref.step(tau[k], q_meas[k])
+                exp_r[j] = numpy_reals(ref)
+                exp_b[j] = numpy_bools(ref)
+            at_sample[k] = got_r[k * m + m - 1]
+    finally:
+        fmu.close()
+
+    # The replay on h is the master's 1 ms run, bit for bit (outputs at t_{k+1}).
+    master = np.column_stack([run[name] for name in REALS])[1:]
+    assert np.array_equal(at_sample, master), "FMU results depend on how the importer cuts time"
+
+    scale = np.max(np.abs(exp_r), axis=0)
+    err = np.abs(got_r - exp_r)
+    rel = err / np.where(scale > 0, scale, 1.0)
+    worst = np.argmax(rel.max(axis=0))
+    print(f"\nlaw {law}: {n} samples, {n * m} internal steps; worst relative error "
+          f"{rel.max():.2e} on {REALS[worst]}, "
+          + ", ".join(f"{REALS[c]} {rel[:, c].max():.1e}" for c in (0, 1, 3, 12, 15)))
+    for c, name in enumerate(REALS):
+        assert err[:, c].max() <= REL * scale[c], (
+            f"{name}: max |fmu - numpy| = {err[:, c].max():.3e} > {REL} x {scale[c]:.3e} "
+            f"at step {np.argmax(err[:, c])}")
+
+    # Flags: equal except where the filtered value sits within the tolerance of its threshold.
+    flips = got_b != exp_b
+    if flips.any():
+        dtau = exp_r[:, 0:3]
+        rho = exp_r[:, 3:12].reshape(-1, 3, 3)  # [step, observer i, component k]
+        near_tau = np.abs(np.abs(dtau) - params.T_tau) <= REL * scale[0:3]
+        near_q = np.any(np.abs(np.abs(rho) - params.T_q[None, None, :])
+                        <= REL * scale[3:12].reshape(3, 3)[None], axis=(1, 2))
+        near = np.concatenate([near_tau, np.repeat(near_q[:, None], 3, axis=1)], axis=1)
+        assert not (flips & ~near).any(), \
+            f"flags differ away from the thresholds at steps {np.nonzero((flips & ~near).any(axis=1))[0][:10]}"
+    # The run must exercise the flags: both faults raise residuals.
+    assert exp_b[:, :3].any() and exp_b[:, 3:].any(), "the run raised no residual"
+    assert time.perf_counter() - t_start < 60.0
