@@ -32,7 +32,7 @@ pub fn run(data: &[u8]) {
 }
 
 /// The most calls one input runs (keeps an execution short).
-pub const MAX_CALLS: usize = 96;
+pub const MAX_CALLS: usize = 64;
 
 struct Input<'a> {
     data: &'a [u8],
@@ -89,22 +89,23 @@ const SPECIAL_REALS: [f64; 15] = [
 
 const SPECIAL_INTS: [i32; 9] = [0, 1, 2, 3, -1, 7, 1000, i32::MAX, i32::MIN];
 
-/// Step sizes: the usual ones, invalid ones, and (raw) any positive one up to 5 ms.
+/// Step sizes: the usual ones, invalid ones, and (raw) any positive one up to 2 ms (short
+/// steps keep an execution fast; long runs are tested elsewhere).
 fn step_size(inp: &mut Input<'_>) -> f64 {
     match inp.u8() % 10 {
         0 => 1e-3,
         1 => 2.5e-4,
-        2 => 3e-3,
+        2 => 2e-3,
         3 => 0.0,
         4 => -1e-3,
         5 => f64::NAN,
         6 => f64::INFINITY,
         7 => 1e-7,
-        8 => 4.9e-3,
+        8 => 1.9e-3,
         _ => {
             let x = inp.f64();
-            if x.is_finite() && x.abs() > 5e-3 {
-                (x.abs() % 5e-3).max(1e-9)
+            if x.is_finite() && x.abs() > 2e-3 {
+                (x.abs() % 2e-3).max(1e-9)
             } else {
                 x
             }
@@ -236,9 +237,7 @@ impl<M: Model> Driver<M> {
         };
         let logging_on = (how % 8 == 4) as Fmi2Boolean;
         // SAFETY: valid strings; callbacks NULL or valid and outliving the instance.
-        self.c = unsafe {
-            abi::instantiate::<M>(name, ty, guid, null(), callbacks, 0, logging_on)
-        };
+        self.c = unsafe { abi::instantiate::<M>(name, ty, guid, null(), callbacks, 0, logging_on) };
         self.has_logger = has_logger;
         if how % 8 >= 5 {
             assert!(self.c.is_null(), "fmi2Instantiate accepted bad arguments");
@@ -274,7 +273,7 @@ impl<M: Model> Driver<M> {
             .filter(|(_, t)| ty.contains(t))
             .map(|(vr, _)| *vr)
             .collect();
-        if b % 8 == 0 || of_type.is_empty() {
+        if b.is_multiple_of(8) || of_type.is_empty() {
             self.vr(inp)
         } else {
             of_type[b as usize / 8 % of_type.len()]
@@ -375,7 +374,11 @@ impl<M: Model> Driver<M> {
                     } else {
                         (*(c as *const fmi2::instance::Instance<M>)).time()
                     };
-                    let current = if inp.u8() % 4 == 0 { real(inp) } else { now };
+                    let current = if inp.u8().is_multiple_of(4) {
+                        real(inp)
+                    } else {
+                        now
+                    };
                     let h = step_size(inp);
                     let s = abi::do_step::<M>(c, current, h, (inp.u8() % 2) as i32);
                     ("fmi2DoStep", s)
@@ -471,7 +474,7 @@ impl<M: Model> Driver<M> {
                     let mut size = 0usize;
                     let s = abi::serialized_fmu_state_size::<M>(c, st, &mut size);
                     if s == Fmi2Status::Ok {
-                        let short = inp.u8() % 8 == 0;
+                        let short = inp.u8().is_multiple_of(8);
                         let mut buf = vec![0u8; size];
                         let n = if short { size / 2 } else { size };
                         let s = abi::serialize_fmu_state::<M>(
@@ -546,7 +549,7 @@ impl<M: Model> Driver<M> {
                 }
                 22 => {
                     let kind = (inp.u8() % 6) as i32 - 1;
-                    let null_value = inp.u8() % 8 == 0;
+                    let null_value = inp.u8().is_multiple_of(8);
                     match inp.u8() % 5 {
                         0 => {
                             let mut v = 0;

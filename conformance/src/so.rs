@@ -97,9 +97,7 @@ pub fn target_dir() -> PathBuf {
 
 /// The library `cargo build-fmu` built for `which`; panics with the command to run when absent.
 pub fn library_path(which: Which) -> PathBuf {
-    let p = target_dir()
-        .join("fmu/release")
-        .join(which.library_file());
+    let p = target_dir().join("fmu/release").join(which.library_file());
     assert!(
         p.is_file(),
         "{} is missing: run `cargo build-fmu` first (./test does)",
@@ -119,8 +117,7 @@ impl Api {
         unsafe {
             macro_rules! sym {
                 ($name:literal) => {
-                    *lib.get($name)
-                        .unwrap_or_else(|e| panic!("{}: {e}", $name))
+                    *lib.get($name).unwrap_or_else(|e| panic!("{}: {e}", $name))
                 };
             }
             Api {
@@ -333,14 +330,24 @@ impl Fmu {
     pub fn initialized(which: Which) -> Fmu {
         let f = Fmu::new(which);
         f.expect(f.setup(0.0, None), Fmi2Status::Ok, "fmi2SetupExperiment");
-        f.expect(f.enter_init(), Fmi2Status::Ok, "fmi2EnterInitializationMode");
+        f.expect(
+            f.enter_init(),
+            Fmi2Status::Ok,
+            "fmi2EnterInitializationMode",
+        );
         f.expect(f.exit_init(), Fmi2Status::Ok, "fmi2ExitInitializationMode");
         f
     }
 
     /// Assert a status, showing the log when it differs.
     pub fn expect(&self, got: Fmi2Status, want: Fmi2Status, what: &str) {
-        assert_eq!(got, want, "{:?} {what}: log {:#?}", self.which, self.messages());
+        assert_eq!(
+            got,
+            want,
+            "{:?} {what}: log {:#?}",
+            self.which,
+            self.messages()
+        );
     }
 
     /// Every message logged so far.
@@ -475,6 +482,8 @@ impl Fmu {
     }
 
     /// `fmi2SerializedFMUstateSize` + `fmi2SerializeFMUstate` of `st`.
+    // The FMU never dereferences an FMU state it did not hand out (it looks it up first).
+    #[allow(clippy::not_unsafe_ptr_arg_deref)]
     pub fn serialize(&self, st: Fmi2FmuState) -> (Fmi2Status, Vec<u8>) {
         let mut n = 0usize;
         // SAFETY: valid out pointers; a buffer of n bytes.
@@ -505,12 +514,16 @@ impl Fmu {
     }
 
     /// `fmi2SetFMUstate(st)`.
+    // The FMU never dereferences an FMU state it did not hand out (it looks it up first).
+    #[allow(clippy::not_unsafe_ptr_arg_deref)]
     pub fn set_state(&self, st: Fmi2FmuState) -> Fmi2Status {
         // SAFETY: st is checked by the FMU against the states it handed out.
         status(unsafe { (self.api.set_fmu_state)(self.c, st) })
     }
 
     /// `fmi2FreeFMUstate(&st)`.
+    // The FMU never dereferences an FMU state it did not hand out (it looks it up first).
+    #[allow(clippy::not_unsafe_ptr_arg_deref)]
     pub fn free_state(&self, st: &mut Fmi2FmuState) -> Fmi2Status {
         // SAFETY: a valid slot.
         status(unsafe { (self.api.free_fmu_state)(self.c, st) })
