@@ -218,7 +218,31 @@ pub unsafe fn instantiate<M: Model>(
         inst.event(format_args!("instantiated"));
         Box::into_raw(Box::new(inst)) as Fmi2Component
     }));
-    result.unwrap_or(std::ptr::null_mut())
+    result.unwrap_or_else(|p| {
+        // A panic (in `Model::new`, say) is reported like any other: its message as fmi2Fatal.
+        let msg = panic_message(&p);
+        let _ = catch_unwind(AssertUnwindSafe(|| {
+            // SAFETY: as above.
+            let cb = unsafe { functions.as_ref() }.copied();
+            let name = unsafe { opt_str(instance_name) }.map_or_else(CString::default, Into::into);
+            let sink = LogSink {
+                callback: cb.and_then(|c| c.logger),
+                env: cb.map_or(std::ptr::null_mut(), |c| c.component_environment),
+                instance_name: name,
+                category_names: STANDARD_CATEGORIES
+                    .iter()
+                    .map(|(n, _)| CString::new(*n).unwrap_or_default())
+                    .collect(),
+                mask: 0,
+            };
+            sink.send(
+                Category::FATAL,
+                Fmi2Status::Fatal,
+                format_args!("fmi2Instantiate: internal error (panic): {msg}"),
+            );
+        }));
+        std::ptr::null_mut()
+    })
 }
 
 /// `fmi2FreeInstance`.
@@ -642,6 +666,9 @@ pub unsafe fn do_step<M: Model>(
 pub unsafe fn cancel_step<M: Model>(c: Fmi2Component) -> Fmi2Status {
     unsafe {
         with::<M>(c, Func::CancelStep, |inst| {
+            if inst.state() == crate::state::State::Fatal {
+                return Err(Fmi2Status::Error); // after fmi2Fatal nothing is logged any more
+            }
             Err(inst.error(
                 Func::CancelStep,
                 format_args!("not supported: the FMU declares canRunAsynchronuously=\"false\", no step is ever in progress"),
