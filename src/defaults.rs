@@ -193,7 +193,8 @@ pub const KD: f64 = 7.0;
 /// The FMU's default parameter set.
 ///
 /// Everything not set here is [`FdParams::default`]: β = 10 (the paper's), the second-order differentiator with L = 100 rad/s³, the unity-gain
-/// filter (12), t_settle = 1 s, t_confirm = 20 ms.
+/// filter (12), t_settle = 1 s, and the latch of [`crate::fd::latch`]: t_confirm = 10 ms,
+/// t_window = 300 ms, t_persist = 100 ms, t_replace = 700 ms.
 ///
 /// **GOS local feedback (18), Kp = 12 s⁻², Kd = 7 s⁻¹**, chosen on evidence. Component i of
 /// observer i runs on the model with ρ_i = Kp e_i + Kd ė_i; linearised,

@@ -11,6 +11,7 @@
 //! | [`gos`] | generalized observer scheme (15)-(18) |
 //! | [`residuals`] | residuals (13)/(21) and Table I / (19)-(20) |
 //! | [`isolation`] | fault-signature Table II |
+//! | [`latch`] | from the sample-wise Table II pattern to one latched fault |
 //! | [`params`] | the parameters of the whole block and their validation |
 //! | [`diagnoser`] | composition of all the above, one internal step at a time |
 //!
@@ -30,12 +31,13 @@
 //!   h = 1 ms, which makes the suboptimal law diverge ([`differentiator`]).
 //! - **Saturated suboptimal injection** |z2_j| ≤ z_max,j: σ̈'' contains β (d − z2), so the
 //!   uncertainty the law must dominate grows with its own error ([`laws::LawGains::z_max`]).
-//! - **Latch**: the row of Table II that stays consistent: each row's run of consecutive samples
-//!   in which the pattern fits it (alone or with another row) is counted; a row is latched when
-//!   its run exceeds t_confirm and the longest run of the latched row; a pattern that fits no
-//!   row, or two rows equally long, is "unknown". t_fault = the first flag of the episode (an
-//!   episode ends after the filter's 95 % settling time with every residual at 0); −1 when
-//!   nothing is latched ([`Diagnoser::step`]). Table II itself ([`isolate`]) is the paper's.
+//! - **Latch** ([`latch`]): Table II sample by sample cannot name a fault (one pattern fits
+//!   actuator j and sensor j; the residuals cross their thresholds one after the other). The
+//!   first flag opens an isolation window (t_window); the row with the most evidence in it is
+//!   latched; the ambiguous r_τ = r_q = e_j counts for actuator j once r_τ_j has persisted
+//!   (t_persist), for sensor j before; only a refining row replaces a latched one (sensor j →
+//!   actuator j, after t_replace of net evidence). t_fault = the window's first flag; −1 when
+//!   nothing is latched. Table II itself ([`isolate`]) is the paper's.
 //! - **Joint indices are 0-based** in Rust types ([`Isolation::Actuator`]`(1)` is the paper's
 //!   actuator 2); the integer fault code follows the paper's 1-based numbering.
 
@@ -47,6 +49,7 @@ mod dynamics;
 pub mod filter;
 pub mod gos;
 pub mod isolation;
+pub mod latch;
 pub mod laws;
 pub mod params;
 pub mod residuals;
@@ -56,10 +59,11 @@ pub mod uio;
 #[cfg(test)]
 mod test_models;
 
-pub use diagnoser::{Diagnoser, Event, Latch};
+pub use diagnoser::{Diagnoser, Event};
 pub use differentiator::{DiffOrder, Differentiator};
 pub use filter::{Filter12, FilterCoefficients, MatrixFilter, TS, VectorFilter};
 pub use isolation::{Isolation, fitting_rows, isolate};
+pub use latch::Latch;
 pub use laws::{Law, LawGains};
 pub use params::{FdParamError, FdParams};
 

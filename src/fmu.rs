@@ -485,12 +485,39 @@ fn table() -> Vec<Variable<ManipulatorFd>> {
     t.real(
         "t_confirm",
         Shape::Scalar,
-        "A row of Table II must fit the residual pattern without interruption for longer than this before fault is latched (and, to replace the latched row, for longer than that row did)",
+        "Least evidence (samples whose residual pattern resolves to one row of Table II) that latches that row at the end of an isolation window; least flagged time that latches fault = -1",
         |m, _| m.params.t_confirm,
     )
     .parameter(|m, _, x| m.params.t_confirm = x)
     .unit("s")
     .range(0.0, 10.0);
+    t.real(
+        "t_window",
+        Shape::Scalar,
+        "Isolation window opened by the first flag of an episode: at its end the row of Table II with the most evidence is latched",
+        |m, _| m.params.t_window,
+    )
+    .parameter(|m, _, x| m.params.t_window = x)
+    .unit("s")
+    .range(0.001, 10.0);
+    t.real(
+        "t_persist",
+        Shape::Scalar,
+        "r_tau[j] raised without interruption for longer than this makes the pattern r_tau = r_q = e_j evidence for actuator j, before it for sensor j",
+        |m, _| m.params.t_persist,
+    )
+    .parameter(|m, _, x| m.params.t_persist = x)
+    .unit("s")
+    .range(0.0, 10.0);
+    t.real(
+        "t_replace",
+        Shape::Scalar,
+        "Net evidence a refining row (sensor j to actuator j, actuator to several actuators, unknown to any row) needs to replace the latched fault",
+        |m, _| m.params.t_replace,
+    )
+    .parameter(|m, _, x| m.params.t_replace = x)
+    .unit("s")
+    .range(0.0, 100.0);
     t.boolean(
         "actuator_faults_only",
         Shape::Scalar,

@@ -6,8 +6,7 @@
 //! q̄ held over it. Every Ts / h steps (Ts = 1 ms, the paper's controller sample) a *sample*
 //! completes: the means of B(q̄) z2 and of ρ^(i) over the sample's steps go through the filters
 //! (DESIGN reading 2, so the filter keeps its meaning whatever h is), then residuals, isolation
-//! and the latch are updated (see [`Diagnoser::step`] for the latch: the row of Table II that
-//! stays consistent longest).
+//! and the latch are updated (see [`super::latch`]).
 //!
 //! Per step: the model is evaluated N + 1 times (B and n̂ once at q̄ for the UIO, with B(q̄)
 //! factorised once and shared with (14); B and n̂ once at each GOS observer's own estimate), and
@@ -24,24 +23,12 @@ use super::differentiator::Differentiator;
 use super::dynamics::InertiaFactor;
 use super::filter::{MatrixFilter, TS, VectorFilter};
 use super::gos::GosBank;
-use super::isolation::{Isolation, fitting_rows, isolate};
+use super::isolation::{Isolation, isolate};
+use super::latch::{Change, Latch, LatchSamples, Latcher};
 use super::params::{FdParamError, FdParams};
 use super::residuals::{actuator_residuals, sensor_residuals};
 use super::serde_array;
 use super::uio::Uio;
-
-/// A latched (isolated and confirmed) fault.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Latch {
-    /// The isolated fault.
-    pub isolation: Isolation,
-    /// Detection time: the sample at which the first residual of this episode was raised
-    /// (an episode ends when all residuals have been back at 0 for the settling time of the
-    /// filter (12), 470 ms by default) \[s\].
-    pub t_fault: f64,
-    /// The sample at which the isolation was confirmed and latched \[s\].
-    pub t_isolated: f64,
-}
 
 /// A new detection or isolation, reported by [`Diagnoser::step`] for the FMU's `logFault`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -70,80 +57,6 @@ pub enum Event<const N: usize> {
         /// The fault estimate Δτ̂ (14) at that sample \[N m\].
         dtau_hat: Vector<N>,
     },
-}
-
-/// For every row of Table II (actuator j, sensor j, and "several actuators" under
-/// actuator_faults_only), the number of consecutive samples up to now in which the pattern
-/// [r_τ, r_q] has fitted it, alone or together with another row ([`fitting_rows`]).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-struct RowRuns<const N: usize> {
-    #[serde(with = "serde_array")]
-    actuator: [u64; N],
-    #[serde(with = "serde_array")]
-    sensor: [u64; N],
-    /// Several actuators: the mask of the current run and its length.
-    several: (u64, u64),
-}
-
-impl<const N: usize> RowRuns<N> {
-    fn new() -> Self {
-        Self {
-            actuator: [0; N],
-            sensor: [0; N],
-            several: (0, 0),
-        }
-    }
-
-    /// The current run of `row` (0 for none and unknown, which are not followed).
-    fn run(&self, row: Isolation) -> u64 {
-        match row {
-            Isolation::Actuator(j) => self.actuator[j],
-            Isolation::Sensor(j) => self.sensor[j],
-            Isolation::SeveralActuators(m) if m == self.several.0 => self.several.1,
-            _ => 0,
-        }
-    }
-
-    /// One sample: the runs of the fitting rows grow by one, every other run restarts at 0.
-    fn update(&mut self, fits: &[Option<Isolation>; 2]) {
-        let fitting = |row: Isolation| fits.contains(&Some(row));
-        for j in 0..N {
-            self.actuator[j] = if fitting(Isolation::Actuator(j)) {
-                self.actuator[j] + 1
-            } else {
-                0
-            };
-            self.sensor[j] = if fitting(Isolation::Sensor(j)) {
-                self.sensor[j] + 1
-            } else {
-                0
-            };
-        }
-        self.several = match fits.iter().flatten().find_map(|r| match r {
-            Isolation::SeveralActuators(m) => Some(*m),
-            _ => None,
-        }) {
-            Some(m) if m == self.several.0 => (m, self.several.1 + 1),
-            Some(m) => (m, 1),
-            None => (0, 0),
-        };
-    }
-
-    /// Among the fitting rows (none excluded), the one with the longest current run and that
-    /// run; `None` if no row fits or if two fitting rows have run equally long (the pattern
-    /// has not told them apart yet).
-    fn longest(&self, fits: &[Option<Isolation>; 2]) -> Option<(Isolation, u64)> {
-        let mut rows = fits
-            .iter()
-            .flatten()
-            .filter(|r| **r != Isolation::None)
-            .map(|&r| (r, self.run(r)));
-        match (rows.next(), rows.next()) {
-            (Some(a), None) => Some(a),
-            (Some(a), Some(b)) if a.1 != b.1 => Some(if a.1 > b.1 { a } else { b }),
-            _ => None,
-        }
-    }
 }
 
 /// Sums over the internal steps of the current sample.
@@ -214,21 +127,11 @@ pub struct Diagnoser<const N: usize, R> {
     r_q: [bool; N],
     /// Table II on the last sample.
     isolation: Isolation,
-    /// How long each row of Table II has been fitting the pattern.
-    runs: RowRuns<N>,
-    /// The longest run of the latched row so far (0 for a latched unknown pattern).
-    latched_run: u64,
-    /// First flag of the current episode.
-    episode_start: Option<f64>,
-    /// Consecutive samples with some residual raised and no row of Table II telling the
-    /// pattern apart (none fits, or two have fitted equally long).
-    unresolved_run: u64,
-    /// Consecutive samples with every residual at 0.
-    clear_samples: u64,
+    /// The latched fault ([`super::latch`]).
+    latcher: Latcher<N>,
     /// An episode ends when every residual has been 0 for this many samples: the 95 %
     /// settling time of the filter (12), the time it takes to forget its input.
     quiet_samples: u64,
-    latch: Option<Latch>,
 }
 
 impl<const N: usize, R> Diagnoser<N, R>
@@ -262,13 +165,8 @@ where
             r_tau: [false; N],
             r_q: [false; N],
             isolation: Isolation::None,
-            runs: RowRuns::new(),
-            latched_run: 0,
-            episode_start: None,
-            unresolved_run: 0,
-            clear_samples: 0,
+            latcher: Latcher::new(),
             quiet_samples: filter.settling_samples(QUIET_TOLERANCE),
-            latch: None,
             model,
             params,
         })
@@ -317,25 +215,13 @@ where
     ///
     /// Residuals stay 0 until t_settle after the start.
     ///
-    /// **Latch: the row of Table II that stays consistent.** At every sample the pattern
-    /// [r_τ, r_q] fits at most two rows of Table II ([`fitting_rows`]; [`isolate`] is the
-    /// unique one). For each row the diagnoser counts the consecutive samples it has fitted, alone
-    /// or together with another row. A row is latched when it has fitted for longer than
-    /// t_confirm and longer than the latched row ever did; the latch holds until
-    /// [`reset_diagnosis`](Self::reset_diagnosis). A pattern that fits no row, or two rows for the
-    /// same time, latches "unknown" after t_confirm if nothing is latched. Each change is
-    /// reported as an [`Event::Isolated`] with the detection time t_fault of its episode.
-    ///
-    /// Why: in the coupled runs a fault's pattern passes through other rows while the filtered
-    /// residuals rise and settle, and a Table II result sample by sample flickers near the
-    /// thresholds. After an actuator-j fault the GOS flags first (observer j runs component j
-    /// on the model, so it is quiet: r_q = e_j, "sensor j"), then r_τ = e_j rises and the pattern
-    /// (e_j, e_j) fits both actuator j and sensor j, often for seconds (for the weakly coupled
-    /// link 3, observer 3 stays quiet); but r_τ = e_j never drops while r_q keeps dropping, so
-    /// "actuator j" is the row that stays consistent. After a sensor fault the GOS evidence
-    /// is strongest in the transient, and the later patterns (UIO residuals of the gravity
-    /// mismatch near their thresholds) are short-lived. The last result or a sample-wise
-    /// majority would follow those late patterns; the longest consistent run does not.
+    /// **Latch** ([`super::latch`]): the first flag opens an isolation window of t_window; at
+    /// its end the row of Table II with the most evidence is latched (the ambiguous
+    /// r_τ = r_q = e_j reads as actuator j once r_τ_j has persisted for t_persist, as sensor j
+    /// before); it holds until [`reset_diagnosis`](Self::reset_diagnosis), and only a row that
+    /// refines it (sensor j → actuator j, actuator → several actuators, unknown → any row)
+    /// replaces it, after t_replace of net evidence. Each change is reported as an
+    /// [`Event::Isolated`] with the detection time t_fault of its window.
     ///
     /// The inputs must be finite (the FMU layer holds the last valid input otherwise).
     pub fn step(&mut self, t: f64, tau: &Vector<N>, q_meas: &Vector<N>) -> Option<Event<N>> {
@@ -381,76 +267,32 @@ where
     }
 
     fn update_latch(&mut self) -> Option<Event<N>> {
-        let mut event = None;
-        let flagged = self.r_tau.iter().chain(&self.r_q).any(|&r| r);
-        let confirm = samples_in(self.params.t_confirm);
-        if flagged {
-            self.clear_samples = 0;
-            if self.episode_start.is_none() {
-                self.episode_start = Some(self.t);
-                if self.latch.is_none() {
-                    event = Some(Event::Detected {
-                        t: self.t,
-                        r_tau: self.r_tau,
-                        r_q: self.r_q,
-                    });
-                }
-            }
-        } else {
-            // Residuals that drop and rise again within the filter's settling time belong to
-            // one event: a sensor step's transient flickers across the thresholds.
-            self.clear_samples += 1;
-            if self.clear_samples > self.quiet_samples {
-                self.episode_start = None;
-            }
-        }
-        let fits = fitting_rows(&self.r_tau, &self.r_q, self.params.actuator_faults_only);
-        self.runs.update(&fits);
-        let latched = self.latch.map(|l| l.isolation);
-        let longest = self.runs.longest(&fits);
-        self.unresolved_run = if flagged && longest.is_none() {
-            self.unresolved_run + 1
-        } else {
-            0
+        let p = &self.params;
+        let samples = LatchSamples {
+            confirm: samples_in(p.t_confirm),
+            window: samples_in(p.t_window),
+            persist: samples_in(p.t_persist),
+            replace: samples_in(p.t_replace),
+            quiet: self.quiet_samples,
+            actuator_faults_only: p.actuator_faults_only,
         };
-        let new = match longest {
-            // The row that has fitted the pattern without interruption for longer than t_confirm
-            // and for longer than the latched row ever did.
-            Some((row, run))
-                if run > confirm
-                    && latched != Some(row)
-                    && (matches!(latched, None | Some(Isolation::Unknown))
-                        || run > self.latched_run) =>
-            {
-                Some((row, run))
-            }
-            // Residuals raised for t_confirm in a pattern that fits no row of Table II, or fits
-            // two rows that it has not told apart: unknown (until a row holds).
-            _ if latched.is_none() && self.unresolved_run > confirm => {
-                Some((Isolation::Unknown, 0))
-            }
-            _ => None,
-        };
-        if let Some((isolation, run)) = new {
-            let latch = Latch {
-                isolation,
-                t_fault: self.episode_start.unwrap_or(self.t),
-                t_isolated: self.t,
-            };
-            self.latch = Some(latch);
-            self.latched_run = run;
-            event = Some(Event::Isolated {
+        match self
+            .latcher
+            .sample(self.t, &self.r_tau, &self.r_q, &samples)?
+        {
+            Change::Detected => Some(Event::Detected {
                 t: self.t,
-                isolation,
-                code: isolation.code(N),
+                r_tau: self.r_tau,
+                r_q: self.r_q,
+            }),
+            Change::Isolated(latch) => Some(Event::Isolated {
+                t: self.t,
+                isolation: latch.isolation,
+                code: latch.isolation.code(N),
                 t_fault: latch.t_fault,
                 dtau_hat: *self.dtau_filter.output(),
-            });
+            }),
         }
-        if let Some(l) = self.latch {
-            self.latched_run = self.latched_run.max(self.runs.run(l.isolation));
-        }
-        event
     }
 }
 
@@ -459,12 +301,7 @@ impl<const N: usize, R> Diagnoser<N, R> {
     /// filters and residuals keep running. A fault still present is latched again after
     /// t_confirm.
     pub fn reset_diagnosis(&mut self) {
-        self.latch = None;
-        self.latched_run = 0;
-        self.runs = RowRuns::new();
-        self.episode_start = None;
-        self.unresolved_run = 0;
-        self.clear_samples = 0;
+        self.latcher.reset();
     }
 
     /// Δτ̂ (14), the filtered B(q̄) z2 \[N m\].
@@ -490,17 +327,17 @@ impl<const N: usize, R> Diagnoser<N, R> {
 
     /// The latched fault code ([`Isolation::code`]), 0 when none is latched.
     pub fn fault_code(&self) -> i32 {
-        self.latch.map_or(0, |l| l.isolation.code(N))
+        self.latcher.latch().map_or(0, |l| l.isolation.code(N))
     }
 
     /// Detection time of the latched fault \[s\], −1.0 when none is latched.
     pub fn t_fault(&self) -> f64 {
-        self.latch.map_or(-1.0, |l| l.t_fault)
+        self.latcher.latch().map_or(-1.0, |l| l.t_fault)
     }
 
     /// The latched fault.
     pub fn latch(&self) -> Option<Latch> {
-        self.latch
+        self.latcher.latch()
     }
 
     /// Table II on the last sample (not latched).
@@ -911,16 +748,17 @@ mod tests {
         assert_eq!(sim.fd.latch(), None);
         assert_eq!((*sim.fd.q_hat(), *sim.fd.dtau_hat()), (q_hat, dtau));
         // The fault is still there: the next sample starts a new episode (a detection) and
-        // the pattern, unchanged, is latched again after t_confirm = 20 samples.
+        // a new isolation window; its row, actuator 2, is latched again at its end (300
+        // samples: the flag at 3.001, the latch at 3.300).
         let n = sim.events.len();
-        sim.advance(3.1);
+        sim.advance(3.4);
         let new = &sim.events[n..];
         assert!(
             matches!(new[0], Event::Detected { t, .. } if (t - 3.001).abs() < 1e-9),
             "{new:?}"
         );
         assert!(
-            matches!(new[1], Event::Isolated { code: 2, t, .. } if (t - 3.021).abs() < 1e-9),
+            matches!(new[1], Event::Isolated { code: 2, t, .. } if (t - 3.300).abs() < 1e-9),
             "{new:?}"
         );
         assert_eq!(new.len(), 2);
@@ -1020,122 +858,5 @@ mod tests {
         p.t_q[2] = -1.0;
         assert_eq!(fd.set_params(p).unwrap_err().name, "t_q");
         assert_eq!(fd.params().t_q[2], FdParams::<3>::default().t_q[2]);
-    }
-
-    /// Feed the latch a sequence of (r_τ mask, r_q mask, samples) directly, one sample per
-    /// 1 ms, and return the latched code after each segment plus every event.
-    fn feed(
-        fd: &mut Diagnoser<3, Coupled3>,
-        segments: &[(u8, u8, usize)],
-    ) -> (Vec<i32>, Vec<Event<3>>) {
-        let bits = |m: u8| std::array::from_fn(|k| m & (1 << k) != 0);
-        let (mut codes, mut events) = (Vec::new(), Vec::new());
-        for &(t, q, n) in segments {
-            for _ in 0..n {
-                fd.t += TS;
-                fd.r_tau = bits(t);
-                fd.r_q = bits(q);
-                events.extend(fd.update_latch());
-            }
-            codes.push(fd.fault_code());
-        }
-        (codes, events)
-    }
-
-    fn latch_only() -> Diagnoser<3, Coupled3> {
-        Diagnoser::new(
-            Coupled3::default(),
-            FdParams::default(),
-            &Vector3::zeros(),
-            0.0,
-        )
-        .unwrap()
-    }
-
-    #[test]
-    fn the_row_that_stays_consistent_is_latched() {
-        // An actuator-1 fault as the coupled runs show it: the GOS flags first (observer 1,
-        // which runs its own component on the model, is quiet: r_q = e1, "sensor 1"), then
-        // r_τ1 rises (e1, e1 fits both rows), then observer 1 drifts and becomes active
-        // (r_q = 0): actuator 1 has now fitted longer than sensor 1 ever did.
-        let mut fd = latch_only();
-        let (codes, events) = feed(
-            &mut fd,
-            &[(0, 0, 5), (0, 1, 60), (1, 1, 300), (1, 0, 300), (1, 0, 200)],
-        );
-        assert_eq!(codes, [0, 4, 4, 1, 1]);
-        assert!(matches!(events[0], Event::Detected { .. }));
-        let isolated: Vec<_> = events
-            .iter()
-            .filter_map(|e| match e {
-                Event::Isolated { code, t_fault, .. } => Some((*code, *t_fault)),
-                _ => None,
-            })
-            .collect();
-        // Sensor 1 after 21 samples of it; actuator 1 once it has fitted for 361 samples
-        // (300 shared + 61 alone), i.e. longer than sensor 1's 360. Same detection time.
-        assert_eq!(isolated.len(), 2);
-        assert_eq!(isolated[0].0, 4);
-        assert_eq!(isolated[1].0, 1);
-        assert!((isolated[0].1 - 0.006).abs() < 1e-9 && isolated[1].1 == isolated[0].1);
-
-        // A sensor-3 fault as seen with a weakly coupled link 3: a short transient that fits
-        // both "actuator 3" and "sensor 3", then sensor 3 alone; later flickers of r_τ3 alone
-        // (shorter than sensor 3's run) do not replace it.
-        let mut fd = latch_only();
-        let (codes, _) = feed(
-            &mut fd,
-            &[
-                (4, 4, 15),
-                (0, 4, 40),
-                (0, 0, 100),
-                (4, 0, 30),
-                (0, 0, 30),
-                (4, 0, 50),
-            ],
-        );
-        assert_eq!(codes, [0, 6, 6, 6, 6, 6]);
-
-        // Two rows that have fitted equally long are not told apart: unknown, until one
-        // outlasts the other.
-        let mut fd = latch_only();
-        let (codes, _) = feed(&mut fd, &[(4, 4, 30), (4, 0, 40)]);
-        assert_eq!(codes, [-1, 3]);
-
-        // A pattern that fits no row (two r_τ without the actuator-faults-only hypothesis)
-        // for t_confirm: unknown. Flicker (residuals dropping to 0 every few samples, or the
-        // pattern moving between rows) confirms nothing.
-        let mut fd = latch_only();
-        let (codes, _) = feed(
-            &mut fd,
-            &[
-                (1, 0, 5),
-                (0, 0, 2),
-                (2, 0, 5),
-                (0, 0, 2),
-                (1, 0, 5),
-                (2, 0, 15),
-            ],
-        );
-        assert_eq!(*codes.last().unwrap(), 0);
-        let (codes, _) = feed(&mut fd, &[(0, 0, 5), (3, 0, 20), (3, 0, 1)]);
-        assert_eq!(codes, [0, 0, -1]);
-    }
-
-    #[test]
-    fn an_episode_ends_after_the_filter_settling_time() {
-        let mut fd = latch_only();
-        let quiet = fd.quiet_samples as usize;
-        assert_eq!(
-            quiet,
-            FdParams::<3>::default().filter().settling_samples(0.05) as usize
-        );
-        // Flags separated by less than the settling time: one detection.
-        let (_, events) = feed(&mut fd, &[(1, 0, 3), (0, 0, quiet), (1, 0, 3)]);
-        assert_eq!(events.len(), 1, "{events:?}");
-        // Separated by more: a second detection (nothing latched yet, 3 < t_confirm).
-        let (_, events) = feed(&mut fd, &[(0, 0, quiet + 1), (1, 0, 3)]);
-        assert_eq!(events.len(), 1, "{events:?}");
-        assert!(matches!(events[0], Event::Detected { .. }));
     }
 }

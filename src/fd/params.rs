@@ -63,13 +63,18 @@ pub struct FdParams<const N: usize> {
     /// Residuals are held at 0 for this long after the start (the observers start from an
     /// error and the filter from rest) \[s\].
     pub t_settle: f64,
-    /// A row of Table II must have fitted the residual pattern without interruption for longer
-    /// than this before it is latched (and, to replace a latched row, for longer than that row
-    /// ever did; see [`Diagnoser::step`](super::diagnoser::Diagnoser::step)) \[s\]: the filtered
-    /// residuals cross their thresholds at different times after a fault (each after its own
-    /// share of the filter's ~150 ms rise) and flicker near them, so a row seen for a few
-    /// samples only is not trusted.
+    /// The least evidence (samples resolved to one row of Table II) that latches a row at the
+    /// end of an isolation window, and the least number of flagged samples that latches
+    /// "unknown" \[s\] ([`super::latch`]).
     pub t_confirm: f64,
+    /// Length of the isolation window opened by the first flag of an episode \[s\].
+    pub t_window: f64,
+    /// r_τ_j raised without interruption for longer than this makes r_τ = r_q = e_j evidence for
+    /// actuator j rather than sensor j \[s\]: longer than the UIO transient of a sensor step.
+    pub t_persist: f64,
+    /// Net evidence a refining row (sensor j → actuator j, actuator → several actuators,
+    /// unknown → any row) needs to replace the latched one \[s\].
+    pub t_replace: f64,
     /// Faults occur on actuators only: the r_q are ignored and several r_τ at once mean several
     /// simultaneous actuator faults (Section VII).
     pub actuator_faults_only: bool,
@@ -83,7 +88,8 @@ impl<const N: usize> Default for FdParams<N> {
     /// leaves W = 4F for the self-induced part of F; above the paper's fault accelerations,
     /// e.g. 20 N m / B_22), Kp = Kd = 4 (a small 2 rad/s critically damped loop), a second-order
     /// differentiator with L = 100 rad/s³, the
-    /// unity-gain filter a = 0.1961, b = 1 − 5a, t_settle = 1 s, t_confirm = 20 ms.
+    /// unity-gain filter a = 0.1961, b = 1 − 5a, t_settle = 1 s, t_confirm = 10 ms, t_window = 300 ms,
+    /// t_persist = 100 ms, t_replace = 700 ms.
     ///
     /// Thresholds: placeholders at about the fault-free maxima of the paper's Tables III–V,
     /// T_τ = [20, 10, 3] N m, T_q = [0.35, 0.8, 2.0] rad/s²; they must be calibrated on fault-free
@@ -109,7 +115,10 @@ impl<const N: usize> Default for FdParams<N> {
             t_tau: per_joint([20.0, 10.0, 3.0]),
             t_q: per_joint([0.35, 0.8, 2.0]),
             t_settle: 1.0,
-            t_confirm: 0.02,
+            t_confirm: 0.01,
+            t_window: 0.3,
+            t_persist: 0.1,
+            t_replace: 0.7,
             actuator_faults_only: false,
         }
     }
@@ -232,6 +241,9 @@ impl<const N: usize> FdParams<N> {
         )?;
         non_negative("t_settle", None, self.t_settle)?;
         non_negative("t_confirm", None, self.t_confirm)?;
+        positive("t_window", None, self.t_window)?;
+        non_negative("t_persist", None, self.t_persist)?;
+        non_negative("t_replace", None, self.t_replace)?;
         Ok(())
     }
 
@@ -318,7 +330,7 @@ mod tests {
         );
 
         type Spoil = fn(&mut FdParams<3>);
-        let cases: [(Spoil, &str); 12] = [
+        let cases: [(Spoil, &str); 15] = [
             (|p| p.lambda[0] = 0.0, "lambda"),
             (|p| p.u_m[1] = f64::NAN, "u_m"),
             (|p| p.t_tau[1] = 0.0, "t_tau"),
@@ -331,6 +343,9 @@ mod tests {
             (|p| p.filter_a = 0.2, "filter_a"),
             (|p| p.filter_b = 0.0, "filter_b"),
             (|p| p.t_confirm = -0.01, "t_confirm"),
+            (|p| p.t_window = 0.0, "t_window"),
+            (|p| p.t_persist = f64::NAN, "t_persist"),
+            (|p| p.t_replace = -1.0, "t_replace"),
         ];
         for (spoil, name) in cases {
             let mut p = FdParams::<3>::default();

@@ -10,7 +10,7 @@ from fmpy.validation import validate_fmu
 from manipulator_fd.calibrate import fault_free_set
 from manipulator_fd.master import simulate
 from manipulator_fd.metrics import evaluate, fs, fs_ft_table
-from manipulator_fd.scenarios import LAWS, PAPER, T_FAULT, actuator
+from manipulator_fd.scenarios import LAWS, PAPER, T_FAULT, actuator, sensor
 
 T_SETTLE = 1.0  # the FMU's default t_settle
 #: Detection delay bound of the issue; the filter (12) alone takes ~150 ms to reach 63 %.
@@ -47,20 +47,10 @@ def paper_runs(plant_fmu, fd_fmu):
     }
 
 
-#: Known failure, kept visible (strict: it must fail until fixed). Sensor 1 with the suboptimal law
-#: is isolated (code 4 at 4.159 s) and then replaced by code 5 at 5.090 s: with Kp = 12 in (18),
-#: GOS observer 1 follows the faulty q_meas[1] within about 0.7 s, after which the error shows
-#: only in component 2 of observers 1 and 3 (1.1-1.5 x T_q[2]) and Table I's column 2 holds
-#: longer than column 1 did. Kp = 4 keeps sensor 1 but loses sensors 2, 3 and drifts in long
-#: runs; see src/defaults.rs.
-KNOWN = {("suboptimal", "sensor 1 +8 deg")}
-
-
 def _cases():
     for law in LAWS:
         for sc in PAPER:
-            marks = [pytest.mark.xfail(strict=True, reason="sensor-1 isolation is not held by the suboptimal GOS, see KNOWN")] if (law, sc.name) in KNOWN else []
-            yield pytest.param(law, sc, id=f"{sc.name}-{law}", marks=marks)
+            yield pytest.param(law, sc, id=f"{sc.name}-{law}")
 
 
 @pytest.mark.parametrize("law,scenario", list(_cases()))
@@ -73,6 +63,39 @@ def test_the_papers_experiments(paper_runs, law, scenario):
     print(f"{scenario.name} {law}: detected after {o.delay * 1e3:.0f} ms, fault = {o.fault}")
     if scenario.kind == "actuator":
         assert o.dtau_error <= MAX_ID_ERROR, f"identification error {100 * o.dtau_error:.1f} %"
+
+
+#: Faults outside the paper's set: other sizes (down to 2-3 x the thresholds), onset times, ramp
+#: profiles and noise seeds. Minimum sizes that the defaults isolate: |dtau| > T_tau (42, 14.2,
+#: 1.1 N.m), sensor steps of about 4, 5, 8 deg (README, "What the defaults achieve").
+OTHERS = [
+    actuator(1, -80.0, 3.3, 6.3),
+    actuator(1, +58.0, 2.654, 6.0, fault_profile=2, fault_ramp_time=0.56),
+    actuator(2, +30.0, 2.7, 5.7, noise_seed=7),
+    actuator(2, -31.3, 4.868, 7.9, fault_profile=2, fault_ramp_time=0.5),
+    actuator(3, +3.0, 4.0, 7.0),
+    actuator(3, -4.9, 3.771, 6.8, fault_profile=2, fault_ramp_time=0.41),
+    sensor(1, -10.0, 5.384, 8.4),
+    sensor(1, +7.4, 4.67, 7.7, fault_profile=2, fault_ramp_time=0.49),
+    sensor(2, +6.0, 5.5, 8.5),
+    sensor(2, -14.6, 5.158, 8.2, noise_seed=3),
+    sensor(3, -15.0, 3.3, 6.3),
+    sensor(3, +13.7, 3.21, 6.3, fault_profile=2, fault_ramp_time=0.29),
+]
+
+
+@pytest.mark.parametrize("law", LAWS)
+@pytest.mark.parametrize("scenario", OTHERS, ids=[f"{s.name} at {s.t_fault} s{' ramp' if s.plant.get('fault_profile') == 2 else ''}" for s in OTHERS])
+def test_faults_outside_the_papers_set(plant_fmu, fd_fmu, law, scenario):
+    """Detected without an alarm before, isolated as the injected fault at the end of the run,
+    with the first latched code from the detection episode of the fault."""
+    run = simulate(plant_fmu, fd_fmu, scenario.t_end, plant_params=scenario.plant, fd_params={"law": LAWS[law]})
+    o = evaluate(run, scenario, law, T_SETTLE)
+    assert not o.false_alarm, "a residual was raised before the fault"
+    assert o.fault == scenario.code, f"isolated as {o.fault}, injected {scenario.code}"
+    ramp = scenario.plant.get("fault_ramp_time", 0.0)
+    assert 0.0 <= o.delay < MAX_DELAY + ramp, f"detected after {o.delay * 1e3:.0f} ms"
+    assert scenario.t_fault <= run["t_fault"][-1] < scenario.t_fault + MAX_DELAY + ramp
 
 
 @pytest.mark.parametrize("law", LAWS)

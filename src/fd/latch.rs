@@ -1,0 +1,552 @@
+//! The latched fault: from the sample-by-sample Table II pattern to one isolated fault.
+//!
+//! Table II is a pure function of one sample of [r_τ, r_q] ([`super::isolation`]). In the coupled
+//! runs that is not enough to name a fault: the filtered residuals cross their thresholds one
+//! after the other, flicker near them, and one binary pattern, r_τ = e_j with r_q = e_j, fits
+//! both "actuator j" and "sensor j". What the observers tell apart is the *time course*:
+//!
+//! - **Actuator j**: the GOS flags first (observers i ≠ j absorb (B⁻¹Δτ)_j with their sliding
+//!   law; observer j runs component j on the model and is quiet: r_q = e_j), then r_τ_j rises
+//!   and stays up for as long as the fault lasts, because the UIO (4) keeps injecting Δτ.
+//! - **Sensor j**: the step of q̄_j makes every observer lose sliding for a few ms, so all
+//!   residuals jump; the Table I signature of observer j being quiet holds for a few hundred ms,
+//!   until the local feedback (18) has pulled observer j onto the faulty q̄_j. r_τ is at most a
+//!   transient (the differentiator's spike) plus the model mismatch n(q) − n̂(q̄).
+//!
+//! Hence the rule, all durations in filter samples Ts:
+//!
+//! 1. **Resolution of one sample.** A pattern that fits one row gives evidence for it. The
+//!    ambiguous (e_j, e_j) is evidence for actuator j once r_τ_j has been raised without
+//!    interruption for longer than `t_persist` (longer than a sensor step's UIO transient),
+//!    for sensor j before. Any other pattern (no row, or actuator j with sensor k ≠ j) is no
+//!    evidence.
+//! 2. **Isolation window.** The first flag of an episode opens a window of `t_window`; at its
+//!    end the row with the most evidence in it is latched, if it has at least `t_confirm`;
+//!    otherwise, if residuals were raised for `t_confirm` in it, "unknown" (−1) is latched.
+//!    t_fault is the window's first flag.
+//! 3. **Replacement.** A latched row is replaced only by a row that refines it, within the
+//!    episode that latched it (until every residual has been 0 for the filter's settling time),
+//!    when the net evidence (+1 for each sample resolved to the new row, −1 for each resolved to
+//!    the latched one) exceeds `t_replace`: sensor j → actuator j (an actuator fault whose r_τ_j rose late),
+//!    actuator j or several actuators → several actuators containing them (under
+//!    actuator_faults_only), unknown → any row (in any episode). A sensor fault's later
+//!    patterns, once observer j has followed the faulty sensor or the arm has moved to where the
+//!    gravity error of the wrong q̄_j exceeds T_τj, do not replace it.
+//!
+//! Measured on 94 coupled runs (the paper's six faults at four onset times, other magnitudes,
+//! ramps, both laws; `src/defaults.rs`): the largest net evidence for actuator j after a
+//! sensor-j fault was 431 samples, after an actuator fault it grows by 1 per sample.
+
+#![forbid(unsafe_code)]
+
+use serde::{Deserialize, Serialize};
+
+use super::isolation::{Isolation, fitting_rows};
+use super::serde_array;
+
+/// A latched (isolated and confirmed) fault.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Latch {
+    /// The isolated fault.
+    pub isolation: Isolation,
+    /// Detection time: the first flag of the window that isolated it \[s\].
+    pub t_fault: f64,
+    /// The sample at which this isolation was latched \[s\].
+    pub t_isolated: f64,
+}
+
+/// The durations of the rule, in filter samples.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct LatchSamples {
+    /// Minimum evidence for a row (and flagged samples for "unknown").
+    pub confirm: u64,
+    /// Length of the isolation window.
+    pub window: u64,
+    /// r_τ_j raised for longer than this resolves (e_j, e_j) to actuator j.
+    pub persist: u64,
+    /// Net evidence a refining row needs to replace the latched one.
+    pub replace: u64,
+    /// An episode ends after this many samples with every residual at 0.
+    pub quiet: u64,
+    /// The r_q are ignored; several r_τ are several actuator faults.
+    pub actuator_faults_only: bool,
+}
+
+/// What changed at a sample.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Change<const N: usize> {
+    /// Residuals raised after all had been 0 for `quiet` samples, nothing latched.
+    Detected,
+    /// A fault was latched or replaced.
+    Isolated(Latch),
+}
+
+/// Evidence per row of Table II within a window.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+struct Evidence<const N: usize> {
+    #[serde(with = "serde_array")]
+    actuator: [u64; N],
+    #[serde(with = "serde_array")]
+    sensor: [u64; N],
+    /// Several actuators: the mask with the majority so far and its net count.
+    several: (u64, u64),
+}
+
+impl<const N: usize> Evidence<N> {
+    fn new() -> Self {
+        Self {
+            actuator: [0; N],
+            sensor: [0; N],
+            several: (0, 0),
+        }
+    }
+
+    fn add(&mut self, row: Isolation) {
+        match row {
+            Isolation::Actuator(j) => self.actuator[j] += 1,
+            Isolation::Sensor(j) => self.sensor[j] += 1,
+            Isolation::SeveralActuators(m) => {
+                self.several = match self.several {
+                    (s, c) if s == m => (m, c + 1),
+                    (_, 0) => (m, 1),
+                    (s, c) => (s, c - 1),
+                }
+            }
+            Isolation::None | Isolation::Unknown => {}
+        }
+    }
+
+    /// The row with the most evidence and its count (ties: actuators first, then sensors, in
+    /// joint order).
+    fn best(&self) -> Option<(Isolation, u64)> {
+        let rows = (0..N)
+            .map(|j| (Isolation::Actuator(j), self.actuator[j]))
+            .chain((0..N).map(|j| (Isolation::Sensor(j), self.sensor[j])))
+            .chain(std::iter::once((
+                Isolation::SeveralActuators(self.several.0),
+                self.several.1,
+            )));
+        rows.fold(
+            None,
+            |best: Option<(Isolation, u64)>, (row, n)| match best {
+                Some((_, b)) if b >= n => best,
+                _ if n > 0 => Some((row, n)),
+                _ => best,
+            },
+        )
+    }
+}
+
+/// An open isolation window.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+struct Window<const N: usize> {
+    /// First flag \[s\].
+    start: f64,
+    samples: u64,
+    flagged: u64,
+    evidence: Evidence<N>,
+}
+
+/// The latch state machine of the module docs.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Latcher<const N: usize> {
+    /// Consecutive samples with r_τ_j raised.
+    #[serde(with = "serde_array")]
+    tau_on: [u64; N],
+    /// First flag of the current episode.
+    episode_start: Option<f64>,
+    /// Consecutive samples with every residual at 0.
+    clear: u64,
+    window: Option<Window<N>>,
+    /// A row that would refine the latched one, and its net evidence.
+    candidate: Option<(Isolation, u64)>,
+    /// The episode that latched the fault has not ended: it may still be refined.
+    refinable: bool,
+    latch: Option<Latch>,
+}
+
+impl<const N: usize> Default for Latcher<N> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl<const N: usize> Latcher<N> {
+    /// Nothing latched, no episode.
+    pub fn new() -> Self {
+        Self {
+            tau_on: [0; N],
+            episode_start: None,
+            clear: 0,
+            window: None,
+            candidate: None,
+            refinable: false,
+            latch: None,
+        }
+    }
+
+    /// The latched fault.
+    pub fn latch(&self) -> Option<Latch> {
+        self.latch
+    }
+
+    /// Forget the latch, the window and the episode (`reset_diagnosis`); the r_τ runs, which
+    /// describe the residuals and not the latch, are kept.
+    pub fn reset(&mut self) {
+        *self = Self {
+            tau_on: self.tau_on,
+            ..Self::new()
+        };
+    }
+
+    /// Rule 1: the row this sample is evidence for.
+    fn resolve(&self, r_tau: &[bool; N], r_q: &[bool; N], s: &LatchSamples) -> Option<Isolation> {
+        match fitting_rows(r_tau, r_q, s.actuator_faults_only) {
+            [Some(Isolation::None), _] | [None, _] => None,
+            [Some(row), None] => Some(row),
+            [Some(Isolation::Actuator(j)), Some(Isolation::Sensor(k))] if j == k => {
+                Some(if self.tau_on[j] > s.persist {
+                    Isolation::Actuator(j)
+                } else {
+                    Isolation::Sensor(j)
+                })
+            }
+            _ => None,
+        }
+    }
+
+    /// Rule 3: may `new` replace the latched `old`?
+    fn refines(old: Isolation, new: Isolation) -> bool {
+        match (old, new) {
+            (_, Isolation::None | Isolation::Unknown) => false,
+            (Isolation::Unknown, _) => true,
+            (Isolation::Sensor(j), Isolation::Actuator(k)) => j == k,
+            (Isolation::Actuator(j), Isolation::SeveralActuators(m)) => m & (1 << j) != 0,
+            (Isolation::SeveralActuators(m), Isolation::SeveralActuators(n)) => {
+                n != m && n & m == m
+            }
+            _ => false,
+        }
+    }
+
+    /// One filter sample at time `t` with the residuals [r_τ, r_q].
+    pub fn sample(
+        &mut self,
+        t: f64,
+        r_tau: &[bool; N],
+        r_q: &[bool; N],
+        s: &LatchSamples,
+    ) -> Option<Change<N>> {
+        let mut change = None;
+        for (on, &r) in self.tau_on.iter_mut().zip(r_tau) {
+            *on = if r { *on + 1 } else { 0 };
+        }
+        let flagged = r_tau.iter().chain(r_q).any(|&r| r);
+        if flagged {
+            self.clear = 0;
+            if self.episode_start.is_none() {
+                self.episode_start = Some(t);
+                if self.latch.is_none() {
+                    change = Some(Change::Detected);
+                }
+            }
+        } else {
+            // Residuals that drop and rise again within the filter's settling time belong to
+            // one episode: a fault's transient flickers across the thresholds.
+            self.clear += 1;
+            if self.clear > s.quiet {
+                self.episode_start = None;
+                self.refinable = false;
+            }
+        }
+        let row = self.resolve(r_tau, r_q, s);
+        let latched = self.latch.map(|l| l.isolation);
+
+        // Rule 2.
+        if flagged && self.window.is_none() && matches!(latched, None | Some(Isolation::Unknown)) {
+            self.window = Some(Window {
+                start: self.episode_start.unwrap_or(t),
+                samples: 0,
+                flagged: 0,
+                evidence: Evidence::new(),
+            });
+        }
+        if let Some(w) = &mut self.window {
+            w.samples += 1;
+            w.flagged += u64::from(flagged);
+            if let Some(r) = row {
+                w.evidence.add(r);
+            }
+            if w.samples >= s.window {
+                let (start, flagged, best) = (w.start, w.flagged, w.evidence.best());
+                self.window = None;
+                let decided = match best {
+                    Some((r, n)) if n >= s.confirm => Some(r),
+                    _ if latched.is_none() && flagged >= s.confirm => Some(Isolation::Unknown),
+                    _ => None,
+                };
+                if let Some(r) = decided.filter(|&r| Some(r) != latched) {
+                    change = Some(self.set(r, start, t));
+                }
+            }
+        }
+
+        // Rule 3.
+        if let Some(l) = self
+            .latch
+            .filter(|l| self.refinable || l.isolation == Isolation::Unknown)
+        {
+            let old = l.isolation;
+            self.candidate = match (self.candidate, row) {
+                (Some((c, n)), Some(r)) if r == c => Some((c, n + 1)),
+                (Some((c, n)), Some(r)) if r == old || Self::refines(old, r) => {
+                    if n <= 1 {
+                        (r != old).then_some((r, 1))
+                    } else {
+                        Some((c, n - 1))
+                    }
+                }
+                (None, Some(r)) if Self::refines(old, r) => Some((r, 1)),
+                (c, _) => c,
+            };
+            if let Some((c, n)) = self.candidate
+                && n > s.replace
+            {
+                change = Some(self.set(c, l.t_fault, t));
+            }
+        }
+        change
+    }
+
+    fn set(&mut self, isolation: Isolation, t_fault: f64, t: f64) -> Change<N> {
+        let latch = Latch {
+            isolation,
+            t_fault,
+            t_isolated: t,
+        };
+        self.latch = Some(latch);
+        self.candidate = None;
+        self.refinable = true;
+        Change::Isolated(latch)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const N: usize = 3;
+
+    fn samples() -> LatchSamples {
+        LatchSamples {
+            confirm: 10,
+            window: 300,
+            persist: 100,
+            replace: 700,
+            quiet: 470,
+            actuator_faults_only: false,
+        }
+    }
+
+    fn bits(m: u8) -> [bool; N] {
+        std::array::from_fn(|k| m & (1 << k) != 0)
+    }
+
+    /// Feed (r_τ mask, r_q mask, samples) segments; the code after each segment and the
+    /// changes.
+    fn feed(
+        l: &mut Latcher<N>,
+        s: &LatchSamples,
+        t: &mut u64,
+        segments: &[(u8, u8, u64)],
+    ) -> (Vec<i32>, Vec<Change<N>>) {
+        let mut codes = Vec::new();
+        let mut changes = Vec::new();
+        for &(rt, rq, n) in segments {
+            for _ in 0..n {
+                *t += 1;
+                changes.extend(l.sample(*t as f64 * 1e-3, &bits(rt), &bits(rq), s));
+            }
+            codes.push(l.latch().map_or(0, |l| l.isolation.code(N)));
+        }
+        (codes, changes)
+    }
+
+    fn run(segments: &[(u8, u8, u64)]) -> (Vec<i32>, Vec<Change<N>>) {
+        feed(&mut Latcher::new(), &samples(), &mut 0, segments)
+    }
+
+    #[test]
+    fn an_actuator_fault_seen_first_by_the_gos() {
+        // Actuator 2 as the coupled runs show it: r_q = e2 for 140 ms (observer 2 quiet), then
+        // r_τ2 rises: (e2, e2) for 400 ms, then r_τ2 alone. The window (300 samples from the
+        // first flag) has 140 + 100 samples of sensor 2 and 60 of actuator 2: sensor 2; then
+        // the net evidence for actuator 2 passes 700 and replaces it, same t_fault.
+        let (codes, changes) = run(&[
+            (0, 0, 9),
+            (0, 0b010, 140),
+            (0b010, 0b010, 159),
+            (0b010, 0b010, 241),
+            (0b010, 0, 420),
+            (0b010, 0, 100),
+        ]);
+        assert_eq!(codes, [0, 0, 0, 5, 5, 2]);
+        let latches: Vec<_> = changes
+            .iter()
+            .filter_map(|c| match c {
+                Change::Isolated(l) => Some(*l),
+                Change::Detected => None,
+            })
+            .collect();
+        assert_eq!(changes[0], Change::Detected);
+        assert_eq!(latches.len(), 2);
+        let close = |a: f64, b: f64| (a - b).abs() < 1e-12;
+        assert!(close(latches[0].t_fault, 0.010) && close(latches[0].t_isolated, 0.309));
+        assert!(close(latches[1].t_fault, 0.010));
+        // The net evidence for actuator 2 counts from the latch (sample 309, the 60th sample
+        // of persistent (e2, e2)) and passes 700 at sample 309 + 700.
+        assert!(close(latches[1].t_isolated, 1.009), "{latches:?}");
+    }
+
+    #[test]
+    fn an_actuator_fault_whose_torque_residual_rises_first() {
+        let (codes, _) = run(&[(0b100, 0, 30), (0b100, 0b100, 400)]);
+        assert_eq!(codes, [0, 3]);
+    }
+
+    #[test]
+    fn a_sensor_fault_keeps_its_row_whatever_follows() {
+        // Sensor 1: the onset transient fits nothing useful ((e3, e3) for 30 ms reads as
+        // sensor 3), then the Table I signature of sensor 1 for 150 ms among no-row patterns;
+        // later, once observer 1 has followed the faulty q̄_1, "sensor 2" for a second and
+        // the ambiguous (e1, e1) with r_τ1 persistent for 300 ms: neither refines sensor 1
+        // enough to replace it.
+        let (codes, _) = run(&[
+            (0b100, 0b100, 30),
+            (0b111, 0, 50),
+            (0b111, 0b001, 150),
+            (0, 0, 70),
+            (0, 0b010, 1000),
+            (0b001, 0b001, 400),
+            (0, 0, 500),
+        ]);
+        assert_eq!(codes, [0, 0, 0, 4, 4, 4, 4]);
+    }
+
+    #[test]
+    fn a_short_sensor_transient_is_enough() {
+        // Sensor 3 on the light link 3: 20 samples of (e3, e3), then nothing; r_τ3 never
+        // persists, so the transient is sensor 3.
+        let (codes, changes) = run(&[(0, 0, 5), (0b100, 0b100, 20), (0, 0, 400)]);
+        assert_eq!(codes, [0, 0, 6]);
+        assert!(
+            matches!(changes.last(), Some(Change::Isolated(l)) if (l.t_fault - 0.006).abs() < 1e-12)
+        );
+    }
+
+    #[test]
+    fn no_row_is_unknown_and_a_later_row_replaces_it() {
+        // Two r_τ without actuator_faults_only fit no row: unknown at the window's end.
+        let (codes, _) = run(&[(0b011, 0, 300), (0b001, 0, 200), (0b001, 0, 600)]);
+        assert_eq!(codes, [-1, -1, 1]);
+        // Actuator 1 and sensor 2 at once: no evidence either.
+        let (codes, _) = run(&[(0b001, 0b010, 300)]);
+        assert_eq!(codes, [-1]);
+    }
+
+    #[test]
+    fn a_blip_latches_nothing() {
+        let mut l = Latcher::new();
+        let s = samples();
+        let mut t = 0;
+        let (codes, changes) = feed(&mut l, &s, &mut t, &[(0b001, 0, 5), (0, 0, 400)]);
+        assert_eq!(codes, [0, 0]);
+        assert_eq!(changes, [Change::Detected]);
+        // Within the same episode (fewer than `quiet` clear samples): no second detection.
+        let (_, changes) = feed(&mut l, &s, &mut t, &[(0b001, 0, 5), (0, 0, 471)]);
+        assert!(changes.is_empty());
+        // After the episode has ended: detected again.
+        let (_, changes) = feed(&mut l, &s, &mut t, &[(0b001, 0, 5)]);
+        assert_eq!(changes, [Change::Detected]);
+    }
+
+    #[test]
+    fn several_actuators_under_actuator_faults_only() {
+        let s = LatchSamples {
+            actuator_faults_only: true,
+            ..samples()
+        };
+        // Simultaneous: r_τ3 first (the light link), then r_τ1: the mask outvotes.
+        let (codes, _) = feed(
+            &mut Latcher::new(),
+            &s,
+            &mut 0,
+            &[(0b100, 0b100, 100), (0b101, 0b011, 900)],
+        );
+        assert_eq!(codes, [0, 7]);
+        // One after the other: actuator 3, then both for longer than t_replace.
+        let mut l = Latcher::new();
+        let (codes, _) = feed(
+            &mut l,
+            &s,
+            &mut 0,
+            &[(0b100, 0, 1000), (0b101, 0, 700), (0b101, 0, 2)],
+        );
+        assert_eq!(codes, [3, 3, 7]);
+        assert_eq!(
+            l.latch().unwrap().isolation,
+            Isolation::SeveralActuators(0b101)
+        );
+        // A single actuator never replaces "several".
+        let (codes, _) = feed(&mut l, &s, &mut 1700, &[(0b001, 0, 2000)]);
+        assert_eq!(codes, [7]);
+    }
+
+    #[test]
+    fn reset_forgets_the_latch_and_relatches_a_present_fault() {
+        let mut l = Latcher::new();
+        let s = samples();
+        let mut t = 0;
+        feed(&mut l, &s, &mut t, &[(0b010, 0, 400)]);
+        assert_eq!(l.latch().unwrap().isolation, Isolation::Actuator(1));
+        l.reset();
+        assert_eq!(l.latch(), None);
+        let (codes, changes) = feed(&mut l, &s, &mut t, &[(0b010, 0, 299), (0b010, 0, 1)]);
+        assert_eq!(codes, [0, 2]);
+        assert_eq!(changes[0], Change::Detected);
+        // r_τ2 had been on all along: the ambiguity rule still sees it persistent.
+        assert!(l.tau_on[1] > s.persist);
+    }
+
+    #[test]
+    fn a_later_episode_does_not_refine() {
+        // Sensor 2 latched; the residuals clear for longer than the filter's settling time;
+        // later the arm moves to where the gravity error of the wrong q̄_2 raises r_τ2 for good.
+        let (codes, _) = run(&[(0, 0b010, 300), (0, 0, 471), (0b010, 0b010, 2000)]);
+        assert_eq!(codes, [5, 5, 5]);
+        // Without the pause, the same evidence refines it.
+        let (codes, _) = run(&[(0, 0b010, 300), (0, 0, 470), (0b010, 0b010, 2000)]);
+        assert_eq!(codes, [5, 5, 2]);
+    }
+
+    #[test]
+    fn refinement_table() {
+        use Isolation::*;
+        assert!(Latcher::<N>::refines(Sensor(1), Actuator(1)));
+        assert!(!Latcher::<N>::refines(Sensor(1), Actuator(2)));
+        assert!(!Latcher::<N>::refines(Sensor(1), Sensor(2)));
+        assert!(!Latcher::<N>::refines(Actuator(1), Sensor(1)));
+        assert!(Latcher::<N>::refines(Actuator(0), SeveralActuators(0b101)));
+        assert!(!Latcher::<N>::refines(Actuator(1), SeveralActuators(0b101)));
+        assert!(Latcher::<N>::refines(
+            SeveralActuators(0b101),
+            SeveralActuators(0b111)
+        ));
+        assert!(!Latcher::<N>::refines(
+            SeveralActuators(0b111),
+            SeveralActuators(0b101)
+        ));
+        assert!(Latcher::<N>::refines(Unknown, Sensor(0)));
+        assert!(!Latcher::<N>::refines(Unknown, None));
+    }
+}
