@@ -19,8 +19,10 @@ use fmi2::Model;
 use fmi2::abi;
 use fmi2::ffi::*;
 use serde::{Deserialize, Serialize};
+use std::any::TypeId;
 use std::ffi::{CString, c_char, c_void};
 use std::ptr::{null, null_mut};
+use std::sync::Mutex;
 
 /// Run the calls encoded in `data` on the model its first byte selects.
 pub fn run(data: &[u8]) {
@@ -193,6 +195,28 @@ struct Driver<M: Model> {
     _m: std::marker::PhantomData<M>,
 }
 
+type Description = (CString, Vec<(u32, &'static str)>);
+
+/// The GUID and (value reference, type) of every variable of `M`, computed once per model (a
+/// fuzz execution should spend its time in the FMU, not here).
+fn cached<M: Model>() -> Description {
+    static CACHE: Mutex<Vec<(TypeId, Description)>> = Mutex::new(Vec::new());
+    let mut cache = CACHE.lock().unwrap_or_else(|e| e.into_inner());
+    let id = TypeId::of::<M>();
+    if let Some((_, d)) = cache.iter().find(|(t, _)| *t == id) {
+        return d.clone();
+    }
+    let d = (
+        CString::new(fmi2::guid::guid::<M>()).unwrap(),
+        M::variables()
+            .iter()
+            .map(|v| (v.vr.0, v.kind.type_name()))
+            .collect(),
+    );
+    cache.push((id, d.clone()));
+    d
+}
+
 impl<M: Model> Driver<M> {
     fn new() -> Self {
         let log: Box<Messages> = Box::default();
@@ -208,11 +232,8 @@ impl<M: Model> Driver<M> {
             has_logger: true,
             log,
             callbacks,
-            guid: CString::new(fmi2::guid::guid::<M>()).unwrap(),
-            vars: M::variables()
-                .iter()
-                .map(|v| (v.vr.0, v.kind.type_name()))
-                .collect(),
+            guid: cached::<M>().0,
+            vars: cached::<M>().1,
             slots: [null_mut(); 4],
             blobs: Vec::new(),
             _m: std::marker::PhantomData,
