@@ -49,17 +49,17 @@
 //!
 //! # What the defaults achieve, and what they cannot
 //!
-//! On the default plant (coupled FMUs, `python -m manipulator_fd.demo`, and the paper's six
-//! faults injected at 3, 4, 5 and 6 s): no flag fault-free, also over 40 s; every actuator fault
-//! isolated with both laws (first read as "sensor j" for up to 0.7 s: the GOS flags before the
-//! UIO and observer j, which runs its own component on the model, is quiet; see
-//! [`Diagnoser::step`](crate::fd::Diagnoser::step)); sensor 2 and sensor 3 faults isolated with
-//! both laws. Sensor 1 (+8°) is isolated with super-twisting when injected at 3 or 4 s and
-//! not with the suboptimal law: it is read as sensor 1 for ~0.6–1 s, then as sensor 2, because
-//! observer 1 follows the faulty q̄_1 through (18) within ~0.7 s and the signature of a q̄_1
-//! error then lies in component 2 only (|ρ̃_2| up to 1.5 T_q2 in observers 1 and 3, components 1
-//! and 3 below 0.9 T): observer 2, which tests components 1 and 3, is the quiet one, Table I's
-//! column 2. A weaker loop (Kp = 4) keeps observer 1 quiet and isolates sensor 1, but drifts
+//! On the default plant (coupled FMUs, `python -m manipulator_fd.demo`): no flag fault-free,
+//! also over 40 s; the paper's six faults isolated with both laws when injected at 2.3, 3, 4 and
+//! 5.1 s (48 runs), and 93 of 94 coupled runs with other sizes, times and ramps (the one left: a
+//! sensor-3 ramp of +11° over 0.3 s raises nothing); 116 of 120 random held-out runs (README,
+//! "Known limits"). Actuator faults are often latched first as "sensor j" at the end of the
+//! isolation window (the GOS flags before the UIO, and observer j, which runs its own component
+//! on the model, is quiet) and refined to "actuator j" once r_τ_j has persisted
+//! ([`crate::fd::latch`]); with the former rule (the longest consistent row) observer 1 following
+//! the faulty q̄_1 through (18) made a sensor-1 fault end as "sensor 2" with the suboptimal law;
+//! the window keeps the evidence of the first few hundred ms, before (18) has pulled observer j
+//! onto the faulty sensor. A weaker loop (Kp = 4) would keep observer 1 quiet longer but drifts
 //! (see [`params`]).
 use crate::fd::FdParams;
 use crate::fmu::N;
