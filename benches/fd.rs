@@ -22,13 +22,18 @@ fn fd_sample(c: &mut Criterion) {
     for (law, law_name) in LAWS {
         for (h, h_name) in [(1e-3, "h=1ms"), (2.5e-4, "h=0.25ms"), (1e-4, "h=0.1ms")] {
             let m = (TS / h).round() as usize;
-            let mut warm = diagnoser(law, h, &rec);
-            for (k, s) in rec[..start].iter().enumerate() {
-                for i in 0..m {
-                    warm.step(k as f64 * TS + i as f64 * h, &s.tau, &s.q_meas);
-                }
-            }
+            // Built on first use, so that a filtered run warms only the selected benchmarks.
+            let mut warm = None;
             g.bench_function(BenchmarkId::new(law_name, h_name), |b| {
+                let warm = warm.get_or_insert_with(|| {
+                    let mut d = diagnoser(law, h, &rec);
+                    for (k, s) in rec[..start].iter().enumerate() {
+                        for i in 0..m {
+                            d.step(k as f64 * TS + i as f64 * h, &s.tau, &s.q_meas);
+                        }
+                    }
+                    d
+                });
                 b.iter_custom(|iters| {
                     let mut d = warm.clone();
                     let mut k = start;
