@@ -1,7 +1,7 @@
 """Threshold calibration (DESIGN reading 6): threshold = margin x largest fault-free residual
 after the settling time, over fault-free runs of the default plant with noise and model error.
 
-    python -m manipulator_fd.calibrate [--dist dist] [--margin 1.25]
+    python -m manipulator_fd.calibrate [--dist dist] [--margin 1.25] [--write thresholds.json]
 
 The fault-free set (`fault_free_set`, also the acceptance set of tests/python/test_fd.py): the
 nominal plant with noise seeds 1..3, and five plants whose masses m, inertias I, rotor inertias
@@ -25,6 +25,7 @@ identification are not all of one sign) give 18-34 N.m.
 from __future__ import annotations
 
 import argparse
+import json
 import os
 
 import numpy as np
@@ -82,16 +83,30 @@ def calibrate(plant: str, fd: str, law: str, t_end: float = 10.0, t_settle: floa
     return tau_max, rho_max
 
 
+def thresholds(plant: str, fd: str, margin: float = 1.25, verbose: bool = False) -> dict:
+    """The thresholds the FD FMU's defaults must hold: margin x the larger of the two laws'
+    fault-free maxima, per law and for both (``{"T_tau": [...], "T_q": [...], "per_law": {...}}``)."""
+    per_law = {law: calibrate(plant, fd, law, verbose=verbose) for law in LAWS}
+    tau = np.maximum(*[r[0] for r in per_law.values()])
+    rho = np.maximum(*[r[1] for r in per_law.values()])
+    return {
+        "margin": margin,
+        "T_tau": list(margin * tau),
+        "T_q": list(margin * rho),
+        "per_law": {law: {"max_dtau_hat": list(t), "max_rho": list(r)} for law, (t, r) in per_law.items()},
+    }
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--dist", default="dist")
     ap.add_argument("--margin", type=float, default=1.25)
+    ap.add_argument("--write", metavar="FILE", help="also write the thresholds and maxima as JSON")
     args = ap.parse_args(argv)
     plant = os.path.join(args.dist, "ManipulatorPlant.fmu")
     fd = os.path.join(args.dist, "ManipulatorFD.fmu")
-    results = {}
-    for law in LAWS:
-        results[law] = calibrate(plant, fd, law)
+    out = thresholds(plant, fd, args.margin, verbose=True)
+    results = {law: (np.array(v["max_dtau_hat"]), np.array(v["max_rho"])) for law, v in out["per_law"].items()}
     print()
     fmt = lambda v, p: np.array2string(v, precision=p, floatmode="fixed")  # noqa: E731
     for law, (tau, rho) in results.items():
@@ -100,6 +115,10 @@ def main(argv=None):
     tau = np.maximum(*[r[0] for r in results.values()])
     rho = np.maximum(*[r[1] for r in results.values()])
     print(f"{'both laws':<15} T_tau = {fmt(args.margin * tau, 2)} N.m   T_q = {fmt(args.margin * rho, 3)} rad/s2")
+    if args.write:
+        with open(args.write, "w") as f:
+            json.dump(out, f, indent=2)
+        print(f"written to {args.write}")
     return 0
 
 
