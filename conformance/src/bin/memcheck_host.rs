@@ -89,7 +89,7 @@ fn cycle(which: Which, k: usize, outputs: &[u32], input: u32, parameter: (&str, 
     check(&f, s, Fmi2Status::Error, "truncated state");
     check(&f, f.set_state(st), Fmi2Status::Ok, "set state");
     check(&f, f.free_state(&mut st), Fmi2Status::Ok, "free state");
-    if k % 2 == 0 {
+    if k.is_multiple_of(2) {
         check(&f, f.free_state(&mut st2), Fmi2Status::Ok, "free state");
     } // else: left for fmi2FreeInstance to free
     check(&f, f.step(2.5e-3, 1e-3), Fmi2Status::Ok, "step");
