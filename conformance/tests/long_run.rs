@@ -194,8 +194,8 @@ fn run(t_end: f64, fault: Option<(f64, f64)>) -> Summary {
             }
         }
         if k >= last_second {
-            for i in 0..3 {
-                s.dtau_hat_last_second[i] += d[i] / 1000.0;
+            for (mean, x) in s.dtau_hat_last_second.iter_mut().zip(&d) {
+                *mean += x / 1000.0;
             }
         }
     }
