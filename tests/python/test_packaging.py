@@ -71,3 +71,26 @@ def test_the_documentation_lists_every_variable(dist):
             html = z.read("documentation/index.html").decode()
         for v in md.modelVariables:
             assert v.name in html, f"{name}: {v.name} missing from documentation/index.html"
+
+
+@pytest.mark.parametrize("name", FMUS)
+def test_fmpy_validate_finds_no_problem(dist, name):
+    from fmpy.validation import validate_fmu
+
+    assert validate_fmu(os.path.join(dist, f"{name}.fmu")) == []
+
+
+@pytest.mark.parametrize("name", FMUS)
+def test_fmu_manipulation_toolbox_finds_it_compliant(dist, name):
+    """An independent checker (package fmu-manipulation-toolbox): generic conformity and the
+    semantic checks against FMI 2.0, with no error or warning line."""
+    import sys
+
+    fmutool = os.path.join(os.path.dirname(sys.executable), "fmutool")
+    r = subprocess.run([fmutool, "-input", os.path.join(dist, f"{name}.fmu"), "-check"],
+                       capture_output=True, text=True, timeout=120)
+    out = r.stdout + r.stderr
+    assert r.returncode == 0, out
+    assert "This FMU seems to be compliant with FMI-2.0." in out, out
+    assert "No semantic error against the FMI-2 standard." in out, out
+    assert not re.search(r"^(ERROR|WARNING)", out, re.M), out
