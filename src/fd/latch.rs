@@ -74,7 +74,7 @@ pub struct LatchSamples {
 
 /// What changed at a sample.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Change<const N: usize> {
+pub enum Change {
     /// Residuals raised after all had been 0 for `quiet` samples, nothing latched.
     Detected,
     /// A fault was latched or replaced.
@@ -236,7 +236,7 @@ impl<const N: usize> Latcher<N> {
         r_tau: &[bool; N],
         r_q: &[bool; N],
         s: &LatchSamples,
-    ) -> Option<Change<N>> {
+    ) -> Option<Change> {
         let mut change = None;
         for (on, &r) in self.tau_on.iter_mut().zip(r_tau) {
             *on = if r { *on + 1 } else { 0 };
@@ -318,7 +318,7 @@ impl<const N: usize> Latcher<N> {
         change
     }
 
-    fn set(&mut self, isolation: Isolation, t_fault: f64, t: f64) -> Change<N> {
+    fn set(&mut self, isolation: Isolation, t_fault: f64, t: f64) -> Change {
         let latch = Latch {
             isolation,
             t_fault,
@@ -359,7 +359,7 @@ mod tests {
         s: &LatchSamples,
         t: &mut u64,
         segments: &[(u8, u8, u64)],
-    ) -> (Vec<i32>, Vec<Change<N>>) {
+    ) -> (Vec<i32>, Vec<Change>) {
         let mut codes = Vec::new();
         let mut changes = Vec::new();
         for &(rt, rq, n) in segments {
@@ -372,7 +372,7 @@ mod tests {
         (codes, changes)
     }
 
-    fn run(segments: &[(u8, u8, u64)]) -> (Vec<i32>, Vec<Change<N>>) {
+    fn run(segments: &[(u8, u8, u64)]) -> (Vec<i32>, Vec<Change>) {
         feed(&mut Latcher::new(), &samples(), &mut 0, segments)
     }
 
