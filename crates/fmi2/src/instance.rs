@@ -603,8 +603,36 @@ impl<M: Model> Instance<M> {
         snapshot::serialize(&self.guid, &self.states[i])
     }
 
-    /// Parse serialized bytes into a state of this FMU.
+    /// Parse serialized bytes into a state of this FMU. Bytes with a valid envelope may still
+    /// be crafted (the checksum catches corruption, not intent): the inputs and parameters must
+    /// pass the checks of `fmi2SetReal` and the internal step must be the model's, so that a
+    /// restored state cannot make `fmi2DoStep` run away (a step of 1e-300 s looped for ever).
     pub fn deserialize_state(&self, bytes: &[u8]) -> Result<Sim<M>, String> {
-        snapshot::deserialize::<M>(&self.guid, bytes)
+        let sim = snapshot::deserialize::<M>(&self.guid, bytes)?;
+        for v in &self.table {
+            if let Kind::Real { min, max, get, .. } = v.kind
+                && matches!(v.causality, Causality::Parameter | Causality::Input)
+            {
+                let x = get(&sim.model, v.index);
+                if !x.is_finite() || min.is_some_and(|lo| x < lo) || max.is_some_and(|hi| x > hi) {
+                    return Err(format!(
+                        "FMU state has {} = {x}, which fmi2SetReal would refuse",
+                        v.name
+                    ));
+                }
+            }
+        }
+        let before_init = matches!(
+            sim.state,
+            State::Instantiated | State::InitializationMode | State::Error
+        ) && sim.fixed_step == 0.0;
+        if !before_init && sim.fixed_step != sim.model.fixed_step() {
+            return Err(format!(
+                "FMU state has internal step {} s, its model {} s",
+                sim.fixed_step,
+                sim.model.fixed_step()
+            ));
+        }
+        Ok(sim)
     }
 }
