@@ -89,6 +89,19 @@ impl<const N: usize> SampleAccumulator<N> {
 /// reach 1 − QUIET_TOLERANCE of a step (470 ms for the default filter).
 const QUIET_TOLERANCE: f64 = 0.05;
 
+/// The latch's durations in samples; an episode ends after the 95 % settling time of the
+/// filter (12), the time it takes to forget its input.
+fn latch_samples<const N: usize>(p: &FdParams<N>) -> LatchSamples {
+    LatchSamples {
+        confirm: samples_in(p.t_confirm),
+        window: samples_in(p.t_window),
+        persist: samples_in(p.t_persist),
+        replace: samples_in(p.t_replace),
+        quiet: p.filter().settling_samples(QUIET_TOLERANCE),
+        actuator_faults_only: p.actuator_faults_only,
+    }
+}
+
 /// Whole samples in `duration` (tolerant to its decimal representation).
 fn samples_in(duration: f64) -> u64 {
     (duration / TS - 1e-6).ceil().max(0.0) as u64
@@ -129,9 +142,10 @@ pub struct Diagnoser<const N: usize, R> {
     isolation: Isolation,
     /// The latched fault ([`super::latch`]).
     latcher: Latcher<N>,
-    /// An episode ends when every residual has been 0 for this many samples: the 95 %
-    /// settling time of the filter (12), the time it takes to forget its input.
-    quiet_samples: u64,
+    /// t_settle and the latch's durations in samples, derived from `params` when they are
+    /// set rather than at every sample.
+    settle_samples: u64,
+    latch_samples: LatchSamples,
 }
 
 impl<const N: usize, R> Diagnoser<N, R>
@@ -166,7 +180,8 @@ where
             r_q: [false; N],
             isolation: Isolation::None,
             latcher: Latcher::new(),
-            quiet_samples: filter.settling_samples(QUIET_TOLERANCE),
+            settle_samples: samples_in(params.t_settle),
+            latch_samples: latch_samples(&params),
             model,
             params,
         })
@@ -204,7 +219,8 @@ where
         self.differentiator.set_bound(params.diff_l);
         self.dtau_filter.set_coefficients(params.filter());
         self.rho_filter.set_coefficients(params.filter());
-        self.quiet_samples = params.filter().settling_samples(QUIET_TOLERANCE);
+        self.settle_samples = samples_in(params.t_settle);
+        self.latch_samples = latch_samples(&params);
         self.params = params;
         Ok(())
     }
@@ -255,7 +271,7 @@ where
         let dtau_hat = self.dtau_filter.step(&b_z2);
         let rho_filtered = self.rho_filter.step(&rho);
         self.samples += 1;
-        if self.samples >= samples_in(self.params.t_settle) {
+        if self.samples >= self.settle_samples {
             self.r_tau = actuator_residuals(&dtau_hat, &self.params.t_tau);
             self.r_q = sensor_residuals(&rho_filtered, &self.params.t_q);
         } else {
@@ -267,18 +283,9 @@ where
     }
 
     fn update_latch(&mut self) -> Option<Event<N>> {
-        let p = &self.params;
-        let samples = LatchSamples {
-            confirm: samples_in(p.t_confirm),
-            window: samples_in(p.t_window),
-            persist: samples_in(p.t_persist),
-            replace: samples_in(p.t_replace),
-            quiet: self.quiet_samples,
-            actuator_faults_only: p.actuator_faults_only,
-        };
         match self
             .latcher
-            .sample(self.t, &self.r_tau, &self.r_q, &samples)?
+            .sample(self.t, &self.r_tau, &self.r_q, &self.latch_samples)?
         {
             Change::Detected => Some(Event::Detected {
                 t: self.t,

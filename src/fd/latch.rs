@@ -56,7 +56,7 @@ pub struct Latch {
 }
 
 /// The durations of the rule, in filter samples.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct LatchSamples {
     /// Minimum evidence for a row (and flagged samples for "unknown").
     pub confirm: u64,
