@@ -18,7 +18,6 @@ use crate::so::{Messages, capturing_logger};
 use fmi2::Model;
 use fmi2::abi;
 use fmi2::ffi::*;
-use serde::{Deserialize, Serialize};
 use std::any::TypeId;
 use std::ffi::{CString, c_char, c_void};
 use std::ptr::{null, null_mut};
@@ -131,56 +130,28 @@ fn int(inp: &mut Input<'_>) -> i32 {
     }
 }
 
-/// The envelope of `fmi2::snapshot` (same field order and types, so the same postcard bytes).
-#[derive(Serialize, Deserialize)]
-struct Envelope<'a> {
-    magic: [u8; 8],
-    version: u32,
-    guid: &'a str,
-    #[serde(borrow)]
-    payload: &'a [u8],
-    checksum: u64,
-}
-
-fn fnv1a_64(bytes: &[u8]) -> u64 {
-    let mut h: u64 = 0xcbf29ce484222325;
-    for &b in bytes {
-        h ^= b as u64;
-        h = h.wrapping_mul(0x100000001b3);
-    }
-    h
-}
-
 /// `blob` (a serialized FMU state) with its payload mutated by `inp` and re-wrapped with a valid
 /// envelope and checksum; None when `blob` is not an envelope.
 pub fn rewrap_mutated(blob: &[u8], inp_bytes: &[u8]) -> Option<Vec<u8>> {
-    let env: Envelope<'_> = postcard::from_bytes(blob).ok()?;
-    let mut payload = env.payload.to_vec();
     let mut inp = Input {
         data: inp_bytes,
         pos: 0,
     };
-    let n = 1 + inp.u8() % 4;
-    for _ in 0..n {
-        if payload.is_empty() {
-            break;
+    fmi2::snapshot::rewrap(blob, |payload| {
+        let n = 1 + inp.u8() % 4;
+        for _ in 0..n {
+            if payload.is_empty() {
+                break;
+            }
+            let at = inp.u32() as usize % payload.len();
+            match inp.u8() % 4 {
+                0 => payload[at] ^= 1 << (inp.u8() % 8),
+                1 => payload[at] = inp.u8(),
+                2 => payload.truncate(at),
+                _ => payload.insert(at, inp.u8()),
+            }
         }
-        let at = inp.u32() as usize % payload.len();
-        match inp.u8() % 4 {
-            0 => payload[at] ^= 1 << (inp.u8() % 8),
-            1 => payload[at] = inp.u8(),
-            2 => payload.truncate(at),
-            _ => payload.insert(at, inp.u8()),
-        }
-    }
-    let out = Envelope {
-        magic: env.magic,
-        version: env.version,
-        guid: env.guid,
-        payload: &payload,
-        checksum: fnv1a_64(&payload),
-    };
-    postcard::to_allocvec(&out).ok()
+    })
 }
 
 struct Driver<M: Model> {

@@ -8,53 +8,28 @@
 use fmi2::Model;
 use fmi2::abi;
 use fmi2::ffi::{FMI2_COSIMULATION, Fmi2Component, Fmi2FmuState, Fmi2Status};
-use serde::{Deserialize, Serialize};
 use std::ffi::{CString, c_char};
 use std::ptr::{null, null_mut};
-
-/// The envelope of `fmi2::snapshot`.
-#[derive(Serialize, Deserialize)]
-struct Envelope<'a> {
-    magic: [u8; 8],
-    version: u32,
-    guid: &'a str,
-    #[serde(borrow)]
-    payload: &'a [u8],
-    checksum: u64,
-}
-
-fn fnv1a_64(bytes: &[u8]) -> u64 {
-    let mut h: u64 = 0xcbf29ce484222325;
-    for &b in bytes {
-        h ^= b as u64;
-        h = h.wrapping_mul(0x100000001b3);
-    }
-    h
-}
 
 /// `blob` with every 8-byte occurrence of `from` in its payload replaced by `to`, re-wrapped
 /// with a valid checksum; also returns how many were replaced.
 fn patch(blob: &[u8], from: f64, to: f64) -> (Vec<u8>, usize) {
-    let env: Envelope<'_> = postcard::from_bytes(blob).unwrap();
-    let mut p = env.payload.to_vec();
     let (a, b) = (from.to_le_bytes(), to.to_le_bytes());
     let mut n = 0;
-    let mut i = 0;
-    while i + 8 <= p.len() {
-        if p[i..i + 8] == a {
-            p[i..i + 8].copy_from_slice(&b);
-            n += 1;
-            i += 8;
-        } else {
-            i += 1;
+    let out = fmi2::snapshot::rewrap(blob, |p| {
+        let mut i = 0;
+        while i + 8 <= p.len() {
+            if p[i..i + 8] == a {
+                p[i..i + 8].copy_from_slice(&b);
+                n += 1;
+                i += 8;
+            } else {
+                i += 1;
+            }
         }
-    }
-    let out = Envelope {
-        payload: &p,
-        checksum: fnv1a_64(&p),
-        ..env
-    };
-    (postcard::to_allocvec(&out).unwrap(), n)
+    })
+    .unwrap();
+    (out, n)
 }
 
 struct Inst<M: Model> {
@@ -163,18 +138,13 @@ fn the_instance_time_step_alone_patched_is_rejected() {
     // Only the last f64 of the payload (Sim::fixed_step, before the 1-byte step status).
     let f = Inst::<manipulator_plant::Plant>::initialized(&[]);
     let blob = f.blob();
-    let env: Envelope<'_> = postcard::from_bytes(&blob).unwrap();
-    let mut p = env.payload.to_vec();
-    let n = p.len();
-    assert_eq!(
-        f64::from_le_bytes(p[n - 9..n - 1].try_into().unwrap()),
-        1e-3
-    );
-    p[n - 9..n - 1].copy_from_slice(&1e-300f64.to_le_bytes());
-    let out = postcard::to_allocvec(&Envelope {
-        payload: &p,
-        checksum: fnv1a_64(&p),
-        ..env
+    let out = fmi2::snapshot::rewrap(&blob, |p| {
+        let n = p.len();
+        assert_eq!(
+            f64::from_le_bytes(p[n - 9..n - 1].try_into().unwrap()),
+            1e-3
+        );
+        p[n - 9..n - 1].copy_from_slice(&1e-300f64.to_le_bytes());
     })
     .unwrap();
     assert_eq!(f.deserialize(&out), Fmi2Status::Error);

@@ -100,6 +100,22 @@ pub fn serialize<M: Model>(guid: &str, sim: &Sim<M>) -> Vec<u8> {
     postcard::to_allocvec(&env).unwrap_or_default()
 }
 
+/// The bytes of a serialized FMU state with its payload (the postcard bytes of the [`Sim`])
+/// changed by `edit`, wrapped again with a valid checksum; `None` if `bytes` is not an
+/// envelope. For conformance tests and fuzzers that craft states [`deserialize`] must reject by
+/// their content rather than by the checksum.
+pub fn rewrap(bytes: &[u8], edit: impl FnOnce(&mut Vec<u8>)) -> Option<Vec<u8>> {
+    let env: Envelope<'_> = postcard::from_bytes(bytes).ok()?;
+    let mut payload = env.payload.to_vec();
+    edit(&mut payload);
+    postcard::to_allocvec(&Envelope {
+        payload: &payload,
+        checksum: fnv1a_64(&payload),
+        ..env
+    })
+    .ok()
+}
+
 /// Parse bytes written by [`serialize`] for the same FMU.
 pub fn deserialize<M: Model>(guid: &str, bytes: &[u8]) -> Result<Sim<M>, String> {
     let (env, rest): (Envelope<'_>, _) = postcard::take_from_bytes(bytes)
