@@ -9,7 +9,7 @@
 use crate::fd::differentiator::DiffOrder;
 use crate::fd::{Diagnoser, Event, FdParams, Isolation, Law};
 use fmi2::{
-    Category, DefaultExperiment, EnumItem, EnumerationType, InstanceContext, Logger, Model,
+    Category, DefaultExperiment, Embeds, EnumItem, EnumerationType, InstanceContext, Logger, Model,
     ModelError, ModelInfo, Shape, Table, Variable,
 };
 use robot::fmi::HasRobotParams;
@@ -44,6 +44,15 @@ pub struct ManipulatorFd {
     diag: Option<Diagnoser<N, Planar3>>,
 }
 
+impl Embeds<ManipulatorFd> for ManipulatorFd {
+    fn embedded(&self) -> &ManipulatorFd {
+        self
+    }
+    fn embedded_mut(&mut self) -> &mut ManipulatorFd {
+        self
+    }
+}
+
 impl HasRobotParams for ManipulatorFd {
     fn robot_params(&self) -> &Planar3Params {
         &self.nominal
@@ -54,6 +63,13 @@ impl HasRobotParams for ManipulatorFd {
 }
 
 impl ManipulatorFd {
+    /// Set the inputs τ (`tau`) and q̄ (`q_meas`), as a master does through fmi2SetReal (for a
+    /// model that embeds this one and drives it in-process).
+    pub fn set_inputs(&mut self, tau: [f64; N], q_meas: [f64; N]) {
+        self.tau = tau;
+        self.q_meas = q_meas;
+    }
+
     /// The diagnoser (after initialization).
     pub fn diagnoser(&self) -> Option<&Diagnoser<N, Planar3>> {
         self.diag.as_ref()
@@ -228,13 +244,14 @@ impl Model for ManipulatorFd {
     }
 }
 
-/// The variable table of ManipulatorFD.
-fn table() -> Vec<Variable<ManipulatorFd>> {
+/// The variable table of ManipulatorFD, for any model that embeds it (the FD's own FMU, the
+/// composed system FMU).
+pub fn table<M: Embeds<ManipulatorFd>>() -> Vec<Variable<M>> {
     let v3 = Shape::Vector(N);
-    let mut t = Table::<ManipulatorFd>::new();
+    let mut t = Table::<M>::new();
     // Inputs.
-    t.real("tau", v3, "", |m, i| m.tau[i])
-        .input(|m, i, x| m.tau[i] = x)
+    t.real("tau", v3, "", |m, i| m.embedded().tau[i])
+        .input(|m, i, x| m.embedded_mut().tau[i] = x)
         .unit("N.m")
         .describe(|i| {
             format!(
@@ -242,8 +259,8 @@ fn table() -> Vec<Variable<ManipulatorFd>> {
                 i + 1
             )
         });
-    t.real("q_meas", v3, "", |m, i| m.q_meas[i])
-        .input(|m, i, x| m.q_meas[i] = x)
+    t.real("q_meas", v3, "", |m, i| m.embedded().q_meas[i])
+        .input(|m, i, x| m.embedded_mut().q_meas[i] = x)
         .unit("rad")
         .display_unit("deg")
         .describe(|i| format!("Measured position q̄ of joint {} (q + Δq)", i + 1));
@@ -251,20 +268,22 @@ fn table() -> Vec<Variable<ManipulatorFd>> {
         "reset_diagnosis",
         Shape::Scalar,
         "While true, the latched fault, t_fault and the detection episode are cleared at every step",
-        |m, _| m.reset_diagnosis,
+        |m, _| m.embedded().reset_diagnosis,
     )
-    .input(|m, _, x| m.reset_diagnosis = x);
+    .input(|m, _, x| m.embedded_mut().reset_diagnosis = x);
     // Outputs.
-    t.real("dtau_hat", v3, "", |m, i| m.out(|d| d.dtau_hat()[i]))
-        .output()
-        .unit("N.m")
-        .describe(|i| {
-            format!(
-                "Estimated actuator fault of joint {}: filtered B(q̄) z2, identification (14)",
-                i + 1
-            )
-        });
-    t.boolean("r_tau", v3, "", |m, i| m.out(|d| d.r_tau()[i]))
+    t.real("dtau_hat", v3, "", |m, i| {
+        m.embedded().out(|d| d.dtau_hat()[i])
+    })
+    .output()
+    .unit("N.m")
+    .describe(|i| {
+        format!(
+            "Estimated actuator fault of joint {}: filtered B(q̄) z2, identification (14)",
+            i + 1
+        )
+    });
+    t.boolean("r_tau", v3, "", |m, i| m.embedded().out(|d| d.r_tau()[i]))
         .output()
         .describe(|i| {
             format!(
@@ -272,7 +291,7 @@ fn table() -> Vec<Variable<ManipulatorFd>> {
                 i + 1
             )
         });
-    t.boolean("r_q", v3, "", |m, i| m.out(|d| d.r_q()[i]))
+    t.boolean("r_q", v3, "", |m, i| m.embedded().out(|d| d.r_q()[i]))
         .output()
         .describe(|i| {
             format!(
@@ -281,7 +300,7 @@ fn table() -> Vec<Variable<ManipulatorFd>> {
             )
         });
     t.real("rho", Shape::Matrix(N, N), "", |m, k| {
-        m.out(|d| d.rho_filtered()[(k % N, k / N)])
+        m.embedded().out(|d| d.rho_filtered()[(k % N, k / N)])
     })
     .output()
     .unit("rad/s2")
@@ -300,23 +319,23 @@ fn table() -> Vec<Variable<ManipulatorFd>> {
         Shape::Scalar,
         "Isolated fault, held until reset_diagnosis (replaced only by a row of Table II that stays consistent longer): 0 none, i = actuator i (1..3), 3 + i = sensor i (4..6), \
          7 = several actuators (with actuator_faults_only), -1 = a pattern that fits no row of Table II",
-        |m, _| m.out(|d| d.fault_code()),
+        |m, _| m.embedded().out(|d| d.fault_code()),
     )
     .output();
     t.real(
         "t_fault",
         Shape::Scalar,
         "Detection time of the latched fault (first residual raised in its episode); -1 while fault = 0",
-        |m, _| m.diag.as_ref().map_or(-1.0, |d| d.t_fault()),
+        |m, _| m.embedded().diag.as_ref().map_or(-1.0, |d| d.t_fault()),
     )
     .output()
     .unit("s");
-    t.real("q_hat", v3, "", |m, i| m.out(|d| d.q_hat()[i]))
+    t.real("q_hat", v3, "", |m, i| m.embedded().out(|d| d.q_hat()[i]))
         .output()
         .unit("rad")
         .display_unit("deg")
         .describe(|i| format!("UIO position estimate χ̂1 of joint {} (4)", i + 1));
-    t.real("qd_hat", v3, "", |m, i| m.out(|d| d.qd_hat()[i]))
+    t.real("qd_hat", v3, "", |m, i| m.embedded().out(|d| d.qd_hat()[i]))
         .output()
         .unit("rad/s")
         .describe(|i| format!("UIO velocity estimate χ̂2 of joint {} (4)", i + 1));
@@ -326,23 +345,23 @@ fn table() -> Vec<Variable<ManipulatorFd>> {
         Shape::Scalar,
         "Law",
         "Input law of the UIO and of the GOS observers",
-        |m, _| i32::from(m.params.law),
+        |m, _| i32::from(m.embedded().params.law),
     )
-    .parameter(|m, _, x| m.params.law = Law::try_from(x).unwrap_or_default());
+    .parameter(|m, _, x| m.embedded_mut().params.law = Law::try_from(x).unwrap_or_default());
     t.real(
         "internal_step",
         Shape::Scalar,
         "Internal step h of the observers; must divide the 1 ms sample of the filter (12)",
-        |m, _| m.params.h,
+        |m, _| m.embedded().params.h,
     )
-    .parameter(|m, _, x| m.params.h = x)
+    .parameter(|m, _, x| m.embedded_mut().params.h = x)
     .unit("s")
     .range(1e-5, 1e-3);
     // The nominal robot model: the same names as the plant's robot parameters.
-    robot::fmi::add_robot_parameters(&mut t, "nominal model of the observers");
+    robot::fmi::add_robot_parameters::<M, ManipulatorFd>(&mut t, "nominal model of the observers");
     // Gains.
-    t.real("lambda", v3, "", |m, i| m.params.lambda[i])
-        .parameter(|m, i, x| m.params.lambda[i] = x)
+    t.real("lambda", v3, "", |m, i| m.embedded().params.lambda[i])
+        .parameter(|m, i, x| m.embedded_mut().params.lambda[i] = x)
         .range(0.0, 1e6)
         .unit("1/s")
         .describe(|i| {
@@ -351,8 +370,8 @@ fn table() -> Vec<Variable<ManipulatorFd>> {
                 i + 1
             )
         });
-    t.real("alpha", v3, "", |m, i| m.params.alpha[i])
-        .parameter(|m, i, x| m.params.alpha[i] = x)
+    t.real("alpha", v3, "", |m, i| m.embedded().params.alpha[i])
+        .parameter(|m, i, x| m.embedded_mut().params.alpha[i] = x)
         .range(0.0, 1e6)
         .unit("rad/s2")
         .describe(|i| {
@@ -361,8 +380,8 @@ fn table() -> Vec<Variable<ManipulatorFd>> {
                 i + 1
             )
         });
-    t.real("U_M", v3, "", |m, i| m.params.u_m[i])
-        .parameter(|m, i, x| m.params.u_m[i] = x)
+    t.real("U_M", v3, "", |m, i| m.embedded().params.u_m[i])
+        .parameter(|m, i, x| m.embedded_mut().params.u_m[i] = x)
         .range(0.0, 1e9)
         .unit("rad/s3")
         .describe(|i| {
@@ -375,47 +394,47 @@ fn table() -> Vec<Variable<ManipulatorFd>> {
         "alpha_star",
         Shape::Scalar,
         "Suboptimal alpha* of (11), in (0, 3)",
-        |m, _| m.params.alpha_star,
+        |m, _| m.embedded().params.alpha_star,
     )
-    .parameter(|m, _, x| m.params.alpha_star = x)
+    .parameter(|m, _, x| m.embedded_mut().params.alpha_star = x)
     .range(1e-6, 3.0 - 1e-9);
     t.real(
         "beta",
         Shape::Scalar,
         "beta > 0 of the suboptimal sliding variable e2 + beta e1",
-        |m, _| m.params.beta,
+        |m, _| m.embedded().params.beta,
     )
-    .parameter(|m, _, x| m.params.beta = x)
+    .parameter(|m, _, x| m.embedded_mut().params.beta = x)
     .unit("1/s")
     .range(1e-6, 1e6);
     t.real(
         "Kp",
         Shape::Scalar,
         "Proportional gain of the GOS local feedback (18)",
-        |m, _| m.params.kp,
+        |m, _| m.embedded().params.kp,
     )
-    .parameter(|m, _, x| m.params.kp = x)
+    .parameter(|m, _, x| m.embedded_mut().params.kp = x)
     .unit("1/s2")
     .range(0.0, 1e6);
     t.real(
         "Kd",
         Shape::Scalar,
         "Derivative gain of the GOS local feedback (18)",
-        |m, _| m.params.kd,
+        |m, _| m.embedded().params.kd,
     )
-    .parameter(|m, _, x| m.params.kd = x)
+    .parameter(|m, _, x| m.embedded_mut().params.kd = x)
     .unit("1/s")
     .range(0.0, 1e6);
     t.real(
         "diff_L",
         Shape::Scalar,
         "Lipschitz constant L of the robust exact differentiator of q_meas (a bound on the magnitude of the highest derivative it does not estimate)",
-        |m, _| m.params.diff_l,
+        |m, _| m.embedded().params.diff_l,
     )
-    .parameter(|m, _, x| m.params.diff_l = x)
+    .parameter(|m, _, x| m.embedded_mut().params.diff_l = x)
     .range(1e-6, 1e9);
-    t.real("z_max", v3, "", |m, i| m.params.z_max[i])
-        .parameter(|m, i, x| m.params.z_max[i] = x)
+    t.real("z_max", v3, "", |m, i| m.embedded().params.z_max[i])
+        .parameter(|m, i, x| m.embedded_mut().params.z_max[i] = x)
         .unit("rad/s2")
         .range(1e-9, 1e9)
         .describe(|i| {
@@ -425,32 +444,32 @@ fn table() -> Vec<Variable<ManipulatorFd>> {
         "diff_order",
         Shape::Scalar,
         "Order of the robust exact differentiator of q_meas (1 or 2; 2 gives a smooth velocity at h = 1 ms)",
-        |m, _| i32::from(m.params.diff_order),
+        |m, _| i32::from(m.embedded().params.diff_order),
     )
-    .parameter(|m, _, x| m.params.diff_order = DiffOrder::try_from(x).unwrap_or(DiffOrder::Second))
+    .parameter(|m, _, x| m.embedded_mut().params.diff_order = DiffOrder::try_from(x).unwrap_or(DiffOrder::Second))
     .int_range(1, 2);
     // Filter (12).
     t.real(
         "filter_a",
         Shape::Scalar,
         "a of the filter (12): y[k] = b x[k] + a (y[k-1] + ... + y[k-5])",
-        |m, _| m.params.filter_a,
+        |m, _| m.embedded().params.filter_a,
     )
-    .parameter(|m, _, x| m.params.filter_a = x)
+    .parameter(|m, _, x| m.embedded_mut().params.filter_a = x)
     .range(0.0, 0.2);
     t.real(
         "filter_b",
         Shape::Scalar,
         "b of the filter (12); 1 - 5a gives unity DC gain",
-        |m, _| m.params.filter_b,
+        |m, _| m.embedded().params.filter_b,
     )
-    .parameter(|m, _, x| m.params.filter_b = x)
+    .parameter(|m, _, x| m.embedded_mut().params.filter_b = x)
     .range(0.0, 100.0);
     // Thresholds (tunable: a user may retune them on line).
-    t.real("T_tau", v3, "", |m, i| m.params.t_tau[i])
+    t.real("T_tau", v3, "", |m, i| m.embedded().params.t_tau[i])
         .tunable(|m, i, x| {
-            m.params.t_tau[i] = x;
-            m.retune();
+            m.embedded_mut().params.t_tau[i] = x;
+            m.embedded_mut().retune();
         })
         .unit("N.m")
         .range(0.0, 1e6)
@@ -460,10 +479,10 @@ fn table() -> Vec<Variable<ManipulatorFd>> {
                 i + 1
             )
         });
-    t.real("T_q", v3, "", |m, i| m.params.t_q[i])
+    t.real("T_q", v3, "", |m, i| m.embedded().params.t_q[i])
         .tunable(|m, i, x| {
-            m.params.t_q[i] = x;
-            m.retune();
+            m.embedded_mut().params.t_q[i] = x;
+            m.embedded_mut().retune();
         })
         .unit("rad/s2")
         .range(0.0, 1e6)
@@ -477,54 +496,54 @@ fn table() -> Vec<Variable<ManipulatorFd>> {
         "t_settle",
         Shape::Scalar,
         "Residuals are held at 0 for this time after the start",
-        |m, _| m.params.t_settle,
+        |m, _| m.embedded().params.t_settle,
     )
-    .parameter(|m, _, x| m.params.t_settle = x)
+    .parameter(|m, _, x| m.embedded_mut().params.t_settle = x)
     .unit("s")
     .range(0.0, 1e6);
     t.real(
         "t_confirm",
         Shape::Scalar,
         "Least evidence (samples whose residual pattern resolves to one row of Table II) that latches that row at the end of an isolation window; least flagged time that latches fault = -1",
-        |m, _| m.params.t_confirm,
+        |m, _| m.embedded().params.t_confirm,
     )
-    .parameter(|m, _, x| m.params.t_confirm = x)
+    .parameter(|m, _, x| m.embedded_mut().params.t_confirm = x)
     .unit("s")
     .range(0.0, 10.0);
     t.real(
         "t_window",
         Shape::Scalar,
         "Isolation window opened by the first flag of an episode: at its end the row of Table II with the most evidence is latched",
-        |m, _| m.params.t_window,
+        |m, _| m.embedded().params.t_window,
     )
-    .parameter(|m, _, x| m.params.t_window = x)
+    .parameter(|m, _, x| m.embedded_mut().params.t_window = x)
     .unit("s")
     .range(0.001, 10.0);
     t.real(
         "t_persist",
         Shape::Scalar,
         "r_tau[j] raised without interruption for longer than this makes the pattern r_tau = r_q = e_j evidence for actuator j, before it for sensor j",
-        |m, _| m.params.t_persist,
+        |m, _| m.embedded().params.t_persist,
     )
-    .parameter(|m, _, x| m.params.t_persist = x)
+    .parameter(|m, _, x| m.embedded_mut().params.t_persist = x)
     .unit("s")
     .range(0.0, 10.0);
     t.real(
         "t_replace",
         Shape::Scalar,
         "Net evidence a refining row (sensor j to actuator j, actuator to several actuators, unknown to any row) needs to replace the latched fault",
-        |m, _| m.params.t_replace,
+        |m, _| m.embedded().params.t_replace,
     )
-    .parameter(|m, _, x| m.params.t_replace = x)
+    .parameter(|m, _, x| m.embedded_mut().params.t_replace = x)
     .unit("s")
     .range(0.0, 100.0);
     t.boolean(
         "actuator_faults_only",
         Shape::Scalar,
         "Faults occur on actuators only: r_q is ignored and several r_tau at once isolate several actuator faults (fault = 7)",
-        |m, _| m.params.actuator_faults_only,
+        |m, _| m.embedded().params.actuator_faults_only,
     )
-    .parameter(|m, _, x| m.params.actuator_faults_only = x);
+    .parameter(|m, _, x| m.embedded_mut().params.actuator_faults_only = x);
     t.build()
 }
 

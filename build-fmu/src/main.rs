@@ -66,6 +66,12 @@ const MODELS: &[Entry] = &[
         lib = "manipulator_fd",
         dir = "."
     ),
+    model!(
+        manipulator_fd_system::System,
+        package = "manipulator-fd-system",
+        lib = "manipulator_fd_system",
+        dir = "system"
+    ),
 ];
 
 const USAGE: &str = "usage: cargo build-fmu [--out <dir>] [--only <modelName>]...";

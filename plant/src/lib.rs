@@ -10,7 +10,7 @@
 
 pub mod fault;
 mod rng;
-mod table;
+pub mod table;
 
 use fault::{Fault, FaultKind};
 use fmi2::{Category, InstanceContext, Logger, Model, ModelError};
@@ -265,6 +265,15 @@ impl TryFrom<i32> for ControllerKind {
             2 => Ok(ControllerKind::External),
             _ => Err(v),
         }
+    }
+}
+
+impl fmi2::Embeds<Plant> for Plant {
+    fn embedded(&self) -> &Plant {
+        self
+    }
+    fn embedded_mut(&mut self) -> &mut Plant {
+        self
     }
 }
 

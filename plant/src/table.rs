@@ -3,7 +3,9 @@
 
 use crate::fault::{FaultKind, FaultProfile};
 use crate::{ControllerKind, Plant};
-use fmi2::{DefaultExperiment, EnumItem, EnumerationType, ModelInfo, Shape, Table, Variable};
+use fmi2::{
+    DefaultExperiment, Embeds, EnumItem, EnumerationType, ModelInfo, Shape, Table, Variable,
+};
 
 const V3: Shape = Shape::Vector(3);
 
@@ -94,11 +96,13 @@ pub fn info() -> ModelInfo {
 }
 
 /// The variable table.
-pub fn variables() -> Vec<Variable<Plant>> {
-    let mut t = Table::<Plant>::new();
+/// The variable table, for any model that embeds the plant (its own FMU, the composed system
+/// FMU).
+pub fn variables<M: Embeds<Plant>>() -> Vec<Variable<M>> {
+    let mut t = Table::<M>::new();
     // Inputs.
-    t.real("dtau", V3, "", |m, i| m.dtau_in[i])
-        .input(|m, i, x| m.dtau_in[i] = x)
+    t.real("dtau", V3, "", |m, i| m.embedded().dtau_in[i])
+        .input(|m, i, x| m.embedded_mut().dtau_in[i] = x)
         .unit("N.m")
         .describe(|i| {
             format!(
@@ -106,8 +110,8 @@ pub fn variables() -> Vec<Variable<Plant>> {
                 i + 1
             )
         });
-    t.real("dq", V3, "", |m, i| m.dq_in[i])
-        .input(|m, i, x| m.dq_in[i] = x)
+    t.real("dq", V3, "", |m, i| m.embedded().dq_in[i])
+        .input(|m, i, x| m.embedded_mut().dq_in[i] = x)
         .unit("rad")
         .display_unit("deg")
         .describe(|i| {
@@ -116,12 +120,12 @@ pub fn variables() -> Vec<Variable<Plant>> {
                 i + 1
             )
         });
-    t.real("tau_ext", V3, "", |m, i| m.tau_ext[i])
-        .input(|m, i, x| m.tau_ext[i] = x)
+    t.real("tau_ext", V3, "", |m, i| m.embedded().tau_ext[i])
+        .input(|m, i, x| m.embedded_mut().tau_ext[i] = x)
         .unit("N.m")
         .describe(|i| format!("Joint {} torque when controller = external", i + 1));
     // Outputs.
-    t.real("tau", V3, "", |m, i| m.tau_cmd[i])
+    t.real("tau", V3, "", |m, i| m.embedded().tau_cmd[i])
         .output()
         .unit("N.m")
         .describe(|i| {
@@ -130,7 +134,7 @@ pub fn variables() -> Vec<Variable<Plant>> {
                 i + 1
             )
         });
-    t.real("q_meas", V3, "", |m, i| m.q_meas[i])
+    t.real("q_meas", V3, "", |m, i| m.embedded().q_meas[i])
         .output()
         .unit("rad")
         .display_unit("deg")
@@ -140,21 +144,21 @@ pub fn variables() -> Vec<Variable<Plant>> {
                 i + 1
             )
         });
-    t.real("q", V3, "", |m, i| m.q[i])
+    t.real("q", V3, "", |m, i| m.embedded().q[i])
         .output()
         .unit("rad")
         .display_unit("deg")
         .describe(|i| format!("True position of joint {}", i + 1));
-    t.real("qd", V3, "", |m, i| m.qd[i])
+    t.real("qd", V3, "", |m, i| m.embedded().qd[i])
         .output()
         .unit("rad/s")
         .describe(|i| format!("True velocity of joint {}", i + 1));
-    t.real("q_ref", V3, "", |m, i| m.q_ref[i])
+    t.real("q_ref", V3, "", |m, i| m.embedded().q_ref[i])
         .output()
         .unit("rad")
         .display_unit("deg")
         .describe(|i| format!("Reference position of joint {}", i + 1));
-    t.real("dtau_applied", V3, "", |m, i| m.dtau_applied[i])
+    t.real("dtau_applied", V3, "", |m, i| m.embedded().dtau_applied[i])
         .output()
         .unit("N.m")
         .describe(|i| {
@@ -163,21 +167,21 @@ pub fn variables() -> Vec<Variable<Plant>> {
                 i + 1
             )
         });
-    t.real("dq_applied", V3, "", |m, i| m.dq_applied[i])
+    t.real("dq_applied", V3, "", |m, i| m.embedded().dq_applied[i])
         .output()
         .unit("rad")
         .display_unit("deg")
         .describe(|i| format!("Sensor fault applied on joint {} (built-in + input)", i + 1));
     // Robot parameters: the same names as the diagnoser's nominal model.
-    robot::fmi::add_robot_parameters(&mut t, "true arm");
+    robot::fmi::add_robot_parameters::<M, Plant>(&mut t, "true arm");
     // Simulation.
     t.real(
         "internal_step",
         Shape::Scalar,
         "Internal RK4 step; must divide the 1 ms controller sample",
-        |m, _| m.p.internal_step,
+        |m, _| m.embedded().p.internal_step,
     )
-    .parameter(|m, _, x| m.p.internal_step = x)
+    .parameter(|m, _, x| m.embedded_mut().p.internal_step = x)
     .unit("s")
     .range(1e-5, 1e-3);
     // Controller.
@@ -186,13 +190,14 @@ pub fn variables() -> Vec<Variable<Plant>> {
         Shape::Scalar,
         "ControllerKind",
         "Source of the joint torques",
-        |m, _| m.p.controller as i32,
+        |m, _| m.embedded().p.controller as i32,
     )
     .parameter(|m, _, x| {
-        m.p.controller = ControllerKind::try_from(x).unwrap_or(ControllerKind::BuiltIn)
+        m.embedded_mut().p.controller =
+            ControllerKind::try_from(x).unwrap_or(ControllerKind::BuiltIn)
     });
-    t.real("ctrl_Kp", V3, "", |m, i| m.p.ctrl_kp[i])
-        .parameter(|m, i, x| m.p.ctrl_kp[i] = x)
+    t.real("ctrl_Kp", V3, "", |m, i| m.embedded().p.ctrl_kp[i])
+        .parameter(|m, i, x| m.embedded_mut().p.ctrl_kp[i] = x)
         .unit("N.m/rad")
         .range(0.0, 1e7)
         .describe(|i| {
@@ -201,8 +206,8 @@ pub fn variables() -> Vec<Variable<Plant>> {
                 i + 1
             )
         });
-    t.real("ctrl_Kd", V3, "", |m, i| m.p.ctrl_kd[i])
-        .parameter(|m, i, x| m.p.ctrl_kd[i] = x)
+    t.real("ctrl_Kd", V3, "", |m, i| m.embedded().p.ctrl_kd[i])
+        .parameter(|m, i, x| m.embedded_mut().p.ctrl_kd[i] = x)
         .unit("N.m.s/rad")
         .range(0.0, 1e6)
         .describe(|i| {
@@ -215,20 +220,20 @@ pub fn variables() -> Vec<Variable<Plant>> {
         "ctrl_Tv",
         Shape::Scalar,
         "Time constant of the controller's velocity filter",
-        |m, _| m.p.ctrl_tv,
+        |m, _| m.embedded().p.ctrl_tv,
     )
-    .parameter(|m, _, x| m.p.ctrl_tv = x)
+    .parameter(|m, _, x| m.embedded_mut().p.ctrl_tv = x)
     .unit("s")
     .range(1e-4, 1.0);
     t.boolean(
         "ctrl_gravity",
         Shape::Scalar,
         "Gravity compensation g(q_meas) in the built-in controller",
-        |m, _| m.p.ctrl_gravity,
+        |m, _| m.embedded().p.ctrl_gravity,
     )
-    .parameter(|m, _, x| m.p.ctrl_gravity = x);
-    t.real("tau_max", V3, "", |m, i| m.p.tau_max[i])
-        .parameter(|m, i, x| m.p.tau_max[i] = x)
+    .parameter(|m, _, x| m.embedded_mut().p.ctrl_gravity = x);
+    t.real("tau_max", V3, "", |m, i| m.embedded().p.tau_max[i])
+        .parameter(|m, i, x| m.embedded_mut().p.tau_max[i] = x)
         .unit("N.m")
         .range(0.0, 1e5)
         .describe(|i| {
@@ -238,8 +243,8 @@ pub fn variables() -> Vec<Variable<Plant>> {
             )
         });
     // Reference trajectory.
-    t.real("q_offset", V3, "", |m, i| m.p.q_offset[i])
-        .parameter(|m, i, x| m.p.q_offset[i] = x)
+    t.real("q_offset", V3, "", |m, i| m.embedded().p.q_offset[i])
+        .parameter(|m, i, x| m.embedded_mut().p.q_offset[i] = x)
         .unit("rad")
         .display_unit("deg")
         .range(-std::f64::consts::PI, std::f64::consts::PI)
@@ -249,14 +254,14 @@ pub fn variables() -> Vec<Variable<Plant>> {
                 i + 1
             )
         });
-    t.real("q_amp", V3, "", |m, i| m.p.q_amp[i])
-        .parameter(|m, i, x| m.p.q_amp[i] = x)
+    t.real("q_amp", V3, "", |m, i| m.embedded().p.q_amp[i])
+        .parameter(|m, i, x| m.embedded_mut().p.q_amp[i] = x)
         .unit("rad")
         .display_unit("deg")
         .range(0.0, std::f64::consts::PI)
         .describe(|i| format!("Reference sine amplitude of joint {}", i + 1));
-    t.real("q_freq", V3, "", |m, i| m.p.q_freq[i])
-        .parameter(|m, i, x| m.p.q_freq[i] = x)
+    t.real("q_freq", V3, "", |m, i| m.embedded().p.q_freq[i])
+        .parameter(|m, i, x| m.embedded_mut().p.q_freq[i] = x)
         .unit("Hz")
         .range(0.0, 10.0)
         .describe(|i| format!("Reference sine frequency of joint {}", i + 1));
@@ -264,9 +269,9 @@ pub fn variables() -> Vec<Variable<Plant>> {
         "t_ramp",
         Shape::Scalar,
         "Duration of the smooth start of the reference",
-        |m, _| m.p.t_ramp,
+        |m, _| m.embedded().p.t_ramp,
     )
-    .parameter(|m, _, x| m.p.t_ramp = x)
+    .parameter(|m, _, x| m.embedded_mut().p.t_ramp = x)
     .unit("s")
     .range(0.0, 100.0);
     // Built-in fault.
@@ -275,89 +280,91 @@ pub fn variables() -> Vec<Variable<Plant>> {
         Shape::Scalar,
         "FaultKind",
         "What the built-in fault acts on",
-        |m, _| m.p.fault.kind as i32,
+        |m, _| m.embedded().p.fault.kind as i32,
     )
-    .parameter(|m, _, x| m.p.fault.kind = FaultKind::try_from(x).unwrap_or(FaultKind::None));
+    .parameter(|m, _, x| {
+        m.embedded_mut().p.fault.kind = FaultKind::try_from(x).unwrap_or(FaultKind::None)
+    });
     t.integer(
         "fault_joint",
         Shape::Scalar,
         "Joint (actuator) or sensor of the built-in fault, 1..3",
-        |m, _| m.p.fault.joint as i32,
+        |m, _| m.embedded().p.fault.joint as i32,
     )
-    .parameter(|m, _, x| m.p.fault.joint = x as usize)
+    .parameter(|m, _, x| m.embedded_mut().p.fault.joint = x as usize)
     .int_range(1, 3);
     t.real(
         "fault_time",
         Shape::Scalar,
         "Onset time of the built-in fault",
-        |m, _| m.p.fault.time,
+        |m, _| m.embedded().p.fault.time,
     )
-    .parameter(|m, _, x| m.p.fault.time = x)
+    .parameter(|m, _, x| m.embedded_mut().p.fault.time = x)
     .unit("s")
     .min(0.0);
     t.real(
         "fault_value",
         Shape::Scalar,
         "Value of the built-in fault: N.m for an actuator fault, rad for a sensor fault",
-        |m, _| m.p.fault.value,
+        |m, _| m.embedded().p.fault.value,
     )
-    .parameter(|m, _, x| m.p.fault.value = x);
+    .parameter(|m, _, x| m.embedded_mut().p.fault.value = x);
     t.enumeration(
         "fault_profile",
         Shape::Scalar,
         "FaultProfile",
         "Time profile of the built-in fault",
-        |m, _| m.p.fault.profile as i32,
+        |m, _| m.embedded().p.fault.profile as i32,
     )
     .parameter(|m, _, x| {
-        m.p.fault.profile = FaultProfile::try_from(x).unwrap_or(FaultProfile::Step)
+        m.embedded_mut().p.fault.profile = FaultProfile::try_from(x).unwrap_or(FaultProfile::Step)
     });
     t.real(
         "fault_ramp_time",
         Shape::Scalar,
         "Ramp duration (profile ramp)",
-        |m, _| m.p.fault.ramp_time,
+        |m, _| m.embedded().p.fault.ramp_time,
     )
-    .parameter(|m, _, x| m.p.fault.ramp_time = x)
+    .parameter(|m, _, x| m.embedded_mut().p.fault.ramp_time = x)
     .unit("s")
     .min(0.0);
     t.real(
         "fault_period",
         Shape::Scalar,
         "Period (profile intermittent)",
-        |m, _| m.p.fault.period,
+        |m, _| m.embedded().p.fault.period,
     )
-    .parameter(|m, _, x| m.p.fault.period = x)
+    .parameter(|m, _, x| m.embedded_mut().p.fault.period = x)
     .unit("s")
     .min(1e-3);
     t.real(
         "fault_on_time",
         Shape::Scalar,
         "Active time in each period (profile intermittent)",
-        |m, _| m.p.fault.on_time,
+        |m, _| m.embedded().p.fault.on_time,
     )
-    .parameter(|m, _, x| m.p.fault.on_time = x)
+    .parameter(|m, _, x| m.embedded_mut().p.fault.on_time = x)
     .unit("s")
     .min(0.0);
     t.real(
         "fault_duration",
         Shape::Scalar,
         "Duration of the built-in fault; 0 = permanent",
-        |m, _| m.p.fault.duration,
+        |m, _| m.embedded().p.fault.duration,
     )
-    .parameter(|m, _, x| m.p.fault.duration = x)
+    .parameter(|m, _, x| m.embedded_mut().p.fault.duration = x)
     .unit("s")
     .min(0.0);
     // Sensor model.
-    t.real("quant_step", V3, "", |m, i| m.p.quant_step[i])
-        .parameter(|m, i, x| m.p.quant_step[i] = x)
+    t.real("quant_step", V3, "", |m, i| m.embedded().p.quant_step[i])
+        .parameter(|m, i, x| m.embedded_mut().p.quant_step[i] = x)
         .unit("rad")
         .range(0.0, 0.1)
         .describe(|i| {
             format!("Quantisation step of the position measurement of joint {} (16-bit resolver on the motor / gear ratio); 0 = none", i + 1)
         });
-    t.real("noise_std", V3, "", |m, i| m.p.noise_std[i])
-        .parameter(|m, i, x| m.p.noise_std[i] = x)
+    t.real("noise_std", V3, "", |m, i| m.embedded().p.noise_std[i])
+        .parameter(|m, i, x| m.embedded_mut().p.noise_std[i] = x)
         .unit("rad")
         .range(0.0, 0.1)
         .describe(|i| {
@@ -370,8 +377,8 @@ pub fn variables() -> Vec<Variable<Plant>> {
         "noise_seed",
         Shape::Scalar,
         "Seed of the measurement noise",
-        |m, _| m.p.noise_seed,
+        |m, _| m.embedded().p.noise_seed,
     )
-    .parameter(|m, _, x| m.p.noise_seed = x);
+    .parameter(|m, _, x| m.embedded_mut().p.noise_seed = x);
     t.build()
 }

@@ -124,3 +124,9 @@ def fd_fmu(dist):
 import sys  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "python"))
+
+
+@pytest.fixture(scope="session")
+def system_fmu(dist):
+    """Path of dist/ManipulatorFDSystem.fmu (plant + FD in one FMU)."""
+    return _fmu(dist, "ManipulatorFDSystem")

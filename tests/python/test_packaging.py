@@ -9,7 +9,7 @@ import zipfile
 
 import pytest
 
-FMUS = ["ManipulatorPlant", "ManipulatorFD"]
+FMUS = ["ManipulatorPlant", "ManipulatorFD", "ManipulatorFDSystem"]
 
 FMI2_FUNCTIONS = sorted(
     "fmi2" + n

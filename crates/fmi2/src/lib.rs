@@ -12,7 +12,7 @@ pub mod model;
 pub mod variables;
 
 pub use log::{Category, Logger};
-pub use model::{InstanceContext, Model, ModelError};
+pub use model::{Embeds, InstanceContext, Model, ModelError};
 pub use variables::{
     BaseUnit, Causality, DefaultExperiment, DisplayUnit, EnumItem, EnumerationType, Initial, Kind,
     ModelInfo, Shape, Start, Table, UnitDefinition, ValueReference, Variability, Variable,

@@ -39,6 +39,16 @@ impl From<&str> for ModelError {
     }
 }
 
+/// A model that holds the state of the model `P`: `P`'s variable table, written generic over
+/// `M: Embeds<P>`, then serves `P`'s own FMU (every model embeds itself) and a composed FMU
+/// that steps `P` in-process next to other models, with one declaration of each variable.
+pub trait Embeds<P> {
+    /// The embedded model.
+    fn embedded(&self) -> &P;
+    /// The embedded model, mutable.
+    fn embedded_mut(&mut self) -> &mut P;
+}
+
 /// A Co-Simulation model. `crates/fmi2` turns an implementation into the exported C ABI
 /// ([`crate::export_fmu!`]) and its modelDescription (`modelDescription` crate).
 ///

@@ -3,7 +3,7 @@
 //! can copy them from one to the other.
 
 use crate::Planar3Params;
-use fmi2::{Shape, Table};
+use fmi2::{Embeds, Shape, Table};
 
 /// A model that holds a [`Planar3Params`].
 pub trait HasRobotParams {
@@ -15,16 +15,17 @@ pub trait HasRobotParams {
 
 /// Declare `l`, `lc`, `m`, `I`, `Jm`, `kr`, `Fv`, `Fc` (vectors of 3), `coulomb_velocity` and `g`
 /// as fixed parameters. Ranges are the physical ones; [`Planar3Params::validate`] checks the
-/// cross-parameter rule lc ≤ l at initialization.
-pub fn add_robot_parameters<M: HasRobotParams>(t: &mut Table<M>, what: &str) {
+/// cross-parameter rule lc ≤ l at initialization. `M` holds the model `R` whose parameters these
+/// are (`R` itself, or a composed model that embeds it).
+pub fn add_robot_parameters<M: Embeds<R>, R: HasRobotParams>(t: &mut Table<M>, what: &str) {
     let v3 = Shape::Vector(3);
-    t.real("l", v3, "", |m, i| m.robot_params().l[i])
-        .parameter(|m, i, x| m.robot_params_mut().l[i] = x)
+    t.real("l", v3, "", |m, i| m.embedded().robot_params().l[i])
+        .parameter(|m, i, x| m.embedded_mut().robot_params_mut().l[i] = x)
         .unit("m")
         .range(1e-3, 10.0)
         .describe(|i| format!("{what}: length of link {}", i + 1));
-    t.real("lc", v3, "", |m, i| m.robot_params().lc[i])
-        .parameter(|m, i, x| m.robot_params_mut().lc[i] = x)
+    t.real("lc", v3, "", |m, i| m.embedded().robot_params().lc[i])
+        .parameter(|m, i, x| m.embedded_mut().robot_params_mut().lc[i] = x)
         .unit("m")
         .range(0.0, 10.0)
         .describe(|i| {
@@ -33,18 +34,18 @@ pub fn add_robot_parameters<M: HasRobotParams>(t: &mut Table<M>, what: &str) {
                 i + 1
             )
         });
-    t.real("m", v3, "", |m, i| m.robot_params().m[i])
-        .parameter(|m, i, x| m.robot_params_mut().m[i] = x)
+    t.real("m", v3, "", |m, i| m.embedded().robot_params().m[i])
+        .parameter(|m, i, x| m.embedded_mut().robot_params_mut().m[i] = x)
         .unit("kg")
         .range(1e-3, 1e4)
         .describe(|i| format!("{what}: mass of link {}", i + 1));
-    t.real("I", v3, "", |m, i| m.robot_params().inertia[i])
-        .parameter(|m, i, x| m.robot_params_mut().inertia[i] = x)
+    t.real("I", v3, "", |m, i| m.embedded().robot_params().inertia[i])
+        .parameter(|m, i, x| m.embedded_mut().robot_params_mut().inertia[i] = x)
         .unit("kg.m2")
         .range(1e-6, 1e4)
         .describe(|i| format!("{what}: inertia of link {} about its centre of mass", i + 1));
-    t.real("Jm", v3, "", |m, i| m.robot_params().jm[i])
-        .parameter(|m, i, x| m.robot_params_mut().jm[i] = x)
+    t.real("Jm", v3, "", |m, i| m.embedded().robot_params().jm[i])
+        .parameter(|m, i, x| m.embedded_mut().robot_params_mut().jm[i] = x)
         .unit("kg.m2")
         .range(0.0, 10.0)
         .describe(|i| {
@@ -53,17 +54,17 @@ pub fn add_robot_parameters<M: HasRobotParams>(t: &mut Table<M>, what: &str) {
                 i + 1
             )
         });
-    t.real("kr", v3, "", |m, i| m.robot_params().kr[i])
-        .parameter(|m, i, x| m.robot_params_mut().kr[i] = x)
+    t.real("kr", v3, "", |m, i| m.embedded().robot_params().kr[i])
+        .parameter(|m, i, x| m.embedded_mut().robot_params_mut().kr[i] = x)
         .range(1e-3, 1e4)
         .describe(|i| format!("{what}: gear ratio of joint {}", i + 1));
-    t.real("Fv", v3, "", |m, i| m.robot_params().fv[i])
-        .parameter(|m, i, x| m.robot_params_mut().fv[i] = x)
+    t.real("Fv", v3, "", |m, i| m.embedded().robot_params().fv[i])
+        .parameter(|m, i, x| m.embedded_mut().robot_params_mut().fv[i] = x)
         .unit("N.m.s/rad")
         .range(0.0, 1e5)
         .describe(|i| format!("{what}: viscous friction of joint {}", i + 1));
-    t.real("Fc", v3, "", |m, i| m.robot_params().fc[i])
-        .parameter(|m, i, x| m.robot_params_mut().fc[i] = x)
+    t.real("Fc", v3, "", |m, i| m.embedded().robot_params().fc[i])
+        .parameter(|m, i, x| m.embedded_mut().robot_params_mut().fc[i] = x)
         .unit("N.m")
         .range(0.0, 1e4)
         .describe(|i| {
@@ -73,14 +74,14 @@ pub fn add_robot_parameters<M: HasRobotParams>(t: &mut Table<M>, what: &str) {
             )
         });
     t.real("coulomb_velocity", Shape::Scalar, "", |m, _| {
-        m.robot_params().coulomb_velocity
+        m.embedded().robot_params().coulomb_velocity
     })
-    .parameter(|m, _, x| m.robot_params_mut().coulomb_velocity = x)
+    .parameter(|m, _, x| m.embedded_mut().robot_params_mut().coulomb_velocity = x)
     .unit("rad/s")
     .range(1e-6, 10.0)
     .describe(|_| format!("{what}: velocity scale of the Coulomb friction tanh(qd/v)"));
-    t.real("g", Shape::Scalar, "", |m, _| m.robot_params().g)
-        .parameter(|m, _, x| m.robot_params_mut().g = x)
+    t.real("g", Shape::Scalar, "", |m, _| m.embedded().robot_params().g)
+        .parameter(|m, _, x| m.embedded_mut().robot_params_mut().g = x)
         .unit("m/s2")
         .range(0.0, 100.0)
         .describe(|_| format!("{what}: gravity acceleration (along -y)"));
