@@ -84,3 +84,62 @@ def fs_ft_table(run: Run, scenario: Scenario, t_settle: float) -> list[list[str]
             row.append(f"{a:.2f}-{b:.2f}={a - b:.2f}")
         rows.append(row)
     return rows
+
+
+def sensor_fs_ft(run: Run, scenario: Scenario, t_settle: float) -> tuple[float, float]:
+    """(FS, FT) of a sensor-j fault in one number each, for tables of many runs.
+
+    FS: the smallest over the other observers i != j of their largest FS(rho_k^(i)) (23), k != i:
+    positive when every other observer sees the fault in some component (the "rho^(i) != 0"
+    entries of column j of Table I). FT (24): the largest max |rho_k^(j)|, k != j, after the
+    fault, the tolerance of observer j to its own sensor's fault (lower is better)."""
+    j = scenario.joint
+    others = []
+    for i in (1, 2, 3):
+        if i == j:
+            continue
+        others.append(max(a - b for a, b in (fs(run[f"rho[{i},{k}]"], run.t, scenario.t_fault, t_settle)
+                                             for k in (1, 2, 3) if k != i)))
+    after = run.t > scenario.t_fault
+    ft = max(float(np.abs(run[f"rho[{j},{k}]"][after]).max()) for k in (1, 2, 3) if k != j)
+    return float(min(others)), ft
+
+
+@dataclass
+class ResidualMaxima:
+    """Per-window maxima of the residuals normalised by their thresholds, from which the flags at
+    any threshold scale factor k (thresholds k T_tau, k T_q) can be bounded without re-running.
+
+    tau[j] = max |dtau_hat_j| / T_tau_j: r_tau_j is raised at scale k somewhere in the window iff
+    k < tau[j] (exact). For the sensor residuals let A_i = max_{k != i} |rho_k^(i)| / T_q,k be
+    observer i's activity: r_q,i is raised at scale k at a sample iff A_i < k < min_{l != i} A_l
+    (observer i quiet (20), the others active (19)). q[i] = the largest min_{l != i} A_l over the
+    samples where it exceeds A_i: no r_q,i at any k >= q[i] (exact), and some r_q,i for k just
+    below q[i]. k_max = max(tau, q), the largest scale at which some residual is raised."""
+
+    tau: np.ndarray
+    q: np.ndarray
+
+    @property
+    def k_max(self) -> float:
+        return float(max(self.tau.max(), self.q.max()))
+
+
+def residual_maxima(run: Run, t_from: float, t_to: float, t_tau, t_q) -> ResidualMaxima | None:
+    """ResidualMaxima over t_from < t < t_to (None if the window has no sample); `t_tau`, `t_q`
+    are the thresholds the FD ran with."""
+    w = (run.t > t_from) & (run.t < t_to)
+    if not w.any():
+        return None
+    t_tau, t_q = np.asarray(t_tau, float), np.asarray(t_q, float)
+    tau = np.array([np.abs(run[f"dtau_hat[{j}]"][w]).max() / t_tau[j - 1] for j in (1, 2, 3)])
+    act = np.column_stack([
+        np.max(np.column_stack([np.abs(run[f"rho[{i},{k}]"][w]) / t_q[k - 1] for k in (1, 2, 3) if k != i]), axis=1)
+        for i in (1, 2, 3)
+    ])
+    q = np.zeros(3)
+    for i in range(3):
+        others = np.min(act[:, [l for l in range(3) if l != i]], axis=1)
+        fits = others > act[:, i]
+        q[i] = others[fits].max() if fits.any() else 0.0
+    return ResidualMaxima(tau, q)

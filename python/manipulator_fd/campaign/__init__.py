@@ -1,0 +1,93 @@
+"""Fault-injection campaigns: Monte-Carlo studies of detection, isolation, false alarms and delay
+of ManipulatorFD.fmu coupled with ManipulatorPlant.fmu.
+
+    python -m manipulator_fd.campaign CAMPAIGN.toml [--out DIR] [--workers N]
+                                      [--scheduler ADDRESS] [--resume] [--dist dist]
+
+- ``spec``: the campaign file (TOML) -> a deterministic list of scenarios with stable run ids;
+- ``task``: one scenario through ``master.simulate`` and ``metrics.evaluate`` -> its row;
+- ``runner``: a local process pool (default, one process per core) or a dask.distributed
+  cluster (``--scheduler``), rows streamed back as they finish, progress bar with time left;
+- ``table``: results.csv, one row per run, appended as rows arrive and rewritten sorted by run id
+  at the end, so the same campaign gives the same bytes locally and on a cluster;
+- ``report``: summary.md and the PNG plots from the table.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from dataclasses import dataclass
+
+from . import report, table
+from .runner import execute
+from .spec import Campaign, CampaignError, expand, load  # noqa: F401
+
+
+@dataclass
+class Result:
+    campaign: Campaign
+    #: The rows of the final table by run id (formatted strings).
+    rows: dict
+    #: Run ids executed by this call (the others came from the existing table with --resume).
+    executed: list
+    table_path: str
+    summary_path: str
+    plots: list
+    seconds: float
+
+
+def run(path_or_campaign, out: str, dist: str = "dist", workers: int | None = None, scheduler=None,
+        resume: bool = False, retry_errors: bool = False, progress: bool = True, make_plots: bool = True) -> Result:
+    """Run a campaign file (or an expanded Campaign) into `out`: results.csv, summary.md, plots.
+
+    With `resume`, the rows already in out/results.csv are kept and only the missing run ids run
+    (also the error rows with `retry_errors`); rows of run ids no longer in the campaign are dropped.
+    `scheduler`: a Dask scheduler address (or a distributed.Client)."""
+    t0 = time.time()
+    campaign = load(path_or_campaign) if isinstance(path_or_campaign, (str, os.PathLike)) else path_or_campaign
+    plant = os.path.join(dist, "ManipulatorPlant.fmu")
+    fd = os.path.join(dist, "ManipulatorFD.fmu")
+    for p in (plant, fd):
+        if not os.path.isfile(p):
+            raise FileNotFoundError(f"{p} not found: run cargo build-fmu first")
+    os.makedirs(out, exist_ok=True)
+    table_path = os.path.join(out, table.FILENAME)
+    wanted = {sc["run_id"]: sc for sc in campaign.scenarios}
+    rows = {}
+    if resume:
+        rows = {rid: r for rid, r in table.read(table_path).items() if rid in wanted}
+        if retry_errors:
+            rows = {rid: r for rid, r in rows.items() if r["status"] == "ok"}
+    todo = [sc for rid, sc in wanted.items() if rid not in rows]
+    executed = []
+    appender = table.Appender(table_path, fresh=not resume)
+
+    def emit(sc, result):
+        row = table.make_row(sc, result)
+        rows[sc["run_id"]] = row
+        executed.append(sc["run_id"])
+        appender.append(row)
+
+    try:
+        execute(todo, plant, fd, emit, workers=workers, scheduler=scheduler, progress=progress, desc=campaign.name)
+    finally:
+        appender.close()
+        table.write_sorted(table_path, rows)
+    seconds = time.time() - t0
+    recs = report.parse(rows)
+    text = report.summary(recs, campaign.name)
+    kept = len(rows) - len(executed)
+    how = f"{scheduler if isinstance(scheduler, str) else 'a Dask cluster'}" if scheduler is not None else \
+        f"{workers if workers is not None else os.cpu_count()} local processes"
+    text = text.replace("\n\n", f"\n\nRan {len(executed)} runs ({kept} kept from the existing table) in "
+                        f"{seconds:.0f} s on {how}; {campaign.merged} duplicate scenarios merged.\n\n", 1)
+    summary_path = os.path.join(out, "summary.md")
+    with open(summary_path, "w") as f:
+        f.write(text)
+    paths = []
+    if make_plots:
+        from .task import start_values
+        s = start_values(fd)
+        paths = report.plots(recs, out, {"T_tau": [s[f"T_tau[{j}]"] for j in (1, 2, 3)]})
+    return Result(campaign, rows, executed, table_path, summary_path, paths, seconds)

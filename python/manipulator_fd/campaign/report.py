@@ -1,0 +1,241 @@
+"""Summary and plots of a results table.
+
+Rates: a faulty run is *detected* when the FD latched a fault code (``fault`` != 0 at the end),
+*correctly isolated* when that code is the injected one and no residual was raised before the
+onset (``correct``). The false-alarm rate of fault-free runs counts runs with a residual raised
+after t_settle or a latched code. Delays (t_fault - onset) are taken over the detected runs
+without an earlier alarm.
+
+The operating curve (threshold sweep) scales both threshold vectors by k (k T_tau, k T_q) and
+counts, from the recorded normalised maxima, the fault-free runs that raise a residual somewhere
+after t_settle (``before_k`` > k) against the faulty runs that raise one after the onset
+(``after_k`` > k). What it approximates: (1) the latch is not re-run, so "detected" on the curve
+means "a residual raised after the onset", not "a code latched", and no minimum evidence
+(t_confirm) is asked; (2) for the sensor residual it counts a run as raising for every k below
+the largest scale at which it raises one (exact for the actuator residuals; for r_q a larger k
+can make observer i quiet (20) and so raise r_q,i, a non-monotone effect the curve ignores);
+(3) the runs are not re-simulated, which is exact since the thresholds act on the flags only.
+At k = 1 the counts are those of the residual flags the FD computed (tests/python/test_campaign.py
+checks this).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections import defaultdict
+
+import numpy as np
+
+from ..scenarios import LAWS
+
+#: Bins of |size_rel| (multiples of the paper's fault on that kind and joint).
+SIZE_BINS = [0.0, 0.25, 0.5, 0.75, 1.0, 1.25, 1.5, math.inf]
+#: Threshold scale factors of the operating curve: 0.25 x 2^(n/8), n = 0..40 (k = 1 at n = 16).
+K_SWEEP = np.round(np.geomspace(0.25, 8.0, 41), 4)
+
+
+def _num(s):
+    return None if s == "" else float(s)
+
+
+def parse(rows: dict[str, dict[str, str]]) -> list[dict]:
+    """Typed records of the table's rows (floats, ints, bools; None for empty)."""
+    out = []
+    for r in rows.values():
+        d = dict(r)
+        for k in ("joint", "code", "fault", "noise_seed"):
+            d[k] = None if r[k] == "" else int(r[k])
+        for k in ("detected", "correct", "false_alarm", "residual_after"):
+            d[k] = None if r[k] == "" else r[k] == "1"
+        for k in ("size", "size_rel", "onset", "t_detect", "delay", "dtau_error", "fs", "ft", "before_k", "after_k",
+                  "model_error", "noise_scale", "amp_scale", "freq_scale", "ramp_time"):
+            d[k] = _num(r[k])
+        out.append(d)
+    return out
+
+
+def size_bin(rel: float) -> int:
+    """Index b of the bin SIZE_BINS[b] < |rel| <= SIZE_BINS[b + 1] (the paper's size is in 0.75–1)."""
+    return max(int(np.searchsorted(SIZE_BINS, abs(rel), side="left")) - 1, 0)
+
+
+def _bin_label(b: int) -> str:
+    lo, hi = SIZE_BINS[b], SIZE_BINS[b + 1]
+    return f"> {lo:g}" if math.isinf(hi) else f"{lo:g}–{hi:g}"
+
+
+def _pct(n, d):
+    return "–" if d == 0 else f"{100 * n / d:.0f} % ({n}/{d})"
+
+
+def _percentiles(xs):
+    if not xs:
+        return "–", "–", "–"
+    p = np.percentile(np.asarray(xs) * 1e3, [50, 90, 99])
+    return tuple(f"{v:.0f}" for v in p)
+
+
+def operating_curve(recs) -> tuple[np.ndarray, np.ndarray, dict]:
+    """(false-alarm rate, detection rate) per law over K_SWEEP: {law: (fa, det)}."""
+    curves = {}
+    for law in LAWS:
+        free = [r["before_k"] for r in recs if r["law"] == law and r["kind"] == "none" and r["before_k"] is not None]
+        faulty = [r["after_k"] for r in recs if r["law"] == law and r["kind"] != "none" and r["after_k"] is not None]
+        if not free and not faulty:
+            continue
+        free, faulty = np.asarray(free), np.asarray(faulty)
+        fa = np.array([(free > k).mean() if free.size else np.nan for k in K_SWEEP])
+        det = np.array([(faulty > k).mean() if faulty.size else np.nan for k in K_SWEEP])
+        curves[law] = (fa, det)
+    return K_SWEEP, curves
+
+
+def summary(recs: list[dict], title: str) -> str:
+    """The summary as Markdown."""
+    ok = [r for r in recs if r["status"] == "ok"]
+    err = [r for r in recs if r["status"] != "ok"]
+    lines = [f"# Campaign {title}", "", f"{len(recs)} runs: {len(ok)} ok, {len(err)} error.", ""]
+    faulty = [r for r in ok if r["kind"] != "none"]
+    free = [r for r in ok if r["kind"] == "none"]
+    lines += ["## Per fault kind, joint and law", "",
+              "| kind | joint | law | runs | detected | correctly isolated | alarm before onset | delay p50 / p90 / p99 [ms] |",
+              "|---|---|---|---|---|---|---|---|"]
+    groups = defaultdict(list)
+    for r in faulty:
+        groups[(r["kind"], r["joint"], r["law"])].append(r)
+    for (kind, joint, law), g in sorted(groups.items()):
+        delays = [r["delay"] for r in g if r["detected"] and not r["false_alarm"] and r["delay"] is not None]
+        p = _percentiles(delays)
+        lines.append(f"| {kind} | {joint} | {law} | {len(g)} | {_pct(sum(r['detected'] for r in g), len(g))} | "
+                     f"{_pct(sum(r['correct'] for r in g), len(g))} | {_pct(sum(r['false_alarm'] for r in g), len(g))} | "
+                     f"{p[0]} / {p[1]} / {p[2]} |")
+    lines += ["", "## Per fault size (|size| as a multiple of the paper's fault), both laws", "",
+              "| kind | joint | size × paper | law | runs | detected | correctly isolated |", "|---|---|---|---|---|---|---|"]
+    groups = defaultdict(list)
+    for r in faulty:
+        groups[(r["kind"], r["joint"], size_bin(r["size_rel"]), r["law"])].append(r)
+    for (kind, joint, b, law), g in sorted(groups.items()):
+        lines.append(f"| {kind} | {joint} | {_bin_label(b)} | {law} | {len(g)} | {_pct(sum(r['detected'] for r in g), len(g))} | "
+                     f"{_pct(sum(r['correct'] for r in g), len(g))} |")
+    lines += ["", "## Fault-free runs", "", "| law | model error | runs | false alarm (residual raised) | fault latched |",
+              "|---|---|---|---|---|"]
+    for law in LAWS:
+        groups = defaultdict(list)
+        for r in free:
+            if r["law"] == law:
+                groups[f"±{100 * r['model_error']:g} %"].append(r)
+                groups["all"].append(r)
+        for me, g in sorted(groups.items(), key=lambda kv: (kv[0] == "all", kv[0])):
+            lines.append(f"| {law} | {me} | {len(g)} | {_pct(sum(r['false_alarm'] for r in g), len(g))} | "
+                         f"{_pct(sum(r['detected'] for r in g), len(g))} |")
+    lines += ["", "## Delays of detected faulty runs (no alarm before onset)", "", "| kind | law | runs | p50 | p90 | p99 [ms] |",
+              "|---|---|---|---|---|---|"]
+    for kind in ("actuator", "sensor"):
+        for law in LAWS:
+            d = [r["delay"] for r in faulty if r["kind"] == kind and r["law"] == law and r["detected"]
+                 and not r["false_alarm"] and r["delay"] is not None]
+            if d:
+                p = _percentiles(d)
+                lines.append(f"| {kind} | {law} | {len(d)} | {p[0]} | {p[1]} | {p[2]} |")
+    confusion = defaultdict(int)
+    for r in faulty:
+        if not r["correct"]:
+            confusion[(r["code"], r["fault"], r["false_alarm"])] += 1
+    if confusion:
+        lines += ["", "## Faulty runs not correctly isolated", "", "| injected code | isolated as | alarm before onset | runs |",
+                  "|---|---|---|---|"]
+        for (c, f, fa), n in sorted(confusion.items()):
+            lines.append(f"| {c} | {f} | {'yes' if fa else 'no'} | {n} |")
+    ks, curves = operating_curve(ok)
+    if curves:
+        lines += ["", "## Threshold sweep (operating curve; approximations in campaign/report.py)", "",
+                  "| k | " + " | ".join(f"{law} false alarm / residual after onset" for law in curves) + " |",
+                  "|---|" + "---|" * len(curves)]
+        for i, k in enumerate(ks):
+            if i % 4 == 0:  # k = 0.25 x 2^(n/2)
+                cells = [f"{100 * fa[i]:.0f} % / {100 * det[i]:.0f} %" for fa, det in curves.values()]
+                lines.append(f"| {k:g} | " + " | ".join(cells) + " |")
+    if err:
+        lines += ["", "## Runs with status error", ""]
+        lines += [f"- `{r['run_id']}` ({r['kind']} {r['joint'] or ''} {r['law']}): {r['error']}" for r in sorted(err, key=lambda r: r["run_id"])]
+    return "\n".join(lines) + "\n"
+
+
+def plots(recs: list[dict], out: str, thresholds: dict | None = None) -> list[str]:
+    """detection_rate.png, delay.png, operating_curve.png in `out`; returns their paths."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    ok = [r for r in recs if r["status"] == "ok"]
+    faulty = [r for r in ok if r["kind"] != "none"]
+    colours = {"super_twisting": "tab:blue", "suboptimal": "tab:orange"}
+    paths = []
+    # Detection and correct isolation against |size|, per kind (rows) and joint (columns).
+    fig, axes = plt.subplots(2, 3, figsize=(13, 7), constrained_layout=True)
+    for row, kind in enumerate(("actuator", "sensor")):
+        for col, joint in enumerate((1, 2, 3)):
+            ax = axes[row, col]
+            for law in LAWS:
+                g = [r for r in faulty if r["kind"] == kind and r["joint"] == joint and r["law"] == law]
+                bins = defaultdict(list)
+                for r in g:
+                    bins[size_bin(r["size_rel"])].append(r)
+                if not bins:
+                    continue
+                keys = sorted(bins)
+                x = [np.mean([abs(r["size"]) for r in bins[b]]) for b in keys]
+                ax.plot(x, [np.mean([r["detected"] for r in bins[b]]) for b in keys], "o-", color=colours[law], label=f"{law} detected")
+                ax.plot(x, [np.mean([r["correct"] for r in bins[b]]) for b in keys], "s--", color=colours[law], label=f"{law} correct isolation")
+            if kind == "actuator" and thresholds:
+                ax.axvline(thresholds["T_tau"][joint - 1], color="grey", lw=0.8, ls=":", label="T_tau")
+            ax.set_title(f"{kind} {joint}")
+            ax.set_xlabel("|fault| [N.m]" if kind == "actuator" else "|fault| [deg]")
+            ax.set_ylim(-0.05, 1.05)
+            ax.grid(alpha=0.3)
+    axes[0, 0].set_ylabel("rate")
+    axes[1, 0].set_ylabel("rate")
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    if handles:
+        fig.legend(handles, labels, loc="lower center", ncol=5, bbox_to_anchor=(0.5, -0.06))
+    fig.suptitle("Detection and correct-isolation rate against fault size (binned)")
+    paths.append(os.path.join(out, "detection_rate.png"))
+    fig.savefig(paths[-1], dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    # Delay distribution (empirical CDF) per kind and law.
+    fig, ax = plt.subplots(figsize=(7, 4.5), constrained_layout=True)
+    for kind, ls in (("actuator", "-"), ("sensor", "--")):
+        for law in LAWS:
+            d = np.sort([r["delay"] * 1e3 for r in faulty if r["kind"] == kind and r["law"] == law and r["detected"]
+                         and not r["false_alarm"] and r["delay"] is not None])
+            if d.size:
+                ax.step(d, np.arange(1, d.size + 1) / d.size, where="post", ls=ls, color=colours[law], label=f"{kind}, {law} ({d.size})")
+    ax.set_xlabel("detection delay t_fault − onset [ms]")
+    ax.set_ylabel("fraction of detected runs")
+    ax.grid(alpha=0.3)
+    ax.legend()
+    ax.set_title("Detection delay distribution")
+    paths.append(os.path.join(out, "delay.png"))
+    fig.savefig(paths[-1], dpi=110)
+    plt.close(fig)
+    # Operating curve.
+    ks, curves = operating_curve(ok)
+    fig, ax = plt.subplots(figsize=(6, 5), constrained_layout=True)
+    for law, (fa, det) in curves.items():
+        ax.plot(fa, det, ".-", color=colours[law], label=law)
+        i = int(np.argmin(np.abs(ks - 1.0)))
+        ax.plot(fa[i], det[i], "k*", ms=10)
+        ax.annotate("k = 1", (fa[i], det[i]), textcoords="offset points", xytext=(6, -12))
+    ax.set_xlabel("false-alarm rate (fault-free runs with a residual raised)")
+    ax.set_ylabel("faulty runs with a residual raised after onset")
+    ax.set_xlim(-0.02, 1.02)
+    ax.set_ylim(-0.02, 1.02)
+    ax.grid(alpha=0.3)
+    ax.legend()
+    ax.set_title(f"Threshold sweep k T, k = {ks[0]:g} … {ks[-1]:g}")
+    paths.append(os.path.join(out, "operating_curve.png"))
+    fig.savefig(paths[-1], dpi=110)
+    plt.close(fig)
+    return paths
