@@ -118,16 +118,20 @@ def summary(recs: list[dict], title: str) -> str:
     for (kind, joint, b, law), g in sorted(groups.items()):
         lines.append(f"| {kind} | {joint} | {_bin_label(b)} | {law} | {len(g)} | {_pct(sum(r['detected'] for r in g), len(g))} | "
                      f"{_pct(sum(r['correct'] for r in g), len(g))} |")
-    lines += ["", "## Fault-free runs", "", "| law | model error | runs | false alarm (residual raised) | fault latched |",
-              "|---|---|---|---|---|"]
+    lines += ["", "## Fault-free runs", "",
+              "| law | set | model error | noise std × | runs | false alarm (residual raised) | fault latched |",
+              "|---|---|---|---|---|---|---|"]
     for law in LAWS:
         groups = defaultdict(list)
         for r in free:
             if r["law"] == law:
-                groups[f"±{100 * r['model_error']:g} %"].append(r)
-                groups["all"].append(r)
-        for me, g in sorted(groups.items(), key=lambda kv: (kv[0] == "all", kv[0])):
-            lines.append(f"| {law} | {me} | {len(g)} | {_pct(sum(r['false_alarm'] for r in g), len(g))} | "
+                groups[(r["set"], r["model_error"], r["noise_scale"])].append(r)
+        groups[("all", math.inf, math.inf)] = [r for r in free if r["law"] == law]
+        for (name, me, ns), g in sorted(groups.items(), key=lambda kv: (kv[0][0] == "all",) + kv[0]):
+            if not g:
+                continue
+            cells = ("all", "", "") if name == "all" else (name, f"±{100 * me:g} %", f"{ns:g}")
+            lines.append(f"| {law} | {' | '.join(cells)} | {len(g)} | {_pct(sum(r['false_alarm'] for r in g), len(g))} | "
                          f"{_pct(sum(r['detected'] for r in g), len(g))} |")
     lines += ["", "## Delays of detected faulty runs (no alarm before onset)", "", "| kind | law | runs | p50 | p90 | p99 [ms] |",
               "|---|---|---|---|---|---|"]

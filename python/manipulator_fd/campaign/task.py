@@ -47,9 +47,9 @@ def fmu_file(source) -> str:
     folder = os.path.join(tempfile.gettempdir(), "manipulator_fd_campaign")
     os.makedirs(folder, exist_ok=True)
     path = os.path.join(folder, f"{digest}.fmu")
-    if not os.path.exists(path):
-        tmp = f"{path}.{os.getpid()}.tmp"
-        with open(tmp, "wb") as f:
+    if not os.path.exists(path):  # a unique temporary name: threads of one worker race here
+        fd, tmp = tempfile.mkstemp(dir=folder, suffix=".tmp")
+        with os.fdopen(fd, "wb") as f:
             f.write(source)
         os.replace(tmp, path)
     return path

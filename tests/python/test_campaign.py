@@ -1,0 +1,144 @@
+"""Fault-injection campaigns (python/manipulator_fd/campaign): campaigns/small.toml (the paper's
+six faults with both laws, fault-free runs with noise and model error) run locally and through a
+dask.distributed LocalCluster, resumed, and runs that fail."""
+
+import filecmp
+import math
+import os
+import shutil
+from pathlib import Path
+
+import pytest
+
+from manipulator_fd import campaign
+from manipulator_fd.campaign import report, spec, table
+from manipulator_fd.campaign.task import CRASH_ENV
+from manipulator_fd.scenarios import LAWS
+
+ROOT = Path(__file__).resolve().parents[2]
+SMALL = ROOT / "campaigns" / "small.toml"
+#: Detection delay bound of tests/python/test_fd.py (the filter (12) alone takes ~150 ms to 63 %).
+MAX_DELAY = 0.3
+
+
+@pytest.fixture(scope="module")
+def small(tmp_path_factory, dist, plant_fmu, fd_fmu):
+    """campaigns/small.toml run once in a local pool of 2 processes."""
+    out = tmp_path_factory.mktemp("small")
+    return campaign.run(SMALL, str(out), dist=str(dist), workers=2, progress=False)
+
+
+def test_expansion_is_deterministic_with_stable_ids():
+    a, b = spec.load(SMALL), spec.load(SMALL)
+    assert a.scenarios == b.scenarios
+    ids = [sc["run_id"] for sc in a.scenarios]
+    assert len(ids) == len(set(ids)) == 36
+    assert all(spec.run_id({k: v for k, v in sc.items()}) == sc["run_id"] for sc in a.scenarios)
+    # The law is crossed, not drawn: each fault-free draw runs with both laws on the same plant.
+    free = [sc for sc in a.scenarios if sc["kind"] == "none"]
+    by_draw = {}
+    for sc in free:
+        by_draw.setdefault((sc["noise_seed"], str(sc["factors"])), set()).add(sc["law"])
+    assert len(by_draw) == 12 and all(laws == set(LAWS) for laws in by_draw.values())
+    assert all(0.95 <= f <= 1.05 for sc in free for fs in sc["factors"].values() for f in fs)
+
+
+def test_campaign_file_errors():
+    with pytest.raises(spec.CampaignError, match="unknown keys"):
+        spec.expand({"set": [{"kind": "actuator", "sizes": [1.0]}]})
+    with pytest.raises(spec.CampaignError, match="kind"):
+        spec.expand({"set": [{"kind": "motor"}]})
+    with pytest.raises(spec.CampaignError, match="no \\[\\[set\\]\\]"):
+        spec.expand({"campaign": {"seed": 1}})
+
+
+def test_default_campaign_expands():
+    c = spec.load(ROOT / "campaigns" / "default.toml")
+    assert 300 <= len(c.scenarios) <= 2000
+    kinds = {sc["kind"] for sc in c.scenarios}
+    assert kinds == {"none", "actuator", "sensor"}
+
+
+def test_small_campaign_rates(small):
+    """All paper-size faults detected and isolated as injected within MAX_DELAY, no false alarm
+    (before the onset of a fault, or anywhere after t_settle in a fault-free run)."""
+    recs = report.parse(small.rows)
+    assert len(recs) == 36 and all(r["status"] == "ok" for r in recs), [r["error"] for r in recs]
+    faulty = [r for r in recs if r["kind"] != "none"]
+    assert len(faulty) == 12 and all(abs(r["size_rel"] - 1.0) < 1e-9 for r in faulty)
+    for r in faulty:
+        what = f"{r['kind']} {r['joint']} {r['law']}"
+        assert not r["false_alarm"], what
+        assert r["detected"] and r["correct"] and r["fault"] == r["code"], f"{what}: isolated as {r['fault']}"
+        assert 0.0 <= r["delay"] < MAX_DELAY, f"{what}: delay {r['delay']}"
+        if r["kind"] == "actuator":
+            assert r["dtau_error"] <= 0.10 and r["fs"] > 0, what
+    free = [r for r in recs if r["kind"] == "none"]
+    assert len(free) == 24
+    assert not any(r["false_alarm"] or r["detected"] for r in free)
+    text = Path(small.summary_path).read_text()
+    assert "| super_twisting | all |  |  | 12 | 0 % (0/12) | 0 % (0/12) |" in text
+    assert all(os.path.getsize(p) > 10_000 for p in small.plots)
+
+
+def test_recorded_maxima_reproduce_the_flags_at_k_1(small):
+    """The operating curve's inputs: at threshold scale 1 the recorded maxima say what the FD's
+    residual flags said (before the onset, and after it)."""
+    for r in report.parse(small.rows):
+        assert (r["before_k"] > 1.0) == r["false_alarm"], r["run_id"]
+        if r["kind"] != "none":
+            assert (r["after_k"] > 1.0) == r["residual_after"], r["run_id"]
+            assert r["residual_after"]
+
+
+def test_dask_cluster_gives_the_identical_table(small, tmp_path, dist):
+    distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False, dashboard_address=None) as cluster:
+        with distributed.Client(cluster) as client:
+            res = campaign.run(SMALL, str(tmp_path), dist=str(dist), scheduler=client, progress=False, make_plots=False)
+    assert len(res.executed) == 36
+    assert filecmp.cmp(small.table_path, res.table_path, shallow=False)
+
+
+def test_resume_runs_only_the_missing_rows(small, tmp_path, dist):
+    path = tmp_path / table.FILENAME
+    lines = Path(small.table_path).read_text().splitlines(keepends=True)
+    dropped = [lines[i].split(",", 1)[0] for i in (1, 7, 20)]
+    kept = [l for i, l in enumerate(lines) if i not in (1, 7, 20)]
+    # Shuffled order (as appended by finishing tasks) and a last line cut by a crash.
+    body = kept[1:]
+    body = body[::2] + body[1::2]
+    cut = body.pop()
+    dropped.append(cut.split(",", 1)[0])
+    path.write_text(kept[0] + "".join(body) + cut[: len(cut) // 2])
+    res = campaign.run(SMALL, str(tmp_path), dist=str(dist), workers=1, resume=True, progress=False, make_plots=False)
+    assert sorted(res.executed) == sorted(dropped)
+    assert filecmp.cmp(small.table_path, res.table_path, shallow=False)
+
+
+def test_failed_and_crashed_runs_are_rows(tmp_path, dist, monkeypatch):
+    """An out-of-range plant parameter makes the FMU return fmi2Error (an FMICallException in
+    FMPy): status error with the FMU's message. A worker process that dies: status error too, and
+    the other runs are unaffected."""
+    doc = {
+        "campaign": {"name": "errors", "seed": 1, "t_end": 2.0},
+        "set": [
+            {"name": "bad", "law": "suboptimal", "kind": "none", "plant": {"noise_std[1]": 5.0}},
+            {"name": "good", "law": "suboptimal", "kind": "none", "runs": 3, "noise_seed": "random"},
+        ],
+    }
+    c = spec.expand(doc)
+    crash = c.scenarios[2]["run_id"]
+    monkeypatch.setenv(CRASH_ENV, crash)
+    res = campaign.run(c, str(tmp_path), dist=str(dist), workers=2, progress=False, make_plots=False)
+    rows = res.rows
+    assert len(rows) == 4
+    bad = rows[c.scenarios[0]["run_id"]]
+    assert bad["status"] == "error"
+    assert "FMICallException" in bad["error"] and "noise_std[1] = 5 is outside its range [0, 0.1]" in bad["error"]
+    assert rows[crash]["status"] == "error" and "worker process died" in rows[crash]["error"]
+    others = [rows[sc["run_id"]] for sc in c.scenarios[1:] if sc["run_id"] != crash]
+    assert [r["status"] for r in others] == ["ok", "ok"]
+    assert "Runs with status error" in Path(res.summary_path).read_text()
+    # The same rows in the written table.
+    assert table.read(res.table_path) == rows
