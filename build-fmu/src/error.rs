@@ -52,6 +52,8 @@ pub enum Error {
         /// What is wrong.
         detail: String,
     },
+    /// The SSP's SystemStructure.ssd could not be written.
+    Ssp(String),
     /// The modelDescription could not be written.
     ModelDescription {
         /// `modelName`.
@@ -130,6 +132,7 @@ impl fmt::Display for Error {
             Error::ModelDescription { model, source } => {
                 write!(f, "{model}: modelDescription.xml: {source}")
             }
+            Error::Ssp(e) => write!(f, "ManipulatorFD.ssp: SystemStructure.ssd: {e}"),
             Error::Io {
                 model,
                 action,

@@ -23,6 +23,7 @@ mod elf;
 mod error;
 mod fmu_zip;
 mod package;
+mod ssp;
 
 use error::Error;
 use package::{Context, ModelSpec, Packaged, model_name, package};
@@ -154,6 +155,14 @@ fn run() -> Result<(), Error> {
     let mut done = Vec::new();
     for m in selected {
         done.push((m.package)(&m.spec, &ctx)?);
+    }
+    // The SSP package of the two component FMUs, when both were built.
+    let find = |name: &str| done.iter().find(|p| p.model == name);
+    if let (Some(p), Some(f)) = (find("ManipulatorPlant"), find("ManipulatorFD")) {
+        let plant = ssp::Component::of::<manipulator_plant::Plant>("plant", p);
+        let fd = ssp::Component::of::<manipulator_fd::fmu::ManipulatorFd>("fd", f);
+        let package = ssp::write(&ctx, &plant, &fd)?;
+        done.push(package);
     }
     for p in &done {
         println!("{}: {} ({} bytes)", p.model, p.path.display(), p.size);

@@ -39,6 +39,10 @@ def test_building_twice_gives_byte_identical_fmus(dist, rebuilt, name):
     assert sha256(dist / f"{name}.fmu") == sha256(rebuilt / f"{name}.fmu")
 
 
+def test_building_twice_gives_a_byte_identical_ssp(dist, rebuilt):
+    assert sha256(dist / "ManipulatorFD.ssp") == sha256(rebuilt / "ManipulatorFD.ssp")
+
+
 @pytest.mark.parametrize("name", FMUS)
 def test_the_fmu_layout(dist, name):
     with zipfile.ZipFile(dist / f"{name}.fmu") as z:

@@ -1,0 +1,55 @@
+"""The two FMUs coupled by a container FMU of fmu-manipulation-toolbox (`fmucontainer`), the
+component FMUs unchanged: in its parallel mode it is the project's master bit for bit (one
+communication step of delay on each connection, as the master's Jacobi scheme); in sequential
+mode the FD runs that one step ahead."""
+
+import numpy as np
+import pytest
+from fmpy import simulate_fmu
+from fmpy.validation import validate_fmu
+
+from manipulator_fd.container import FD_OUTPUTS, PLANT_OUTPUTS, build
+from manipulator_fd.fmu import vector
+from manipulator_fd.master import simulate
+from manipulator_fd.scenarios import LAWS, actuator, sensor
+
+CASES = [(actuator(2, -20.0), "super_twisting"), (sensor(3, +11.0), "suboptimal")]
+
+
+def start_values(scenario, law):
+    return {"fd.law": LAWS[law], **{f"plant.{k}": v for k, v in scenario.plant.items()}}
+
+
+@pytest.mark.parametrize("scenario,law", CASES, ids=[f"{s.name}-{l}" for s, l in CASES])
+def test_a_parallel_container_is_the_master(dist, plant_fmu, fd_fmu, tmp_path, scenario, law):
+    fmu = build(dist, tmp_path, start_values(scenario, law))
+    assert validate_fmu(str(fmu)) == []
+    res = simulate_fmu(str(fmu), stop_time=scenario.t_end, step_size=1e-3, output_interval=1e-3)
+    ref = simulate(plant_fmu, fd_fmu, scenario.t_end, plant_params=scenario.plant, fd_params={"law": LAWS[law]})
+    assert len(res) == len(ref.t)
+    for name in FD_OUTPUTS:
+        assert np.array_equal(res[name], ref[name]), name
+    for name in PLANT_OUTPUTS:
+        assert np.array_equal(res[f"plant.{name}"], ref[name]), name
+    assert res["fault"][-1] == scenario.code
+
+
+def test_a_sequential_container_runs_the_fd_one_step_ahead(dist, plant_fmu, fd_fmu, tmp_path):
+    """With -sequential the container steps the plant first and hands its outputs at t + h to
+    the FD for its step from t: the FD's input sequence is the master's one step earlier. At
+    t = 0 the arm rests at its reference with gravity compensated, so the master's first FD step
+    leaves the observers where they started (to rounding): the FD's outputs at t are the
+    master's at t + h (flags and fault exactly, dtau_hat to 1.4e-17 N.m measured), and the fault
+    is reported 1 ms earlier."""
+    scenario, law = CASES[0]
+    fmu = build(dist, tmp_path, start_values(scenario, law), sequential=True)
+    res = simulate_fmu(str(fmu), stop_time=scenario.t_end, step_size=1e-3, output_interval=1e-3)
+    ref = simulate(plant_fmu, fd_fmu, scenario.t_end, plant_params=scenario.plant, fd_params={"law": LAWS[law]})
+    # The plant does not depend on the FD: the same in both.
+    assert np.array_equal(res["plant.q[2]"], ref["q[2]"])
+    for name in vector("r_tau") + vector("r_q") + ["fault"]:
+        assert np.array_equal(res[name][:-1], ref[name][1:]), name
+    for name in vector("dtau_hat"):
+        np.testing.assert_allclose(res[name][:-1], ref[name][1:], rtol=0, atol=1e-12, err_msg=name)
+    assert res["fault"][-1] == scenario.code
+    assert res["t_fault"][-1] == pytest.approx(ref["t_fault"][-1] - 1e-3, abs=1e-9)
