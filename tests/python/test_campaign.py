@@ -114,6 +114,10 @@ def test_resume_runs_only_the_missing_rows(small, tmp_path, dist):
     res = campaign.run(SMALL, str(tmp_path), dist=str(dist), workers=1, resume=True, progress=False, make_plots=False)
     assert sorted(res.executed) == sorted(dropped)
     assert filecmp.cmp(small.table_path, res.table_path, shallow=False)
+    # A table computed with other FMUs is not resumed.
+    (tmp_path / campaign.FMUS_FILE).write_text('{"ManipulatorFD.fmu": "0", "ManipulatorPlant.fmu": "0"}')
+    with pytest.raises(spec.CampaignError, match="not the ones"):
+        campaign.run(SMALL, str(tmp_path), dist=str(dist), workers=1, resume=True, progress=False, make_plots=False)
 
 
 def test_failed_and_crashed_runs_are_rows(tmp_path, dist, monkeypatch):

@@ -15,13 +15,21 @@ of ManipulatorFD.fmu coupled with ManipulatorPlant.fmu.
 
 from __future__ import annotations
 
+import hashlib
+import json
 import os
+import shutil
+import tempfile
 import time
 from dataclasses import dataclass
 
 from . import report, table
 from .runner import execute
 from .spec import Campaign, CampaignError, expand, load  # noqa: F401
+
+
+#: The SHA-256 of the FMUs a table was computed with, beside it in the output folder.
+FMUS_FILE = "fmus.json"
 
 
 @dataclass
@@ -39,26 +47,58 @@ class Result:
 
 def run(path_or_campaign, out: str, dist: str = "dist", workers: int | None = None, scheduler=None,
         resume: bool = False, retry_errors: bool = False, progress: bool = True, make_plots: bool = True) -> Result:
-    """Run a campaign file (or an expanded Campaign) into `out`: results.csv, summary.md, plots.
+    """Run a campaign file (or an expanded Campaign) into `out`: results.csv, fmus.json,
+    summary.md, plots. The FMUs of `dist` are copied first and the tasks run those copies.
 
     With `resume`, the rows already in out/results.csv are kept and only the missing run ids run
     (also the error rows with `retry_errors`); rows of run ids no longer in the campaign are dropped.
     `scheduler`: a Dask scheduler address (or a distributed.Client)."""
     t0 = time.time()
     campaign = load(path_or_campaign) if isinstance(path_or_campaign, (str, os.PathLike)) else path_or_campaign
-    plant = os.path.join(dist, "ManipulatorPlant.fmu")
-    fd = os.path.join(dist, "ManipulatorFD.fmu")
-    for p in (plant, fd):
-        if not os.path.isfile(p):
-            raise FileNotFoundError(f"{p} not found: run cargo build-fmu first")
     os.makedirs(out, exist_ok=True)
+    snapshot = tempfile.mkdtemp(prefix="campaign_fmus_")
+    try:
+        return _run(campaign, out, dist, snapshot, workers, scheduler, resume, retry_errors, progress, make_plots, t0)
+    finally:
+        shutil.rmtree(snapshot, ignore_errors=True)
+
+
+def snapshot_fmus(dist: str, folder: str) -> tuple[str, str, dict]:
+    """Copy the two FMUs into `folder` (a rebuild of dist/ during the campaign cannot mix two
+    builds in one table) and return their paths and SHA-256 digests."""
+    paths, digests = [], {}
+    for name in ("ManipulatorPlant.fmu", "ManipulatorFD.fmu"):
+        src = os.path.join(dist, name)
+        if not os.path.isfile(src):
+            raise FileNotFoundError(f"{src} not found: run cargo build-fmu first")
+        with open(src, "rb") as f:
+            data = f.read()
+        dst = os.path.join(folder, name)
+        with open(dst, "wb") as f:
+            f.write(data)
+        paths.append(dst)
+        digests[name] = hashlib.sha256(data).hexdigest()
+    return paths[0], paths[1], digests
+
+
+def _run(campaign, out, dist, snapshot, workers, scheduler, resume, retry_errors, progress, make_plots, t0) -> Result:
+    plant, fd, digests = snapshot_fmus(dist, snapshot)
     table_path = os.path.join(out, table.FILENAME)
+    fmus_path = os.path.join(out, FMUS_FILE)
     wanted = {sc["run_id"]: sc for sc in campaign.scenarios}
     rows = {}
     if resume:
+        if os.path.exists(fmus_path):
+            with open(fmus_path) as f:
+                before = json.load(f)
+            if before != digests:
+                raise CampaignError(f"--resume: the FMUs in {dist} are not the ones {table_path} was computed with "
+                                    f"({fmus_path}); run without --resume")
         rows = {rid: r for rid, r in table.read(table_path).items() if rid in wanted}
         if retry_errors:
             rows = {rid: r for rid, r in rows.items() if r["status"] == "ok"}
+    with open(fmus_path, "w") as f:
+        json.dump(digests, f, indent=1, sort_keys=True)
     todo = [sc for rid, sc in wanted.items() if rid not in rows]
     executed = []
     appender = table.Appender(table_path, fresh=not resume)
@@ -81,7 +121,8 @@ def run(path_or_campaign, out: str, dist: str = "dist", workers: int | None = No
     how = f"{scheduler if isinstance(scheduler, str) else 'a Dask cluster'}" if scheduler is not None else \
         f"{workers if workers is not None else os.cpu_count()} local processes"
     text = text.replace("\n\n", f"\n\nRan {len(executed)} runs ({kept} kept from the existing table) in "
-                        f"{seconds:.0f} s on {how}; {campaign.merged} duplicate scenarios merged.\n\n", 1)
+                        f"{seconds:.0f} s on {how}; {campaign.merged} duplicate scenarios merged. FMUs (SHA-256): "
+                        + ", ".join(f"{n} {d[:16]}" for n, d in digests.items()) + ".\n\n", 1)
     summary_path = os.path.join(out, "summary.md")
     with open(summary_path, "w") as f:
         f.write(text)

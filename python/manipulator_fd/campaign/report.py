@@ -31,6 +31,8 @@ from ..scenarios import LAWS
 
 #: Bins of |size_rel| (multiples of the paper's fault on that kind and joint).
 SIZE_BINS = [0.0, 0.25, 0.5, 0.75, 1.0, 1.25, 1.5, math.inf]
+#: Bin edges of |size_rel| in the detection-rate plot: around 0.1, 0.2, ..., 1.0, 1.25, 1.5, 2.
+PLOT_EDGES = [0.05 + 0.1 * i for i in range(10)] + [1.125, 1.375, 1.75, 2.5]
 #: Threshold scale factors of the operating curve: 0.25 x 2^(n/8), n = 0..40 (k = 1 at n = 16).
 K_SWEEP = np.round(np.geomspace(0.25, 8.0, 41), 4)
 
@@ -133,15 +135,18 @@ def summary(recs: list[dict], title: str) -> str:
             cells = ("all", "", "") if name == "all" else (name, f"±{100 * me:g} %", f"{ns:g}")
             lines.append(f"| {law} | {' | '.join(cells)} | {len(g)} | {_pct(sum(r['false_alarm'] for r in g), len(g))} | "
                          f"{_pct(sum(r['detected'] for r in g), len(g))} |")
-    lines += ["", "## Delays of detected faulty runs (no alarm before onset)", "", "| kind | law | runs | p50 | p90 | p99 [ms] |",
-              "|---|---|---|---|---|---|"]
+    lines += ["", "## Delays t_fault − onset by profile [ms] (runs without an alarm before the onset)", "",
+              "| kind | profile | law | detected | p50 / p90 / p99 | correctly isolated | p50 / p90 / p99 |",
+              "|---|---|---|---|---|---|---|"]
     for kind in ("actuator", "sensor"):
-        for law in LAWS:
-            d = [r["delay"] for r in faulty if r["kind"] == kind and r["law"] == law and r["detected"]
-                 and not r["false_alarm"] and r["delay"] is not None]
-            if d:
-                p = _percentiles(d)
-                lines.append(f"| {kind} | {law} | {len(d)} | {p[0]} | {p[1]} | {p[2]} |")
+        for profile in ("step", "ramp", "intermittent"):
+            for law in LAWS:
+                g = [r for r in faulty if r["kind"] == kind and r["profile"] == profile and r["law"] == law
+                     and r["detected"] and not r["false_alarm"] and r["delay"] is not None]
+                if g:
+                    c = [r["delay"] for r in g if r["correct"]]
+                    lines.append(f"| {kind} | {profile} | {law} | {len(g)} | {' / '.join(_percentiles([r['delay'] for r in g]))} | "
+                                 f"{len(c)} | {' / '.join(_percentiles(c))} |")
     confusion = defaultdict(int)
     for r in faulty:
         if not r["correct"]:
@@ -183,10 +188,10 @@ def plots(recs: list[dict], out: str, thresholds: dict | None = None) -> list[st
         for col, joint in enumerate((1, 2, 3)):
             ax = axes[row, col]
             for law in LAWS:
-                g = [r for r in faulty if r["kind"] == kind and r["joint"] == joint and r["law"] == law]
+                g = [r for r in faulty if r["kind"] == kind and r["joint"] == joint and r["law"] == law and r["profile"] == "step"]
                 bins = defaultdict(list)
                 for r in g:
-                    bins[size_bin(r["size_rel"])].append(r)
+                    bins[int(np.searchsorted(PLOT_EDGES, abs(r["size_rel"])))].append(r)
                 if not bins:
                     continue
                 keys = sorted(bins)
@@ -204,7 +209,7 @@ def plots(recs: list[dict], out: str, thresholds: dict | None = None) -> list[st
     handles, labels = axes[0, 0].get_legend_handles_labels()
     if handles:
         fig.legend(handles, labels, loc="lower center", ncol=5, bbox_to_anchor=(0.5, -0.06))
-    fig.suptitle("Detection and correct-isolation rate against fault size (binned)")
+    fig.suptitle("Step faults: detection and correct-isolation rate against fault size (binned)")
     paths.append(os.path.join(out, "detection_rate.png"))
     fig.savefig(paths[-1], dpi=110, bbox_inches="tight")
     plt.close(fig)
@@ -215,8 +220,10 @@ def plots(recs: list[dict], out: str, thresholds: dict | None = None) -> list[st
             d = np.sort([r["delay"] * 1e3 for r in faulty if r["kind"] == kind and r["law"] == law and r["detected"]
                          and not r["false_alarm"] and r["delay"] is not None])
             if d.size:
-                ax.step(d, np.arange(1, d.size + 1) / d.size, where="post", ls=ls, color=colours[law], label=f"{kind}, {law} ({d.size})")
-    ax.set_xlabel("detection delay t_fault − onset [ms]")
+                ax.step(np.maximum(d, 1.0), np.arange(1, d.size + 1) / d.size, where="post", ls=ls, color=colours[law],
+                        label=f"{kind}, {law} ({d.size})")
+    ax.set_xscale("log")
+    ax.set_xlabel("detection delay t_fault − onset [ms] (all profiles and sizes)")
     ax.set_ylabel("fraction of detected runs")
     ax.grid(alpha=0.3)
     ax.legend()
@@ -224,21 +231,31 @@ def plots(recs: list[dict], out: str, thresholds: dict | None = None) -> list[st
     paths.append(os.path.join(out, "delay.png"))
     fig.savefig(paths[-1], dpi=110)
     plt.close(fig)
-    # Operating curve.
+    # Operating curve, and both rates against k.
     ks, curves = operating_curve(ok)
-    fig, ax = plt.subplots(figsize=(6, 5), constrained_layout=True)
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(12, 5), constrained_layout=True)
+    i1 = int(np.argmin(np.abs(ks - 1.0)))
     for law, (fa, det) in curves.items():
         ax.plot(fa, det, ".-", color=colours[law], label=law)
-        i = int(np.argmin(np.abs(ks - 1.0)))
-        ax.plot(fa[i], det[i], "k*", ms=10)
-        ax.annotate("k = 1", (fa[i], det[i]), textcoords="offset points", xytext=(6, -12))
+        ax.plot(fa[i1], det[i1], "*", color=colours[law], ms=14, mec="k", label=f"{law}, k = 1")
+        bx.plot(ks, det, "-", color=colours[law], label=f"{law}: faulty runs, residual after onset")
+        bx.plot(ks, fa, "--", color=colours[law], label=f"{law}: fault-free runs, residual raised")
     ax.set_xlabel("false-alarm rate (fault-free runs with a residual raised)")
     ax.set_ylabel("faulty runs with a residual raised after onset")
     ax.set_xlim(-0.02, 1.02)
     ax.set_ylim(-0.02, 1.02)
     ax.grid(alpha=0.3)
-    ax.legend()
-    ax.set_title(f"Threshold sweep k T, k = {ks[0]:g} … {ks[-1]:g}")
+    ax.legend(loc="lower right")
+    ax.set_title(f"Operating curve: thresholds k T, k = {ks[0]:g} … {ks[-1]:g}")
+    bx.set_xscale("log")
+    bx.set_xticks([0.25, 0.5, 1, 2, 4, 8], ["0.25", "0.5", "1", "2", "4", "8"])
+    bx.minorticks_off()
+    bx.axvline(1.0, color="grey", lw=0.8, ls=":")
+    bx.set_xlabel("threshold scale k")
+    bx.set_ylabel("rate")
+    bx.grid(alpha=0.3)
+    bx.legend(fontsize=8)
+    bx.set_title("Rates against k (latch not re-run, see report.py)")
     paths.append(os.path.join(out, "operating_curve.png"))
     fig.savefig(paths[-1], dpi=110)
     plt.close(fig)
