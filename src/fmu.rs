@@ -9,8 +9,8 @@
 use crate::fd::differentiator::DiffOrder;
 use crate::fd::{Diagnoser, Event, FdParams, Isolation, Law};
 use fmi2::{
-    Category, DefaultExperiment, Embeds, EnumItem, EnumerationType, InstanceContext, Logger, Model,
-    ModelError, ModelInfo, Shape, Table, Variable,
+    Category, DefaultExperiment, Embeds, InstanceContext, Logger, Model, ModelError, ModelInfo,
+    Shape, Table, Variable,
 };
 use robot::fmi::HasRobotParams;
 use robot::{Planar3, Planar3Params, Vector};
@@ -163,22 +163,9 @@ impl Model for ManipulatorFd {
             version: env!("CARGO_PKG_VERSION"),
             license: "MIT",
             units,
-            enumerations: vec![EnumerationType {
-                name: "Law",
-                description: "Second-order sliding-mode input law of all observers",
-                items: vec![
-                    EnumItem {
-                        name: "super_twisting",
-                        value: 1,
-                        description: "Super-twisting (7), (17)",
-                    },
-                    EnumItem {
-                        name: "suboptimal",
-                        value: 2,
-                        description: "Suboptimal (10)-(11), (16)",
-                    },
-                ],
-            }],
+            // No Enumeration types: the switches are Integers with a range (README, "Integer
+            // switches": libcosim does not expose FMI 2.0 Enumerations).
+            enumerations: vec![],
             log_categories: vec![(
                 "logFault",
                 "Each new detection and isolation, with time, code and estimate",
@@ -340,14 +327,14 @@ pub fn table<M: Embeds<ManipulatorFd>>() -> Vec<Variable<M>> {
         .unit("rad/s")
         .describe(|i| format!("UIO velocity estimate χ̂2 of joint {} (4)", i + 1));
     // Parameters: law and step.
-    t.enumeration(
+    t.integer(
         "law",
         Shape::Scalar,
-        "Law",
-        "Input law of the UIO and of the GOS observers",
+        "Input law of the UIO and of the GOS observers: 1 = super-twisting (7), (17); 2 = suboptimal (10)-(11), (16)",
         |m, _| i32::from(m.embedded().params.law),
     )
-    .parameter(|m, _, x| m.embedded_mut().params.law = Law::try_from(x).unwrap_or_default());
+    .parameter(|m, _, x| m.embedded_mut().params.law = Law::try_from(x).unwrap_or_default())
+    .int_range(1, 2);
     t.real(
         "internal_step",
         Shape::Scalar,

@@ -106,6 +106,7 @@ fn vars<M: Model>() -> Vec<Var> {
             settable: v.kind.is_settable(),
             range: match v.kind {
                 Kind::Real { min, max, .. } => (min, max),
+                Kind::Integer { min, max, .. } => (min.map(f64::from), max.map(f64::from)),
                 _ => (None, None),
             },
         })

@@ -35,8 +35,11 @@ fn fixed_parameter(which: Which) -> Var {
     })
 }
 
-fn enumeration(which: Which) -> Var {
-    which.find("Enumeration", |v| v.type_name == "Enumeration")
+/// An Integer switch with a range (`law`, `fault_kind`, ...).
+fn switch(which: Which) -> Var {
+    which.find("Integer parameter with a range", |v| {
+        v.causality == Causality::Parameter && v.type_name == "Integer" && v.range.1.is_some()
+    })
 }
 
 #[test]
@@ -278,7 +281,7 @@ fn unknown_value_references_are_errors_naming_them() {
 fn value_references_of_the_wrong_type_are_errors_naming_both_types() {
     for which in Which::ALL {
         let real = output(which);
-        let en = enumeration(which);
+        let en = switch(which);
         let cases = [
             ("fmi2GetInteger", &real, "is of type Real, not Integer"),
             ("fmi2GetBoolean", &real, "is of type Real, not Boolean"),
@@ -286,9 +289,9 @@ fn value_references_of_the_wrong_type_are_errors_naming_both_types() {
             ("fmi2SetInteger", &real, "is of type Real, not Integer"),
             ("fmi2SetBoolean", &real, "is of type Real, not Boolean"),
             ("fmi2SetString", &real, "is of type Real, not String"),
-            ("fmi2GetReal", &en, "is of type Enumeration, not Real"),
-            ("fmi2SetReal", &en, "is of type Enumeration, not Real"),
-            ("fmi2GetBoolean", &en, "is of type Enumeration, not Boolean"),
+            ("fmi2GetReal", &en, "is of type Integer, not Real"),
+            ("fmi2SetReal", &en, "is of type Integer, not Real"),
+            ("fmi2GetBoolean", &en, "is of type Integer, not Boolean"),
         ];
         for (func, var, msg) in cases {
             let f = Fmu::initialized(which);
@@ -399,10 +402,10 @@ fn non_finite_values() {
         let lo = par.range.0.unwrap();
         assert_eq!(f.set(&par.name, lo - 1.0), Error);
         f.last_error_contains(&["fmi2SetReal", &par.name, "is outside its range"]);
-        let en = enumeration(which);
+        let en = switch(which);
         let f = Fmu::new(which);
         assert_eq!(f.set_integer(en.vr, 1000), Error);
-        f.last_error_contains(&["fmi2SetInteger", &en.name, "= 1000 is not an item"]);
+        f.last_error_contains(&["fmi2SetInteger", &en.name, "= 1000 is outside its range"]);
     }
 }
 

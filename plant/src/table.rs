@@ -3,9 +3,7 @@
 
 use crate::fault::{FaultKind, FaultProfile};
 use crate::{ControllerKind, Plant};
-use fmi2::{
-    DefaultExperiment, Embeds, EnumItem, EnumerationType, ModelInfo, Shape, Table, Variable,
-};
+use fmi2::{DefaultExperiment, Embeds, ModelInfo, Shape, Table, Variable};
 
 const V3: Shape = Shape::Vector(3);
 
@@ -20,66 +18,8 @@ pub fn info() -> ModelInfo {
         version: env!("CARGO_PKG_VERSION"),
         license: "MIT",
         units: robot::fmi::units(),
-        enumerations: vec![
-            EnumerationType {
-                name: "ControllerKind",
-                description: "Source of the joint torques",
-                items: vec![
-                    EnumItem {
-                        name: "builtin",
-                        value: 1,
-                        description: "PD on the measured positions with gravity compensation",
-                    },
-                    EnumItem {
-                        name: "external",
-                        value: 2,
-                        description: "The input tau_ext",
-                    },
-                ],
-            },
-            EnumerationType {
-                name: "FaultKind",
-                description: "What the built-in fault acts on",
-                items: vec![
-                    EnumItem {
-                        name: "none",
-                        value: 0,
-                        description: "No built-in fault",
-                    },
-                    EnumItem {
-                        name: "actuator",
-                        value: 1,
-                        description: "Additive torque fault on joint fault_joint [N.m]",
-                    },
-                    EnumItem {
-                        name: "sensor",
-                        value: 2,
-                        description: "Additive position fault on sensor fault_joint [rad]",
-                    },
-                ],
-            },
-            EnumerationType {
-                name: "FaultProfile",
-                description: "Time profile of the built-in fault",
-                items: vec![
-                    EnumItem {
-                        name: "step",
-                        value: 1,
-                        description: "Abrupt from fault_time on",
-                    },
-                    EnumItem {
-                        name: "ramp",
-                        value: 2,
-                        description: "Linear over fault_ramp_time",
-                    },
-                    EnumItem {
-                        name: "intermittent",
-                        value: 3,
-                        description: "On for fault_on_time in every fault_period",
-                    },
-                ],
-            },
-        ],
+        // Integer switches, not Enumerations (libcosim exposes no FMI 2.0 Enumeration).
+        enumerations: vec![],
         log_categories: vec![],
         default_experiment: DefaultExperiment {
             start_time: 0.0,
@@ -185,17 +125,17 @@ pub fn variables<M: Embeds<Plant>>() -> Vec<Variable<M>> {
     .unit("s")
     .range(1e-5, 1e-3);
     // Controller.
-    t.enumeration(
+    t.integer(
         "controller",
         Shape::Scalar,
-        "ControllerKind",
-        "Source of the joint torques",
+        "Source of the joint torques: 1 = built-in PD on the measured positions with gravity compensation; 2 = the input tau_ext",
         |m, _| m.embedded().p.controller as i32,
     )
     .parameter(|m, _, x| {
         m.embedded_mut().p.controller =
             ControllerKind::try_from(x).unwrap_or(ControllerKind::BuiltIn)
-    });
+    })
+    .int_range(1, 2);
     t.real("ctrl_Kp", V3, "", |m, i| m.embedded().p.ctrl_kp[i])
         .parameter(|m, i, x| m.embedded_mut().p.ctrl_kp[i] = x)
         .unit("N.m/rad")
@@ -275,16 +215,16 @@ pub fn variables<M: Embeds<Plant>>() -> Vec<Variable<M>> {
     .unit("s")
     .range(0.0, 100.0);
     // Built-in fault.
-    t.enumeration(
+    t.integer(
         "fault_kind",
         Shape::Scalar,
-        "FaultKind",
-        "What the built-in fault acts on",
+        "What the built-in fault acts on: 0 = none; 1 = actuator, an additive torque on joint fault_joint [N.m]; 2 = sensor, an additive position error on sensor fault_joint [rad]",
         |m, _| m.embedded().p.fault.kind as i32,
     )
     .parameter(|m, _, x| {
         m.embedded_mut().p.fault.kind = FaultKind::try_from(x).unwrap_or(FaultKind::None)
-    });
+    })
+    .int_range(0, 2);
     t.integer(
         "fault_joint",
         Shape::Scalar,
@@ -309,16 +249,16 @@ pub fn variables<M: Embeds<Plant>>() -> Vec<Variable<M>> {
         |m, _| m.embedded().p.fault.value,
     )
     .parameter(|m, _, x| m.embedded_mut().p.fault.value = x);
-    t.enumeration(
+    t.integer(
         "fault_profile",
         Shape::Scalar,
-        "FaultProfile",
-        "Time profile of the built-in fault",
+        "Time profile of the built-in fault: 1 = step from fault_time on; 2 = ramp over fault_ramp_time; 3 = intermittent, on for fault_on_time in every fault_period",
         |m, _| m.embedded().p.fault.profile as i32,
     )
     .parameter(|m, _, x| {
         m.embedded_mut().p.fault.profile = FaultProfile::try_from(x).unwrap_or(FaultProfile::Step)
-    });
+    })
+    .int_range(1, 3);
     t.real(
         "fault_ramp_time",
         Shape::Scalar,
