@@ -129,7 +129,7 @@ fn the_c_abi_steps_allocate_nothing_with_logging_off() {
         let mut y = [0.0; 5];
         let before = allocations();
         for k in 0..10_000 {
-            u[0] = 300.0 + (k as f64 * 1e-3).sin();
+            u[0] = 300.0 + robot::math::sin(k as f64 * 1e-3);
             assert_eq!(
                 abi::set_real::<ManipulatorFd>(c, inputs.as_ptr(), 6, u.as_ptr()),
                 Fmi2Status::Ok

@@ -12,7 +12,14 @@ use common::{INPUTS, fd_in_initialization_mode, vrs};
 /// A deterministic input signal per instance: a torque step on joint `1 + id % 3` at 1 s.
 fn inputs(id: usize, k: usize) -> [f64; 6] {
     let t = k as f64 * 1e-3;
-    let mut u = [300.0 + 5.0 * t.sin(), 100.0, 5.0, 0.3, -0.6 + 0.01 * t, 0.5];
+    let mut u = [
+        300.0 + 5.0 * robot::math::sin(t),
+        100.0,
+        5.0,
+        0.3,
+        -0.6 + 0.01 * t,
+        0.5,
+    ];
     if t >= 1.0 {
         u[id % 3] += 20.0;
     }

@@ -15,7 +15,7 @@ pub mod table;
 use fault::{Fault, FaultKind};
 use fmi2::{Category, InstanceContext, Logger, Model, ModelError};
 use nalgebra::Vector3;
-use robot::{Manipulator, Planar3, Planar3Params};
+use robot::{Manipulator, Planar3, Planar3Params, math};
 use serde::{Deserialize, Serialize};
 
 /// Controller sample time [s] (the SMART3-S2 controller of the paper runs at 1 kHz).
@@ -163,8 +163,8 @@ impl Plant {
         let (s, ds) = if t < p.t_ramp && p.t_ramp > 0.0 {
             let x = std::f64::consts::PI * t / p.t_ramp;
             (
-                0.5 * (1.0 - x.cos()),
-                0.5 * std::f64::consts::PI / p.t_ramp * x.sin(),
+                0.5 * (1.0 - math::cos(x)),
+                0.5 * std::f64::consts::PI / p.t_ramp * math::sin(x),
             )
         } else {
             (1.0, 0.0)
@@ -173,7 +173,7 @@ impl Plant {
         let mut qd = Vector3::zeros();
         for i in 0..3 {
             let w = 2.0 * std::f64::consts::PI * p.q_freq[i];
-            let (sn, cs) = (w * t).sin_cos();
+            let (sn, cs) = math::sin_cos(w * t);
             q[i] = p.q_offset[i] + p.q_amp[i] * sn * s;
             qd[i] = p.q_amp[i] * (w * cs * s + sn * ds);
         }
@@ -232,7 +232,7 @@ impl Plant {
             self.v_filt = Vector3::zeros();
         }
         let v_raw = (self.q_meas - self.q_meas_prev) / SAMPLE_TIME;
-        let k = 1.0 - (-SAMPLE_TIME / self.p.ctrl_tv.max(1e-9)).exp();
+        let k = 1.0 - math::exp(-SAMPLE_TIME / self.p.ctrl_tv.max(1e-9));
         self.v_filt += k * (v_raw - self.v_filt);
         self.q_meas_prev = self.q_meas;
         let raw = if self.p.controller == ControllerKind::External {

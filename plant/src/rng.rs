@@ -1,6 +1,7 @@
 //! Gaussian noise from a seeded generator whose whole state is two numbers, so it is serialized
 //! with the FMU state and a rollback replays the same noise.
 
+use robot::math;
 use serde::{Deserialize, Serialize};
 
 /// SplitMix64 with Box–Muller (the spare normal kept), deterministic for a seed.
@@ -37,8 +38,8 @@ impl Gaussian {
         if let Some(s) = self.spare.take() {
             return s;
         }
-        let r = (-2.0 * self.uniform().ln()).sqrt();
-        let (s, c) = (2.0 * std::f64::consts::PI * self.uniform()).sin_cos();
+        let r = (-2.0 * math::ln(self.uniform())).sqrt();
+        let (s, c) = math::sin_cos(2.0 * std::f64::consts::PI * self.uniform());
         self.spare = Some(r * s);
         r * c
     }

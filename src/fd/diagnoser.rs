@@ -415,6 +415,7 @@ mod tests {
     use crate::fd::residuals::{Activity, observer_activity};
     use crate::fd::test_models::{Coupled3, DoubleIntegrator, rk4_step};
     use nalgebra::Vector3;
+    use robot::math;
 
     /// The faults (Δτ, Δq) acting at time t.
     type FaultFn = fn(f64) -> (Vector3<f64>, Vector3<f64>);
@@ -440,9 +441,9 @@ mod tests {
     /// The nominal torque: a smooth excitation of all three joints.
     fn tau_nominal(t: f64) -> Vector3<f64> {
         Vector3::new(
-            5.0 * (1.3 * t).sin(),
-            3.0 * (0.7 * t + 1.0).sin(),
-            2.0 * (2.0 * t).sin(),
+            5.0 * math::sin(1.3 * t),
+            3.0 * math::sin(0.7 * t + 1.0),
+            2.0 * math::sin(2.0 * t),
         )
     }
 

@@ -34,7 +34,7 @@
 
 #![forbid(unsafe_code)]
 
-use robot::Vector;
+use robot::{Vector, math};
 use serde::{Deserialize, Serialize};
 
 use super::laws::sign;
@@ -108,7 +108,7 @@ impl<const N: usize> Differentiator<N> {
         self.l = l;
         (self.k0, self.k1) = match self.order {
             DiffOrder::First => (1.5 * l.sqrt(), 0.0),
-            DiffOrder::Second => (2.0 * l.cbrt(), 1.5 * l.sqrt()),
+            DiffOrder::Second => (2.0 * math::cbrt(l), 1.5 * l.sqrt()),
         };
     }
 
@@ -133,7 +133,7 @@ impl<const N: usize> Differentiator<N> {
                 for j in 0..N {
                     let e0 = self.z0[j] - q_bar[j];
                     // |e0|^⅔ as (|e0|^⅓)²: one cbrt instead of a powf.
-                    let c = e0.abs().cbrt();
+                    let c = math::cbrt(e0.abs());
                     let v0 = self.z1[j] - k0 * (c * c) * sign(e0);
                     let e1 = self.z1[j] - v0;
                     let v1 = self.z2[j] - k1 * e1.abs().sqrt() * sign(e1);
@@ -181,9 +181,9 @@ mod tests {
         let mut worst: f64 = 0.0;
         for k in 0..steps {
             let t = k as f64 * h;
-            let v = d.step(&Vector2::new(t.sin(), 1.0), h);
+            let v = d.step(&Vector2::new(math::sin(t), 1.0), h);
             if t >= t_from {
-                worst = worst.max((v[0] - t.cos()).abs()).max(v[1].abs());
+                worst = worst.max((v[0] - math::cos(t)).abs()).max(v[1].abs());
             }
         }
         worst

@@ -152,6 +152,7 @@ impl<const R: usize, const C: usize> Filter12<R, C> {
 mod tests {
     use super::*;
     use nalgebra::{Matrix2, Vector1};
+    use robot::math;
 
     /// Step response of the default filter: samples until y first reaches `level`.
     fn samples_to_reach(coeffs: FilterCoefficients, level: f64) -> usize {
@@ -186,7 +187,7 @@ mod tests {
 
     #[test]
     fn step_response_63_percent_in_about_150_ms() {
-        let k = samples_to_reach(FilterCoefficients::default(), 1.0 - (-1.0f64).exp());
+        let k = samples_to_reach(FilterCoefficients::default(), 1.0 - math::exp(-1.0));
         let t = k as f64 * TS;
         println!(
             "filter (12): 63.2 % of a step after {k} samples = {:.0} ms",
@@ -200,8 +201,8 @@ mod tests {
         let c = FilterCoefficients::default();
         assert_eq!(c.settling_samples(0.05), samples_to_reach(c, 0.95) as u64);
         assert_eq!(
-            c.settling_samples((-1.0f64).exp()),
-            samples_to_reach(c, 1.0 - (-1.0f64).exp()) as u64
+            c.settling_samples(math::exp(-1.0)),
+            samples_to_reach(c, 1.0 - math::exp(-1.0)) as u64
         );
         println!(
             "filter (12): 95 % after {} samples",

@@ -290,6 +290,7 @@ impl<const N: usize> LawState<N> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use robot::math;
     use std::f64::consts::PI;
 
     #[test]
@@ -320,11 +321,11 @@ mod tests {
         // sample after that one, i.e. within 1.5 dt after the true extremum.
         let (a, omega, dt) = (3.0, 2.0 * PI * 1.3, 1e-3);
         let mut p = PeakDetector::new(0.0);
-        let value_tol = a * (1.0 - (omega * dt / 2.0).cos()) + 1e-12;
+        let value_tol = a * (1.0 - math::cos(omega * dt / 2.0)) + 1e-12;
         let mut found = 0;
         for k in 1..5000 {
             let t = k as f64 * dt;
-            if p.update(a * (omega * t).sin()) {
+            if p.update(a * math::sin(omega * t)) {
                 // The m-th extremum of sin is at ω t = π/2 + mπ.
                 let m = ((omega * t - PI / 2.0) / PI).round();
                 let t_peak = (PI / 2.0 + m * PI) / omega;

@@ -122,6 +122,7 @@ mod tests {
     use crate::fd::filter::{FilterCoefficients, VectorFilter};
     use crate::fd::test_models::{DoubleIntegrator, rk4_step};
     use nalgebra::Vector1;
+    use robot::math;
 
     struct Run {
         /// max |F*z2 − F*d| after the settling time: the observer's own error.
@@ -137,7 +138,7 @@ mod tests {
         let (ts, t_settle, t_end) = (1e-3, 2.0, 12.0);
         let h = ts / m as f64;
         let model = DoubleIntegrator::<1>::new([1.0]);
-        let d = |t: f64| 2.0 + t.sin();
+        let d = |t: f64| 2.0 + math::sin(t);
         let (mut x, mut xd) = (Vector1::new(0.3), Vector1::new(0.0));
         let mut uio = Uio::new(law, &x);
         let mut diff = Differentiator::new(order, 100.0, &x);

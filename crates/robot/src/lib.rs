@@ -8,6 +8,7 @@
 
 #[cfg(feature = "fmi")]
 pub mod fmi;
+pub mod math;
 mod params;
 mod planar3;
 

@@ -2,7 +2,7 @@
 
 use nalgebra::{Matrix3, Vector3};
 
-use crate::{Manipulator, Matrix, ParamError, Planar3Params, Vector};
+use crate::{Manipulator, Matrix, ParamError, Planar3Params, Vector, math};
 
 /// 3-link planar arm in a vertical plane.
 ///
@@ -97,9 +97,9 @@ struct Trig {
 impl Trig {
     #[inline]
     fn new(q: &Vector<3>) -> Self {
-        let (s1, c1) = q[0].sin_cos();
-        let (s2, c2) = q[1].sin_cos();
-        let (s3, c3) = q[2].sin_cos();
+        let (s1, c1) = math::sin_cos(q[0]);
+        let (s2, c2) = math::sin_cos(q[1]);
+        let (s3, c3) = math::sin_cos(q[2]);
         let s12 = s1 * c2 + c1 * s2;
         let c12 = c1 * c2 - s1 * s2;
         Self {
@@ -233,7 +233,7 @@ impl Manipulator<3> for Planar3 {
     fn friction(&self, qd: &Vector<3>) -> Vector<3> {
         let p = &self.params;
         let vc = p.coulomb_velocity;
-        Vector3::from_fn(|i, _| p.fv[i] * qd[i] + p.fc[i] * (qd[i] / vc).tanh())
+        Vector3::from_fn(|i, _| p.fv[i] * qd[i] + p.fc[i] * math::tanh(qd[i] / vc))
     }
 
     fn n(&self, q: &Vector<3>, qd: &Vector<3>) -> Vector<3> {

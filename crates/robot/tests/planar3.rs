@@ -5,7 +5,7 @@
 use std::f64::consts::PI;
 
 use nalgebra::{Matrix3, SymmetricEigen, Vector2, Vector3};
-use robot::{Manipulator, Matrix, ParamError, Planar3, Planar3Params, Requirement, Vector};
+use robot::{Manipulator, Matrix, ParamError, Planar3, Planar3Params, Requirement, Vector, math};
 
 /// SplitMix64: a tiny deterministic PRNG, so every run checks the same states.
 struct SplitMix64(u64);
@@ -60,7 +60,7 @@ fn kinematics(p: &Planar3Params, q: &Vector<3>) -> ([Vector2<f64>; 3], [Vector2<
     let mut theta = 0.0;
     for i in 0..3 {
         theta += q[i];
-        let dir = Vector2::new(theta.cos(), theta.sin());
+        let dir = Vector2::new(math::cos(theta), math::sin(theta));
         joints[i] = origin;
         coms[i] = origin + p.lc[i] * dir;
         origin += p.l[i] * dir;
@@ -225,7 +225,7 @@ fn combined_and_separate_evaluations_agree() {
     for _ in 0..SAMPLES {
         let (q, qd) = rng.state();
         let friction = Vector3::from_fn(|i, _| {
-            p.fv[i] * qd[i] + p.fc[i] * (qd[i] / p.coulomb_velocity).tanh()
+            p.fv[i] * qd[i] + p.fc[i] * math::tanh(qd[i] / p.coulomb_velocity)
         });
         assert_eq!(arm.friction(&qd), friction);
         let n_ref = arm.coriolis(&q, &qd) * qd + arm.gravity(&q) + arm.friction(&qd);

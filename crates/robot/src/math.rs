@@ -1,0 +1,104 @@
+//! The transcendental functions of the models, the same bits on every platform.
+//!
+//! `f64::sin` and its siblings call the platform's C math library: glibc on Linux (the same code
+//! on x86-64 and aarch64), the MinGW-w64 runtime on Windows. Those differ in the last bits (on
+//! 200 000 arguments: sin 0.2 %, cos 0.1 %, tanh 13 %, cbrt 8 %, exp and ln 0.1 % of the results,
+//! by 1 to 5 ulp), and in a closed-loop co-simulation a last-bit difference grows into visibly
+//! different trajectories. Every model therefore calls these, which delegate to the pure-Rust
+//! [`libm`] crate: one implementation, compiled from the same source for every target, built only
+//! on IEEE-754 arithmetic, so an FMU computes the same numbers on linux64, win64 and aarch64
+//! Linux. (`sqrt`, `abs`, `floor`, `round` and the arithmetic operators are exact in IEEE-754 and
+//! stay `f64` methods; Rust never fuses a multiply and an add on its own.)
+//!
+//! The workspace's `clippy.toml` disallows the `f64` methods, so a new call cannot slip past.
+
+/// Sine of `x` (radians).
+#[inline]
+pub fn sin(x: f64) -> f64 {
+    libm::sin(x)
+}
+
+/// Cosine of `x` (radians).
+#[inline]
+pub fn cos(x: f64) -> f64 {
+    libm::cos(x)
+}
+
+/// `(sin x, cos x)` in one argument reduction.
+#[inline]
+pub fn sin_cos(x: f64) -> (f64, f64) {
+    libm::sincos(x)
+}
+
+/// Hyperbolic tangent of `x`.
+#[inline]
+pub fn tanh(x: f64) -> f64 {
+    libm::tanh(x)
+}
+
+/// Cube root of `x` (negative for negative `x`).
+#[inline]
+pub fn cbrt(x: f64) -> f64 {
+    libm::cbrt(x)
+}
+
+/// e to the power `x`.
+#[inline]
+pub fn exp(x: f64) -> f64 {
+    libm::exp(x)
+}
+
+/// Natural logarithm of `x`.
+#[inline]
+pub fn ln(x: f64) -> f64 {
+    libm::log(x)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Fixed bits, computed once: any platform (or libm version) that gives other bits fails
+    /// here, before it changes a trajectory. (exp(1) is one ulp above the correctly rounded e,
+    /// 0x4005bf0a8b145769, which glibc returns: libm is not correctly rounded, only the same
+    /// everywhere.)
+    #[test]
+    fn known_bits() {
+        type Case = (&'static str, fn(f64) -> f64, f64, u64);
+        let cases: [Case; 7] = [
+            ("sin", sin, 1.0, 0x3feaed548f090cee),
+            ("cos", cos, 1.0, 0x3fe14a280fb5068c),
+            ("tanh", tanh, 0.5, 0x3fdd9353d7568af3),
+            ("cbrt", cbrt, 2.0, 0x3ff428a2f98d728b),
+            ("exp", exp, 1.0, 0x4005bf0a8b14576a),
+            ("ln", ln, 10.0, 0x40026bb1bbb55516),
+            ("sin big", sin, 1.0e6, 0xbfd6664b2568d867),
+        ];
+        for (name, f, x, want) in cases {
+            let got = f(x).to_bits();
+            assert_eq!(got, want, "{name}({x}) = {got:#018x}, want {want:#018x}");
+        }
+        assert_eq!(sin_cos(1.0), (sin(1.0), cos(1.0)));
+        assert_eq!(cbrt(-8.0), -2.0);
+    }
+
+    /// Agrees with the platform's functions to within a few ulp (a wrong delegation would not).
+    #[test]
+    #[allow(clippy::disallowed_methods)] // the comparison is the point
+    fn close_to_the_platform_functions() {
+        let ulps = |a: f64, b: f64| (a.to_bits() as i64 - b.to_bits() as i64).unsigned_abs();
+        for i in -2000..2000 {
+            let x = i as f64 * 0.00731 + 1e-3;
+            let (s, c) = sin_cos(x);
+            assert!(ulps(s, x.sin()) <= 2 && ulps(c, x.cos()) <= 2, "{x}");
+            assert!(
+                ulps(sin(x), x.sin()) <= 2 && ulps(cos(x), x.cos()) <= 2,
+                "{x}"
+            );
+            assert!(ulps(tanh(x), x.tanh()) <= 4, "{x}");
+            assert!(ulps(cbrt(x), x.cbrt()) <= 1, "{x}");
+            assert!(ulps(exp(x * 0.1), (x * 0.1).exp()) <= 1, "{x}");
+            assert!(ulps(ln(x.abs()), x.abs().ln()) <= 1, "{x}");
+        }
+    }
+}
