@@ -175,7 +175,7 @@ impl Model for ManipulatorFd {
                 stop_time: 10.0,
                 step_size: 1e-3,
             },
-            documentation: include_str!("fmu_doc.txt"),
+            documentation: include_str!("fmu_doc.md"),
         }
     }
 

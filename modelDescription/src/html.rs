@@ -36,8 +36,40 @@ line-height:1.4;color:#222}table{border-collapse:collapse;margin:1em 0}th,td{bor
 right;font-family:monospace}code,td.c{font-family:monospace}dt{font-weight:bold}dd{margin:0 0 \
 .4em 1.5em}";
 
-/// The page for `md`, with `documentation` (free text; paragraphs separated by blank lines)
-/// after the description. Every text is HTML-escaped.
+/// `text` (CommonMark with tables) as HTML, headings one level below the page's `<h1>`. Raw
+/// HTML in the text is shown as text, so the page has only the markup this crate writes.
+pub fn markdown(text: &str) -> String {
+    use pulldown_cmark::{Event, HeadingLevel, Options, Parser, Tag, TagEnd};
+    let deeper = |l: HeadingLevel| match l {
+        HeadingLevel::H1 => HeadingLevel::H2,
+        HeadingLevel::H2 => HeadingLevel::H3,
+        HeadingLevel::H3 => HeadingLevel::H4,
+        HeadingLevel::H4 => HeadingLevel::H5,
+        _ => HeadingLevel::H6,
+    };
+    let events = Parser::new_ext(text, Options::ENABLE_TABLES).map(|e| match e {
+        Event::Html(t) | Event::InlineHtml(t) => Event::Text(t),
+        Event::Start(Tag::Heading {
+            level,
+            id,
+            classes,
+            attrs,
+        }) => Event::Start(Tag::Heading {
+            level: deeper(level),
+            id,
+            classes,
+            attrs,
+        }),
+        Event::End(TagEnd::Heading(level)) => Event::End(TagEnd::Heading(deeper(level))),
+        e => e,
+    });
+    let mut out = String::new();
+    pulldown_cmark::html::push_html(&mut out, events);
+    out
+}
+
+/// The page for `md`, with `documentation` (CommonMark, see [`markdown`]) after the
+/// description. Every text is HTML-escaped.
 pub fn page(md: &FmiModelDescription, documentation: &str) -> String {
     let mut h = String::new();
     let name = escape(&md.model_name);
@@ -49,13 +81,7 @@ pub fn page(md: &FmiModelDescription, documentation: &str) -> String {
     if let Some(d) = &md.description {
         let _ = writeln!(h, "<p><em>{}</em></p>", escape(d));
     }
-    for para in documentation
-        .split("\n\n")
-        .map(str::trim)
-        .filter(|p| !p.is_empty())
-    {
-        let _ = writeln!(h, "<p>{}</p>", escape(para));
-    }
+    h.push_str(&markdown(documentation));
 
     h.push_str("<h2>The FMU</h2>\n<dl>\n");
     let mut fact = |k: &str, v: &str| {

@@ -26,12 +26,7 @@ pub fn info() -> ModelInfo {
             stop_time: 10.0,
             step_size: 1e-3,
         },
-        documentation: "The plant of the fault-diagnosis test bench. Outputs tau (the torque the controller \
-            commands, what a diagnoser sees) and q_meas (the measured positions, quantised(q + noise) + dq) are \
-            to be connected to the inputs of ManipulatorFD. The true state q, qd and the faults actually \
-            applied are outputs for checking. The controller samples at 1 ms with zero-order hold; the arm is \
-            integrated by RK4 on internal_step. Parameters are representative of the SMART3-S2 (the \
-            identified values are not published).",
+        documentation: include_str!("doc.md"),
     }
 }
 

@@ -128,7 +128,7 @@ impl Model for System {
                 .chain(p.log_categories)
                 .collect(),
             default_experiment: f.default_experiment,
-            documentation: include_str!("doc.txt"),
+            documentation: include_str!("doc.md"),
         }
     }
 

@@ -77,6 +77,17 @@ def test_the_documentation_lists_every_variable(dist):
             assert v.name in html, f"{name}: {v.name} missing from documentation/index.html"
 
 
+def test_the_fd_documentation_has_the_equations_and_the_readings(dist):
+    with zipfile.ZipFile(dist / "ManipulatorFD.fmu") as z:
+        html = z.read("documentation/index.html").decode()
+    assert "<h2>Equations</h2>" in html and "<h2>Readings of the paper</h2>" in html
+    for n in [1, 3, 4, 5, 7, 8, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24]:
+        assert f"({n})" in html, f"equation ({n}) missing"
+    assert html.count("<li><strong>") >= 8  # the eight readings
+    with zipfile.ZipFile(dist / "ManipulatorPlant.fmu") as z:
+        assert "<h2>Equations</h2>" in z.read("documentation/index.html").decode()
+
+
 @pytest.mark.parametrize("name", FMUS)
 def test_fmpy_validate_finds_no_problem(dist, name):
     from fmpy.validation import validate_fmu

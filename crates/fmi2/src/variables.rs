@@ -702,6 +702,7 @@ pub struct ModelInfo {
     pub log_categories: Vec<(&'static str, &'static str)>,
     /// DefaultExperiment.
     pub default_experiment: DefaultExperiment,
-    /// Plain text for the documentation page (escaped when written): what the model is.
+    /// The documentation page's text (CommonMark, rendered by the packager with raw HTML shown
+    /// as text): what the model is, its equations, how to use it.
     pub documentation: &'static str,
 }
