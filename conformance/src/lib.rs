@@ -21,17 +21,20 @@ pub enum Which {
     Fd,
     /// ManipulatorPlant (`libmanipulator_plant.so`).
     Plant,
+    /// ManipulatorFDSystem (`libmanipulator_fd_system.so`): the two composed in one FMU.
+    System,
 }
 
 impl Which {
-    /// Both FMUs.
-    pub const ALL: [Which; 2] = [Which::Fd, Which::Plant];
+    /// Every FMU.
+    pub const ALL: [Which; 3] = [Which::Fd, Which::Plant, Which::System];
 
     /// File name of the built library in `<target>/fmu/release/`.
     pub fn library_file(self) -> &'static str {
         match self {
             Which::Fd => "libmanipulator_fd.so",
             Which::Plant => "libmanipulator_plant.so",
+            Which::System => "libmanipulator_fd_system.so",
         }
     }
 
@@ -40,6 +43,7 @@ impl Which {
         match self {
             Which::Fd => fmi2::guid::guid::<manipulator_fd::fmu::ManipulatorFd>(),
             Which::Plant => fmi2::guid::guid::<manipulator_plant::Plant>(),
+            Which::System => fmi2::guid::guid::<manipulator_fd_system::System>(),
         }
     }
 
@@ -48,6 +52,7 @@ impl Which {
         match self {
             Which::Fd => vars::<manipulator_fd::fmu::ManipulatorFd>(),
             Which::Plant => vars::<manipulator_plant::Plant>(),
+            Which::System => vars::<manipulator_fd_system::System>(),
         }
     }
 

@@ -166,9 +166,11 @@ impl Api {
 pub fn api(which: Which) -> &'static Api {
     static FD: OnceLock<Api> = OnceLock::new();
     static PLANT: OnceLock<Api> = OnceLock::new();
+    static SYSTEM: OnceLock<Api> = OnceLock::new();
     let cell = match which {
         Which::Fd => &FD,
         Which::Plant => &PLANT,
+        Which::System => &SYSTEM,
     };
     cell.get_or_init(|| Api::load(&library_path(which)))
 }

@@ -517,10 +517,12 @@ fn deserialize_rejects_truncated_random_and_foreign_bytes() {
         let (_, st) = f.get_state();
         f.serialize(st).1
     };
-    let blobs = [blob_of(Which::Fd), blob_of(Which::Plant)];
+    let blobs = Which::ALL.map(blob_of);
     for (k, which) in Which::ALL.into_iter().enumerate() {
         let blob = &blobs[k];
-        let other = &blobs[1 - k];
+        // Another FMU's state (a foreign GUID).
+        let o = (k + 1) % blobs.len();
+        let other = &blobs[o];
         let mut flipped = blob.clone();
         let mid = flipped.len() / 2;
         flipped[mid] ^= 0x10;
@@ -552,7 +554,7 @@ fn deserialize_rejects_truncated_random_and_foreign_bytes() {
             (
                 "the other FMU's".into(),
                 other.clone(),
-                format!("FMU state belongs to GUID {}", Which::ALL[1 - k].guid()),
+                format!("FMU state belongs to GUID {}", Which::ALL[o].guid()),
             ),
             (
                 "random 8".into(),

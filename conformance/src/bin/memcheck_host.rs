@@ -122,6 +122,7 @@ fn main() {
         let parameter = match which {
             Which::Fd => ("T_tau[1]", 50.0),
             Which::Plant => ("noise_std[1]", 1e-5),
+            Which::System => ("plant.noise_std[1]", 1e-5),
         };
         let t = std::time::Instant::now();
         for k in 0..cycles {
