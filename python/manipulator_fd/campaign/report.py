@@ -100,7 +100,17 @@ def summary(recs: list[dict], title: str) -> str:
     lines = [f"# Campaign {title}", "", f"{len(recs)} runs: {len(ok)} ok, {len(err)} error.", ""]
     faulty = [r for r in ok if r["kind"] != "none"]
     free = [r for r in ok if r["kind"] == "none"]
-    lines += ["## Per fault kind, joint and law", "",
+    lines += ["## Headline", "", "| law | step faults ≥ the paper's size: detected | correctly isolated | "
+              "all faulty runs: detected | correctly isolated | fault-free: false alarm |", "|---|---|---|---|---|---|"]
+    for law in LAWS:
+        big = [r for r in faulty if r["law"] == law and r["profile"] == "step" and abs(r["size_rel"]) >= 1.0 - 1e-9]
+        f = [r for r in faulty if r["law"] == law]
+        z = [r for r in free if r["law"] == law]
+        if f or z:
+            lines.append(f"| {law} | {_pct(sum(r['detected'] for r in big), len(big))} | {_pct(sum(r['correct'] for r in big), len(big))} | "
+                         f"{_pct(sum(r['detected'] for r in f), len(f))} | {_pct(sum(r['correct'] for r in f), len(f))} | "
+                         f"{_pct(sum(r['false_alarm'] or r['detected'] for r in z), len(z))} |")
+    lines += ["", "## Per fault kind, joint and law", "",
               "| kind | joint | law | runs | detected | correctly isolated | alarm before onset | delay p50 / p90 / p99 [ms] |",
               "|---|---|---|---|---|---|---|---|"]
     groups = defaultdict(list)
