@@ -1,6 +1,8 @@
-//! Running cargo: the release build of a model's cdylib, and where cargo puts it.
+//! Running cargo: the release build of a model's cdylib, and where cargo puts it; for
+//! `--all-platforms` also its cross builds with Debian's Rust toolchain.
 
 use crate::error::Error;
+use crate::platform::Platform;
 use std::ffi::OsString;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -119,6 +121,11 @@ pub fn build_release_lib(
     ])
     .arg(target_dir)
     .current_dir(workspace);
+    run(cmd, model)
+}
+
+/// Run `cmd` (a cargo build of `model`), cargo's output shown.
+fn run(mut cmd: Command, model: &str) -> Result<(), Error> {
     let command = command_line(&cmd);
     let status = cmd.status().map_err(|source| Error::Spawn {
         command: command.clone(),
@@ -135,9 +142,136 @@ pub fn build_release_lib(
     }
 }
 
+/// Debian's Rust toolchain (packages rustc-web, cargo-web, rust-web-src): the cross builds
+/// need the std sources for `-Z build-std`, which rustup's toolchain here does not have (and
+/// no prebuilt std of the targets can be fetched).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct CrossToolchain {
+    /// `/usr/bin/cargo`.
+    pub cargo: PathBuf,
+    /// `/usr/bin/rustc`: cargo is told with `RUSTC`, or it would run the first `rustc` in
+    /// `PATH` (rustup's).
+    pub rustc: PathBuf,
+    /// `/usr/bin/rustdoc`, likewise.
+    pub rustdoc: PathBuf,
+    /// The std sources that `-Z build-std` compiles.
+    pub std_sources: PathBuf,
+}
+
+impl CrossToolchain {
+    /// Debian's, checked: every program and folder `--all-platforms` needs (the toolchain,
+    /// the std sources, the cross linkers and MinGW's objdump), or [`Error::CrossSetup`]
+    /// naming what is missing.
+    pub fn debian() -> Result<Self, Error> {
+        let tc = CrossToolchain {
+            cargo: "/usr/bin/cargo".into(),
+            rustc: "/usr/bin/rustc".into(),
+            rustdoc: "/usr/bin/rustdoc".into(),
+            std_sources: "/usr/lib/rustlib/src/rust/library".into(),
+        };
+        let mut missing: Vec<String> = [&tc.cargo, &tc.rustc, &tc.rustdoc, &tc.std_sources]
+            .into_iter()
+            .filter(|p| !p.exists())
+            .map(|p| p.display().to_string())
+            .collect();
+        let tools = Platform::CROSS.iter().filter_map(|p| p.linker());
+        for tool in tools.chain([crate::pe::OBJDUMP]) {
+            if find_in_path(tool).is_none() {
+                missing.push(tool.to_string());
+            }
+        }
+        if missing.is_empty() {
+            Ok(tc)
+        } else {
+            Err(Error::CrossSetup { missing })
+        }
+    }
+}
+
+/// The first `name` in `PATH` that is a file.
+fn find_in_path(name: &str) -> Option<PathBuf> {
+    std::env::split_paths(&std::env::var_os("PATH")?)
+        .map(|d| d.join(name))
+        .find(|p| p.is_file())
+}
+
+/// The `CARGO_TARGET_<TRIPLE>_<KEY>` variable of a target triple.
+fn target_var(triple: &str, key: &str) -> String {
+    format!(
+        "CARGO_TARGET_{}_{key}",
+        triple.to_ascii_uppercase().replace(['-', '.'], "_")
+    )
+}
+
+/// The cross build of `package`'s cdylib for `platform`, as [`build_release_lib`] builds it for
+/// the host (same release profile, `--features fmu-exports`), with Debian's toolchain:
+///
+/// ```text
+/// RUSTC=/usr/bin/rustc RUSTDOC=/usr/bin/rustdoc RUSTC_BOOTSTRAP=1 CARGO_TARGET_<T>_LINKER=<gcc>
+/// /usr/bin/cargo build -Z build-std=std,panic_unwind --target <T> --release --lib -p <package>
+///     --features fmu-exports --target-dir <target_dir>
+/// ```
+///
+/// `-Z build-std` compiles std for the target from Debian's sources (with `panic_unwind`:
+/// the FMU catches panics at the C boundary); `RUSTC_BOOTSTRAP=1` lets the stable toolchain
+/// take the `-Z` flag. The win64 DLL is linked with `--no-insert-timestamp`, so that it does
+/// not change from one link to the next (PE headers carry the link time otherwise).
+pub fn build_cross_lib(
+    tc: &CrossToolchain,
+    workspace: &Path,
+    target_dir: &Path,
+    platform: Platform,
+    package: &str,
+    model: &str,
+) -> Result<(), Error> {
+    let (Some(triple), Some(linker)) = (platform.target(), platform.linker()) else {
+        unreachable!("{platform:?} is the host build (build_release_lib), not a cross build");
+    };
+    let mut cmd = Command::new(&tc.cargo);
+    cmd.args([
+        "build",
+        "-Z",
+        "build-std=std,panic_unwind",
+        "--target",
+        triple,
+        "--release",
+        "--lib",
+        "-p",
+        package,
+        "--features",
+        "fmu-exports",
+        "--target-dir",
+    ])
+    .arg(target_dir)
+    .current_dir(workspace)
+    .env("RUSTC", &tc.rustc)
+    .env("RUSTDOC", &tc.rustdoc)
+    .env("RUSTC_BOOTSTRAP", "1")
+    .env(target_var(triple, "LINKER"), linker);
+    if platform == Platform::Win64 {
+        cmd.env(
+            target_var(triple, "RUSTFLAGS"),
+            "-C link-arg=-Wl,--no-insert-timestamp",
+        );
+    }
+    run(cmd, model)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn target_variables() {
+        assert_eq!(
+            target_var("x86_64-pc-windows-gnu", "LINKER"),
+            "CARGO_TARGET_X86_64_PC_WINDOWS_GNU_LINKER"
+        );
+        assert_eq!(
+            target_var("aarch64-unknown-linux-gnu", "RUSTFLAGS"),
+            "CARGO_TARGET_AARCH64_UNKNOWN_LINUX_GNU_RUSTFLAGS"
+        );
+    }
 
     #[test]
     fn reads_string_fields() {

@@ -1,11 +1,37 @@
-//! A check, without `ldd`/`nm`, that a built library is an x86-64 ELF shared object exporting
-//! every FMI 2.0 Co-Simulation function: an importer (FMPy among them) refuses a library that
-//! lacks one, and a library built with the model crate's `fmu-exports` feature off exports none.
+//! A check, without `ldd`/`nm`, that a built library is an ELF shared object of the expected
+//! machine (x86-64, or aarch64 for `--all-platforms`) exporting every FMI 2.0 Co-Simulation
+//! function: an importer (FMPy among them) refuses a library that lacks one, and a library built
+//! with the model crate's `fmu-exports` feature off exports none.
 
 use std::collections::BTreeSet;
 
 /// Every function of the FMI 2.0 common and Co-Simulation API.
 pub use fmi2::ffi::FUNCTIONS as FMI2_CS_FUNCTIONS;
+
+/// The `e_machine` of an ELF library.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ElfMachine {
+    /// EM_X86_64 (62).
+    X86_64,
+    /// EM_AARCH64 (183).
+    Aarch64,
+}
+
+impl ElfMachine {
+    fn code(self) -> u16 {
+        match self {
+            ElfMachine::X86_64 => 62,
+            ElfMachine::Aarch64 => 183,
+        }
+    }
+
+    fn name(self) -> &'static str {
+        match self {
+            ElfMachine::X86_64 => "x86-64",
+            ElfMachine::Aarch64 => "aarch64",
+        }
+    }
+}
 
 fn u16_at(b: &[u8], at: usize) -> Option<u16> {
     Some(u16::from_le_bytes(b.get(at..at + 2)?.try_into().ok()?))
@@ -20,8 +46,8 @@ fn u64_at(b: &[u8], at: usize) -> Option<usize> {
 }
 
 /// The names of the defined, default-visibility global or weak symbols of the dynamic symbol
-/// table of an x86-64 little-endian ELF shared object.
-pub fn exported_symbols(elf: &[u8]) -> Result<BTreeSet<String>, String> {
+/// table of a 64-bit little-endian ELF shared object for the machine `expected`.
+pub fn exported_symbols(elf: &[u8], expected: ElfMachine) -> Result<BTreeSet<String>, String> {
     const TRUNCATED: &str = "truncated or corrupt ELF file";
     if elf.get(..4) != Some(b"\x7fELF") {
         return Err("not an ELF file".into());
@@ -34,8 +60,12 @@ pub fn exported_symbols(elf: &[u8]) -> Result<BTreeSet<String>, String> {
     if e_type != 3 {
         return Err(format!("ELF type {e_type}, not a shared object (3)"));
     }
-    if machine != 62 {
-        return Err(format!("ELF machine {machine}, not x86-64 (62)"));
+    if machine != expected.code() {
+        return Err(format!(
+            "ELF machine {machine}, not {} ({})",
+            expected.name(),
+            expected.code()
+        ));
     }
     let shoff = u64_at(elf, 0x28).ok_or(TRUNCATED)?;
     let shentsize = usize::from(u16_at(elf, 0x3A).ok_or(TRUNCATED)?);
@@ -87,14 +117,22 @@ pub fn exported_symbols(elf: &[u8]) -> Result<BTreeSet<String>, String> {
     Ok(names)
 }
 
-/// The FMI 2.0 Co-Simulation functions `elf` does not export (empty: all there).
-pub fn missing_fmi2_functions(elf: &[u8]) -> Result<Vec<&'static str>, String> {
-    let exported = exported_symbols(elf)?;
-    Ok(FMI2_CS_FUNCTIONS
+/// The FMI 2.0 Co-Simulation functions the library `elf` for `machine` does not export (empty:
+/// all there).
+pub fn missing_fmi2_functions(
+    elf: &[u8],
+    machine: ElfMachine,
+) -> Result<Vec<&'static str>, String> {
+    Ok(missing_of(&exported_symbols(elf, machine)?))
+}
+
+/// The FMI 2.0 Co-Simulation functions not in `exported`.
+pub fn missing_of(exported: &BTreeSet<String>) -> Vec<&'static str> {
+    FMI2_CS_FUNCTIONS
         .iter()
         .copied()
         .filter(|f| !exported.contains(*f))
-        .collect())
+        .collect()
 }
 
 #[cfg(test)]
@@ -151,32 +189,46 @@ pub mod tests {
     #[test]
     fn finds_defined_exports_only() {
         let elf = fake_shared_object(&["fmi2DoStep", "other"], &["malloc"]);
-        let names = exported_symbols(&elf).unwrap();
+        let names = exported_symbols(&elf, ElfMachine::X86_64).unwrap();
         assert_eq!(
             names.into_iter().collect::<Vec<_>>(),
             ["fmi2DoStep", "other"]
         );
-        let missing = missing_fmi2_functions(&elf).unwrap();
+        let missing = missing_fmi2_functions(&elf, ElfMachine::X86_64).unwrap();
         assert_eq!(missing.len(), FMI2_CS_FUNCTIONS.len() - 1);
         assert!(!missing.contains(&"fmi2DoStep"));
         assert!(
-            missing_fmi2_functions(&fake_shared_object(&FMI2_CS_FUNCTIONS, &[]))
-                .unwrap()
-                .is_empty()
+            missing_fmi2_functions(
+                &fake_shared_object(&FMI2_CS_FUNCTIONS, &[]),
+                ElfMachine::X86_64
+            )
+            .unwrap()
+            .is_empty()
         );
     }
 
     #[test]
     fn rejects_what_is_not_a_shared_object() {
         assert_eq!(
-            exported_symbols(b"#!/bin/sh\n").unwrap_err(),
+            exported_symbols(b"#!/bin/sh\n", ElfMachine::X86_64).unwrap_err(),
             "not an ELF file"
         );
         let mut elf = fake_shared_object(&["f"], &[]);
         elf[0x12] = 183; // aarch64
-        assert!(exported_symbols(&elf).unwrap_err().contains("not x86-64"));
+        assert!(
+            exported_symbols(&elf, ElfMachine::X86_64)
+                .unwrap_err()
+                .contains("not x86-64")
+        );
+        assert!(
+            exported_symbols(&elf, ElfMachine::Aarch64)
+                .unwrap()
+                .contains("f")
+        );
+        let e = missing_fmi2_functions(&fake_shared_object(&[], &[]), ElfMachine::Aarch64);
+        assert_eq!(e.unwrap_err(), "ELF machine 62, not aarch64 (183)");
         let elf = fake_shared_object(&["f"], &[]);
-        assert!(exported_symbols(&elf[..elf.len() - 10]).is_err());
+        assert!(exported_symbols(&elf[..elf.len() - 10], ElfMachine::X86_64).is_err());
     }
 
     #[test]
@@ -187,7 +239,11 @@ pub mod tests {
             "/usr/lib/x86_64-linux-gnu/libc.so.6",
         ] {
             if let Ok(bytes) = std::fs::read(p) {
-                assert!(exported_symbols(&bytes).unwrap().contains("malloc"));
+                assert!(
+                    exported_symbols(&bytes, ElfMachine::X86_64)
+                        .unwrap()
+                        .contains("malloc")
+                );
                 return;
             }
         }

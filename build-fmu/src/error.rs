@@ -35,6 +35,11 @@ pub enum Error {
         /// Its exit status.
         status: ExitStatus,
     },
+    /// `--all-platforms` needs programs or files that are not installed.
+    CrossSetup {
+        /// What is missing (paths, or program names not found in `PATH`).
+        missing: Vec<String>,
+    },
     /// The shared library cargo should have written is not there.
     MissingLibrary {
         /// `modelName`.
@@ -42,8 +47,8 @@ pub enum Error {
         /// Where it was expected.
         path: PathBuf,
     },
-    /// The shared library is not a usable FMU binary (not an x86-64 ELF shared object, or
-    /// without the `fmi2*` exports).
+    /// The shared library is not a usable FMU binary (not an ELF shared object or DLL of its
+    /// platform, without the `fmi2*` exports, or a DLL importing non-system DLLs).
     BadLibrary {
         /// `modelName`.
         model: String,
@@ -113,6 +118,13 @@ impl fmt::Display for Error {
             } => {
                 write!(f, "{model}: `{command}` failed ({status})")
             }
+            Error::CrossSetup { missing } => write!(
+                f,
+                "--all-platforms needs {}, which are missing: run scripts/cross-setup (it \
+                 installs Debian's Rust toolchain with its std sources, the MinGW-w64 and \
+                 aarch64 cross compilers, qemu-user and wine)",
+                missing.join(", ")
+            ),
             Error::MissingLibrary { model, path } => write!(
                 f,
                 "{model}: cargo finished but the shared library {} does not exist",

@@ -5,6 +5,8 @@
 //! ```text
 //! modelDescription.xml
 //! binaries/linux64/<modelIdentifier>.so     (cargo's lib<crate>.so, renamed)
+//! binaries/win64/<modelIdentifier>.dll      (--all-platforms: x86_64-pc-windows-gnu)
+//! binaries/aarch64-linux/<modelIdentifier>.so  (--all-platforms: aarch64-unknown-linux-gnu)
 //! documentation/index.html
 //! resources/...                             (the model crate's resources/ folder, if any)
 //! ```
@@ -16,13 +18,18 @@
 //! The cdylibs are built in `<target dir>/fmu/release/` (a target directory of their own: see
 //! [`package::Context::target_dir`]).
 //!
-//! Flags: `--out <dir>` (default `<workspace>/dist`), `--only <modelName>` (repeatable).
+//! Flags: `--out <dir>` (default `<workspace>/dist`), `--only <modelName>` (repeatable),
+//! `--all-platforms` (also the win64 and aarch64 Linux binaries, cross-built with Debian's Rust
+//! in `<target dir>/cross/`: see [`cargo::build_cross_lib`] and, for the folder names,
+//! [`platform`]; needs `scripts/cross-setup`).
 
 mod cargo;
 mod elf;
 mod error;
 mod fmu_zip;
 mod package;
+mod pe;
+mod platform;
 mod ssp;
 
 use error::Error;
@@ -75,7 +82,8 @@ const MODELS: &[Entry] = &[
     ),
 ];
 
-const USAGE: &str = "usage: cargo build-fmu [--out <dir>] [--only <modelName>]...";
+const USAGE: &str =
+    "usage: cargo build-fmu [--out <dir>] [--only <modelName>]... [--all-platforms]";
 
 /// The parsed command line.
 #[derive(Debug, Default, PartialEq)]
@@ -83,6 +91,7 @@ struct Args {
     out: Option<PathBuf>,
     only: Vec<String>,
     help: bool,
+    all_platforms: bool,
 }
 
 fn parse_args(args: impl IntoIterator<Item = String>) -> Result<Args, Error> {
@@ -103,6 +112,7 @@ fn parse_args(args: impl IntoIterator<Item = String>) -> Result<Args, Error> {
         match flag.as_str() {
             "--out" => a.out = Some(PathBuf::from(value("--out")?)),
             "--only" => a.only.push(value("--only")?),
+            "--all-platforms" if inline.is_none() => a.all_platforms = true,
             "-h" | "--help" => a.help = true,
             _ => return Err(Error::Usage(format!("unknown argument `{arg}`"))),
         }
@@ -143,7 +153,16 @@ fn run() -> Result<(), Error> {
     let selected = select(MODELS, &args.only)?;
     let workspace = workspace_root();
     let cargo = cargo::cargo_program();
-    let target_dir = cargo::target_dir(&cargo, &workspace).join("fmu");
+    let cargo_target = cargo::target_dir(&cargo, &workspace);
+    let cross = if args.all_platforms {
+        Some(package::Cross {
+            toolchain: cargo::CrossToolchain::debian()?,
+            target_dir: cargo_target.join("cross"),
+        })
+    } else {
+        None
+    };
+    let target_dir = cargo_target.join("fmu");
     let out_dir = args.out.unwrap_or_else(|| workspace.join("dist"));
     let ctx = Context {
         cargo,
@@ -151,6 +170,7 @@ fn run() -> Result<(), Error> {
         target_dir,
         out_dir,
         epoch,
+        cross,
     };
     let mut done = Vec::new();
     for m in selected {

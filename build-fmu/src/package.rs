@@ -1,10 +1,12 @@
 //! Packaging one model: build its cdylib, write its modelDescription and documentation, zip
 //! the FMU.
 
-use crate::cargo;
+use crate::cargo::{self, CrossToolchain};
 use crate::elf;
 use crate::error::Error;
 use crate::fmu_zip::{FmuFile, write_zip};
+use crate::pe;
+use crate::platform::Platform;
 use fmi2::Model;
 use model_description::UtcDateTime;
 use std::ffi::OsString;
@@ -31,6 +33,25 @@ impl ModelSpec {
             .join("release")
             .join(format!("lib{}.so", self.lib_name))
     }
+
+    /// The library a cross build for `platform` writes into `cross_dir`:
+    /// `<cross_dir>/<target triple>/release/<file>`.
+    pub fn cross_library_path(&self, cross_dir: &Path, platform: Platform) -> PathBuf {
+        cross_dir
+            .join(platform.target().unwrap_or("host"))
+            .join("release")
+            .join(platform.cargo_file_name(self.lib_name))
+    }
+}
+
+/// The cross builds of `--all-platforms`: Debian's toolchain and their target directory.
+#[derive(Clone, Debug)]
+pub struct Cross {
+    /// The toolchain.
+    pub toolchain: CrossToolchain,
+    /// `<cargo's target dir>/cross`: Debian's rustc is another compiler than the host build's,
+    /// so it gets a target directory of its own (sharing one would rebuild each time).
+    pub target_dir: PathBuf,
 }
 
 /// What every model's packaging shares: where things are and the reproducible-build time.
@@ -51,6 +72,8 @@ pub struct Context {
     /// `SOURCE_DATE_EPOCH`: the modelDescription's `generationDateAndTime` and the zip
     /// timestamps (a fixed date when `None`).
     pub epoch: Option<UtcDateTime>,
+    /// `--all-platforms`: also build and package the [`Platform::CROSS`] binaries.
+    pub cross: Option<Cross>,
 }
 
 /// A packaged FMU.
@@ -69,8 +92,8 @@ pub fn model_name<M: Model>() -> &'static str {
     M::info().model_name
 }
 
-/// Build `M`'s cdylib with cargo (`--release --lib -p <spec.package>`, default features, so
-/// with the `fmi2*` exports) and package it as `<out_dir>/<modelName>.fmu`.
+/// Build `M`'s cdylib with cargo (`--release --lib -p <spec.package> --features fmu-exports`)
+/// and package it as `<out_dir>/<modelName>.fmu`; with `ctx.cross`, also its cross builds.
 pub fn package<M: Model>(spec: &ModelSpec, ctx: &Context) -> Result<Packaged, Error> {
     let model = model_name::<M>();
     cargo::build_release_lib(
@@ -80,7 +103,24 @@ pub fn package<M: Model>(spec: &ModelSpec, ctx: &Context) -> Result<Packaged, Er
         spec.package,
         model,
     )?;
-    assemble::<M>(spec, ctx, &spec.library_path(&ctx.target_dir))
+    let mut extra = Vec::new();
+    if let Some(cross) = &ctx.cross {
+        for platform in Platform::CROSS {
+            cargo::build_cross_lib(
+                &cross.toolchain,
+                &ctx.workspace,
+                &cross.target_dir,
+                platform,
+                spec.package,
+                model,
+            )?;
+            extra.push((
+                platform,
+                spec.cross_library_path(&cross.target_dir, platform),
+            ));
+        }
+    }
+    assemble::<M>(spec, ctx, &spec.library_path(&ctx.target_dir), &extra)
 }
 
 fn io(model: &str, action: &'static str, path: &Path) -> impl FnOnce(std::io::Error) -> Error {
@@ -93,8 +133,15 @@ fn io(model: &str, action: &'static str, path: &Path) -> impl FnOnce(std::io::Er
     }
 }
 
-/// Read the built library at `so` and check it exports every FMI 2.0 CS function.
+/// Read the built linux64 library at `so` and check it exports every FMI 2.0 CS function.
 pub fn read_library(model: &str, so: &Path) -> Result<Vec<u8>, Error> {
+    read_platform_library(model, Platform::Linux64, so)
+}
+
+/// Read the library `so` built for `platform` and check it: an ELF shared object of the
+/// platform's machine ([`elf`]) or a PE32+ DLL importing only system DLLs ([`pe`]), exporting
+/// every FMI 2.0 CS function.
+pub fn read_platform_library(model: &str, platform: Platform, so: &Path) -> Result<Vec<u8>, Error> {
     if !so.is_file() {
         return Err(Error::MissingLibrary {
             model: model.to_string(),
@@ -107,7 +154,11 @@ pub fn read_library(model: &str, so: &Path) -> Result<Vec<u8>, Error> {
         path: so.to_path_buf(),
         detail,
     };
-    let missing = elf::missing_fmi2_functions(&bytes).map_err(bad)?;
+    let Some(machine) = platform.elf_machine() else {
+        pe::check_dll(so).map_err(bad)?;
+        return Ok(bytes);
+    };
+    let missing = elf::missing_fmi2_functions(&bytes, machine).map_err(bad)?;
     if !missing.is_empty() {
         return Err(bad(format!(
             "it does not export {} of the FMI 2.0 Co-Simulation functions ({}{}); was it built \
@@ -168,12 +219,12 @@ pub fn resource_files(model: &str, dir: &Path) -> Result<Vec<FmuFile>, Error> {
     Ok(out)
 }
 
-/// The files of `M`'s FMU, in archive order: `modelDescription.xml`,
-/// `binaries/linux64/<modelIdentifier>.so` (the library `library`, renamed),
-/// `documentation/index.html`, then `resources/...`.
+/// The files of `M`'s FMU, in archive order: `modelDescription.xml`, the `libraries` in the
+/// order given, each renamed `binaries/<platform folder>/<modelIdentifier>.<ext>` (linux64
+/// first), `documentation/index.html`, then `resources/...`.
 pub fn fmu_files<M: Model>(
     epoch: Option<UtcDateTime>,
-    library: Vec<u8>,
+    libraries: Vec<(Platform, Vec<u8>)>,
     resources: Vec<FmuFile>,
 ) -> Result<Vec<FmuFile>, Error> {
     let info = M::info();
@@ -183,35 +234,42 @@ pub fn fmu_files<M: Model>(
         source,
     })?;
     let html = model_description::html::page(&md, info.documentation);
-    let mut files = vec![
-        FmuFile {
-            name: "modelDescription.xml".into(),
-            mode: 0o644,
-            data: xml.into_bytes(),
-        },
-        FmuFile {
-            name: format!("binaries/linux64/{}.so", md.co_simulation.model_identifier),
-            mode: 0o755,
-            data: library,
-        },
-        FmuFile {
-            name: "documentation/index.html".into(),
-            mode: 0o644,
-            data: html.into_bytes(),
-        },
-    ];
+    let mut files = vec![FmuFile {
+        name: "modelDescription.xml".into(),
+        mode: 0o644,
+        data: xml.into_bytes(),
+    }];
+    files.extend(libraries.into_iter().map(|(platform, data)| FmuFile {
+        name: platform.fmu_path(&md.co_simulation.model_identifier),
+        mode: 0o755,
+        data,
+    }));
+    files.push(FmuFile {
+        name: "documentation/index.html".into(),
+        mode: 0o644,
+        data: html.into_bytes(),
+    });
     files.extend(resources);
     Ok(files)
 }
 
-/// Package `M` from an already built library `so` (no cargo run): check the library, collect
-/// the files, write `<out_dir>/<modelName>.fmu` (through a temporary file and a rename, so a
-/// failed run never leaves a half-written FMU).
-pub fn assemble<M: Model>(spec: &ModelSpec, ctx: &Context, so: &Path) -> Result<Packaged, Error> {
+/// Package `M` from the already built linux64 library `so` and those of `extra` (platform and
+/// built file; none without `--all-platforms`), no cargo run: check each library, collect the
+/// files, write `<out_dir>/<modelName>.fmu` (through a temporary file and a rename, so a failed
+/// run never leaves a half-written FMU).
+pub fn assemble<M: Model>(
+    spec: &ModelSpec,
+    ctx: &Context,
+    so: &Path,
+    extra: &[(Platform, PathBuf)],
+) -> Result<Packaged, Error> {
     let model = model_name::<M>();
-    let library = read_library(model, so)?;
+    let mut libraries = vec![(Platform::Linux64, read_library(model, so)?)];
+    for (platform, path) in extra {
+        libraries.push((*platform, read_platform_library(model, *platform, path)?));
+    }
     let resources = resource_files(model, &ctx.workspace.join(spec.dir).join("resources"))?;
-    let files = fmu_files::<M>(ctx.epoch, library, resources)?;
+    let files = fmu_files::<M>(ctx.epoch, libraries, resources)?;
     let path = ctx.out_dir.join(format!("{model}.fmu"));
     let bytes =
         write_zip(&files, crate::fmu_zip::zip_time(ctx.epoch)).map_err(|source| Error::Zip {

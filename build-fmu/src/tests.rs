@@ -4,6 +4,7 @@ use super::*;
 use crate::elf::FMI2_CS_FUNCTIONS;
 use crate::elf::tests::fake_shared_object;
 use crate::package::{assemble, fmu_files, read_library, resource_files};
+use crate::platform::Platform;
 use fmi2::{
     DefaultExperiment, InstanceContext, Logger, Model, ModelError, ModelInfo, Shape, Table,
     Variable,
@@ -113,6 +114,7 @@ fn workspace(tmp: &Path, with_resources: bool) -> Context {
         target_dir: target,
         out_dir: tmp.join("dist"),
         epoch: None,
+        cross: None,
     }
 }
 
@@ -142,7 +144,7 @@ fn library_path_is_cargos_lib_name() {
 fn fmu_layout_renames_the_library_and_orders_entries() {
     let tmp = TempDir::new("layout");
     let ctx = workspace(&tmp.0, true);
-    let p = assemble::<Dummy>(&SPEC, &ctx, &SPEC.library_path(&ctx.target_dir)).unwrap();
+    let p = assemble::<Dummy>(&SPEC, &ctx, &SPEC.library_path(&ctx.target_dir), &[]).unwrap();
     assert_eq!(p.path, tmp.0.join("dist/DummyModel.fmu"));
     assert_eq!(p.model, "DummyModel");
     let bytes = std::fs::read(&p.path).unwrap();
@@ -196,20 +198,20 @@ fn packaging_twice_gives_identical_bytes() {
     let tmp = TempDir::new("twice");
     let ctx = workspace(&tmp.0, true);
     let so = SPEC.library_path(&ctx.target_dir);
-    let a = std::fs::read(assemble::<Dummy>(&SPEC, &ctx, &so).unwrap().path).unwrap();
+    let a = std::fs::read(assemble::<Dummy>(&SPEC, &ctx, &so, &[]).unwrap().path).unwrap();
     // Touch the inputs: new mtimes must not matter.
     std::thread::sleep(std::time::Duration::from_millis(1100));
     std::fs::write(&so, std::fs::read(&so).unwrap()).unwrap();
     std::fs::write(tmp.0.join("dummy/resources/zeta.txt"), "z").unwrap();
-    let b = std::fs::read(assemble::<Dummy>(&SPEC, &ctx, &so).unwrap().path).unwrap();
+    let b = std::fs::read(assemble::<Dummy>(&SPEC, &ctx, &so, &[]).unwrap().path).unwrap();
     assert_eq!(a, b);
     // SOURCE_DATE_EPOCH changes the timestamps and generationDateAndTime, reproducibly.
     let ctx2 = Context {
         epoch: Some(model_description::UtcDateTime::from_unix(1_700_000_000)),
         ..ctx
     };
-    let c = std::fs::read(assemble::<Dummy>(&SPEC, &ctx2, &so).unwrap().path).unwrap();
-    let d = std::fs::read(assemble::<Dummy>(&SPEC, &ctx2, &so).unwrap().path).unwrap();
+    let c = std::fs::read(assemble::<Dummy>(&SPEC, &ctx2, &so, &[]).unwrap().path).unwrap();
+    let d = std::fs::read(assemble::<Dummy>(&SPEC, &ctx2, &so, &[]).unwrap().path).unwrap();
     assert_ne!(a, c);
     assert_eq!(c, d);
     let xml = String::from_utf8(entry(&c, "modelDescription.xml")).unwrap();
@@ -225,9 +227,9 @@ fn no_resources_folder_is_fine() {
             .unwrap()
             .is_empty()
     );
-    let files = fmu_files::<Dummy>(None, vec![1, 2, 3], vec![]).unwrap();
+    let files = fmu_files::<Dummy>(None, vec![(Platform::Linux64, vec![1, 2, 3])], vec![]).unwrap();
     assert_eq!(files.len(), 3);
-    let p = assemble::<Dummy>(&SPEC, &ctx, &SPEC.library_path(&ctx.target_dir)).unwrap();
+    let p = assemble::<Dummy>(&SPEC, &ctx, &SPEC.library_path(&ctx.target_dir), &[]).unwrap();
     assert_eq!(names(&std::fs::read(p.path).unwrap()).len(), 3);
 }
 
@@ -269,7 +271,15 @@ fn command_line() {
     assert_eq!(a.only, ["A", "B"]);
     assert_eq!(args(&["--out=d"]).unwrap().out, Some(PathBuf::from("d")));
     assert!(args(&["-h"]).unwrap().help);
-    for bad in [&["--out"][..], &["--only="], &["--frobnicate"], &["extra"]] {
+    assert!(args(&["--all-platforms"]).unwrap().all_platforms);
+    assert!(!a.all_platforms);
+    for bad in [
+        &["--out"][..],
+        &["--only="],
+        &["--frobnicate"],
+        &["extra"],
+        &["--all-platforms=yes"],
+    ] {
         let e = args(bad).unwrap_err();
         assert_eq!(e.exit_code(), 2, "{bad:?}");
         assert!(e.to_string().contains("usage: cargo build-fmu"));
@@ -309,4 +319,41 @@ fn the_table_is_consistent() {
             m.spec.dir
         );
     }
+}
+
+#[test]
+fn more_platforms_go_next_to_linux64() {
+    use crate::package::read_platform_library;
+    let tmp = TempDir::new("platforms");
+    let ctx = workspace(&tmp.0, false);
+    let mut arm = fake_shared_object(&FMI2_CS_FUNCTIONS, &["malloc"]);
+    arm[0x12] = 183; // EM_AARCH64
+    let arm_path = tmp.0.join("libdummy_model_aarch64.so");
+    std::fs::write(&arm_path, &arm).unwrap();
+    let so = SPEC.library_path(&ctx.target_dir);
+    let extra = [(Platform::Aarch64Linux, arm_path.clone())];
+    let p = assemble::<Dummy>(&SPEC, &ctx, &so, &extra).unwrap();
+    let bytes = std::fs::read(&p.path).unwrap();
+    assert_eq!(
+        names(&bytes),
+        [
+            "modelDescription.xml",
+            "binaries/linux64/DummyId.so",
+            "binaries/aarch64-linux/DummyId.so",
+            "documentation/index.html",
+        ]
+    );
+    assert_eq!(entry(&bytes, "binaries/aarch64-linux/DummyId.so"), arm);
+    // A library of the wrong machine is refused, naming model, file and platform.
+    let e = read_platform_library("DummyModel", Platform::Aarch64Linux, &so)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("DummyModel") && e.contains("not aarch64 (183)"),
+        "{e}"
+    );
+    let e = assemble::<Dummy>(&SPEC, &ctx, &so, &[(Platform::Linux64, arm_path)])
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("not x86-64 (62)"), "{e}");
 }
