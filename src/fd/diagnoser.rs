@@ -244,14 +244,15 @@ where
         let h = self.params.h;
         let gains = self.params.law_gains();
         self.v_hat = self.differentiator.step(q_meas, h);
-        let b = self.model.inertia(q_meas);
+        // B(q̄) and n̂(q̄, χ̂2) from one evaluation (one trigonometry of q̄).
+        let (b, n_hat) = self.model.inertia_and_n(q_meas, self.uio.chi2());
         let inertia = InertiaFactor::new(&b);
         let inputs = ObserverInputs {
             tau,
             q_bar: q_meas,
             v_hat: &self.v_hat,
         };
-        self.uio.step(&self.model, &inertia, inputs, &gains, h);
+        self.uio.step(&inertia, &n_hat, inputs, &gains, h);
         self.b_z2 = b * self.uio.z2();
         let local = self.params.local_feedback();
         self.gos.step(&self.model, inputs, &gains, &local, h);

@@ -52,12 +52,12 @@ impl<const N: usize> Uio<N> {
 
     /// One explicit Euler step of length `h`.
     ///
-    /// `inertia` is the factorisation of B(q̄) at this step, shared with the caller (who also
-    /// needs B(q̄) for (14)); the model is evaluated once more for n̂(q̄, χ̂2).
-    pub(crate) fn step<R: Manipulator<N>>(
+    /// `inertia` is the factorisation of B(q̄) and `n_hat` = n̂(q̄, χ̂2) at this step, from the
+    /// caller's one evaluation of the model at q̄ (it also needs B(q̄) for (14)).
+    pub(crate) fn step(
         &mut self,
-        model: &R,
         inertia: &InertiaFactor<N>,
+        n_hat: &Vector<N>,
         inputs: ObserverInputs<'_, N>,
         gains: &LawGains<N>,
         h: f64,
@@ -70,12 +70,12 @@ impl<const N: usize> Uio<N> {
             self.z1[j] = z1;
             self.z2[j] = z2;
         }
-        let f_hat = inertia.solve(&(tau - model.n(q_bar, &self.chi2)));
+        let f_hat = inertia.solve(&(tau - n_hat));
         self.chi1 += (self.chi2 + self.z1) * h;
         self.chi2 += (f_hat + self.z2) * h;
     }
 
-    /// Stand-alone step that factorises B(q̄) itself (for use without a [`Diagnoser`]).
+    /// Stand-alone step that evaluates the model itself (for use without a [`Diagnoser`]).
     ///
     /// [`Diagnoser`]: super::diagnoser::Diagnoser
     pub fn step_with_model<R: Manipulator<N>>(
@@ -85,8 +85,8 @@ impl<const N: usize> Uio<N> {
         gains: &LawGains<N>,
         h: f64,
     ) {
-        let inertia = InertiaFactor::new(&model.inertia(inputs.q_bar));
-        self.step(model, &inertia, inputs, gains, h);
+        let (b, n_hat) = model.inertia_and_n(inputs.q_bar, &self.chi2);
+        self.step(&InertiaFactor::new(&b), &n_hat, inputs, gains, h);
     }
 
     /// χ̂1, the position estimate.

@@ -202,9 +202,37 @@ impl Planar3 {
         Vector3::new(g1, g2, g3)
     }
 
+    /// C(q, q̇) q̇ without the matrix: with u = (∂B/∂q₂) q̇ and v = (∂B/∂q₃) q̇ (the columns of P
+    /// in [`Self::coriolis_from`]), C q̇ = ½ (Ḃ + P − Pᵀ) q̇ = Ḃ q̇ − ½ (0, q̇ᵀu, q̇ᵀv) and
+    /// Ḃ q̇ = u q̇₂ + v q̇₃. About 40 flops instead of five 3×3 matrices; equal to
+    /// `coriolis_from(t, qd) * qd` to rounding (tests/planar3.rs).
+    #[inline]
+    fn coriolis_qd_from(&self, t: &Trig, qd: &Vector<3>) -> Vector<3> {
+        let k = &self.k;
+        let (h2, h23, h3) = (k.p2 * t.s2, k.p23 * t.s23, k.p3 * t.s3);
+        let (a, b, c) = (qd[0], qd[1], qd[2]);
+        let u = [
+            -(2.0 * (h2 + h23) * a + (h2 + h23) * b + h23 * c),
+            -(h2 + h23) * a,
+            -h23 * a,
+        ];
+        let v = [
+            -(2.0 * (h23 + h3) * a + (h23 + 2.0 * h3) * b + (h23 + h3) * c),
+            -((h23 + 2.0 * h3) * a + 2.0 * h3 * b + h3 * c),
+            -((h23 + h3) * a + h3 * b),
+        ];
+        let qu = a * u[0] + b * u[1] + c * u[2];
+        let qv = a * v[0] + b * v[1] + c * v[2];
+        Vector3::new(
+            u[0] * b + v[0] * c,
+            u[1] * b + v[1] * c - 0.5 * qu,
+            u[2] * b + v[2] * c - 0.5 * qv,
+        )
+    }
+
     #[inline]
     fn n_from(&self, t: &Trig, qd: &Vector<3>) -> Vector<3> {
-        self.coriolis_from(t, qd) * qd + self.gravity_from(t) + self.friction(qd)
+        self.coriolis_qd_from(t, qd) + self.gravity_from(t) + self.friction(qd)
     }
 }
 
