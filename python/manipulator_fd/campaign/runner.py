@@ -2,7 +2,10 @@
 streamed back as they finish into the table, with a tqdm progress bar (rate and time left).
 
 A task that raises outside the simulation (a worker that died, a lost connection) is still a row:
-``status = "error"`` with the exception. A local worker process that dies breaks the whole
+``status = "error"`` with the exception. On Dask, a worker that dies takes the blame for every
+task queued on it (after ``distributed.scheduler.allowed-failures`` deaths they all end as
+``KilledWorker``), so those are re-run one at a time at the end and only the one that kills its
+worker again is an error row. A local worker process that dies breaks the whole
 ``ProcessPoolExecutor``; the runs that were queued in it at that moment (the first
 2 x workers + 1 unfinished ones in submission order, since the pool hands out work in that order)
 are re-run one at a time in a pool of one process, which finds the run that kills its worker,
@@ -13,6 +16,7 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import re
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from concurrent.futures.process import BrokenProcessPool
 
@@ -57,31 +61,51 @@ def _serial(todo, plant, fd, emit):
 
 
 def _dask(todo, plant, fd, address, emit):
-    """Run on the dask.distributed scheduler at `address` (or a Client/LocalCluster object).
-    The FMUs are shipped to the workers as bytes (no shared file system needed); the workers need
-    this package (python/ on their PYTHONPATH) and the pinned requirements."""
+    """Run on the dask.distributed scheduler at `address` (or a Client object). The FMUs are
+    shipped to every worker, present and future, by a worker plugin (no shared file system
+    needed); the workers need this package (python/ on their PYTHONPATH) and the pinned
+    requirements."""
     from distributed import Client
     from distributed import as_completed as dask_completed
+
+    from .shipping import FmuShipping
 
     own = not isinstance(address, Client)
     client = Client(address) if own else address
     try:
-        blobs = {}
-        for name, path in (("plant", plant), ("fd", fd)):
+        blobs = []
+        for path in (plant, fd):
             with open(path, "rb") as f:
-                blobs[name] = client.scatter(f.read(), broadcast=True)
+                blobs.append(f.read())
+        shipping = FmuShipping(blobs)
+        client.register_plugin(shipping, name="manipulator-fd-fmus-" + shipping.names[1][-12:])
+        plant_name, fd_name = shipping.names
+        def outcome(fut):
+            try:
+                return fut.result()
+            except Exception as e:  # noqa: BLE001: KilledWorker, CommClosedError, ...
+                text = re.sub(r"\b\w+://\S+?(?=[\s.,;]*(\s|$))", "<worker>", f"{type(e).__name__}: {e}")  # no addresses
+                return {"status": "error", "error": text, "killed": type(e).__name__ == "KilledWorker"}
+            finally:
+                fut.release()
+
         futures = {}
         for sc in todo:
-            fut = client.submit(run_scenario, sc, blobs["plant"], blobs["fd"], pure=False,
+            fut = client.submit(run_scenario, sc, plant_name, fd_name, pure=False,
                                 key=f"manipulator-fd-run-{sc['run_id']}")
             futures[fut] = sc
+        killed = []
         for fut in dask_completed(list(futures)):
             sc = futures.pop(fut)
-            try:
-                result = fut.result()
-            except Exception as e:  # noqa: BLE001: KilledWorker, CommClosedError, ...
-                result = {"status": "error", "error": f"{type(e).__name__}: {e}"}
-            fut.release()
+            result = outcome(fut)
+            if result.pop("killed", False):
+                killed.append(sc)  # maybe only queued on a worker that another task killed
+            else:
+                emit(sc, result)
+        for sc in killed:  # one at a time: only the run that kills its worker fails again
+            result = outcome(client.submit(run_scenario, sc, plant_name, fd_name, pure=False,
+                                           key=f"manipulator-fd-run-{sc['run_id']}-alone"))
+            result.pop("killed", None)
             emit(sc, result)
     finally:
         if own:

@@ -38,17 +38,33 @@ def start_values(path: str) -> dict:
     return out
 
 
-def fmu_file(source) -> str:
-    """A path for an FMU given as a path or as its bytes (Dask: the client ships the FMUs, so the
-    workers need no shared file system); bytes are cached by their hash in the temp folder."""
-    if isinstance(source, str):
-        return source
-    digest = hashlib.sha256(source).hexdigest()[:16]
+#: Prefix of an FMU named by its content: "sha256:<hex>" (see FmuShipping).
+SHA_PREFIX = "sha256:"
+
+
+def _cache_path(digest: str) -> str:
     folder = os.path.join(tempfile.gettempdir(), "manipulator_fd_campaign")
     os.makedirs(folder, exist_ok=True)
-    path = os.path.join(folder, f"{digest}.fmu")
+    return os.path.join(folder, f"{digest}.fmu")
+
+
+def fmu_file(source) -> str:
+    """A path for an FMU given as a path, as its bytes, or as "sha256:<hex>" of bytes a
+    FmuShipping plugin has put in this machine's cache."""
+    if isinstance(source, str) and source.startswith(SHA_PREFIX):
+        path = _cache_path(source[len(SHA_PREFIX):])
+        if not os.path.exists(path):  # a task that came before the plugin's setup finished
+            from .shipping import ship_here
+
+            ship_here()
+        if not os.path.exists(path):
+            raise FileNotFoundError(f"{source}: not shipped to this worker (FmuShipping plugin missing)")
+        return path
+    if isinstance(source, str):
+        return source
+    path = _cache_path(hashlib.sha256(source).hexdigest())
     if not os.path.exists(path):  # a unique temporary name: threads of one worker race here
-        fd, tmp = tempfile.mkstemp(dir=folder, suffix=".tmp")
+        fd, tmp = tempfile.mkstemp(dir=os.path.dirname(path), suffix=".tmp")
         with os.fdopen(fd, "wb") as f:
             f.write(source)
         os.replace(tmp, path)
