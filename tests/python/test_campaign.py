@@ -146,3 +146,21 @@ def test_failed_and_crashed_runs_are_rows(tmp_path, dist, monkeypatch):
     assert "Runs with status error" in Path(res.summary_path).read_text()
     # The same rows in the written table.
     assert table.read(res.table_path) == rows
+
+
+def test_a_dask_worker_that_dies_is_an_error_row_the_others_run(tmp_path, dist):
+    """On a LocalCluster of worker processes, one run kills its worker on every attempt: that run
+    is a KilledWorker row, the runs queued beside it (which Dask blames too) are re-run and ok."""
+    distributed = pytest.importorskip("distributed")
+    doc = {"campaign": {"name": "killed", "seed": 3, "t_end": 2.0},
+           "set": [{"law": "suboptimal", "kind": "none", "runs": 3, "noise_seed": "random"}]}
+    c = spec.expand(doc)
+    crash = c.scenarios[1]["run_id"]
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=True, dashboard_address=None,
+                                  env={CRASH_ENV: crash, "PYTHONPATH": str(ROOT / "python")}) as cluster:
+        with distributed.Client(cluster) as client:
+            res = campaign.run(c, str(tmp_path), dist=str(dist), scheduler=client, progress=False, make_plots=False)
+    status = {rid: (r["status"], r["error"]) for rid, r in res.rows.items()}
+    assert status[crash][0] == "error" and status[crash][1].startswith("KilledWorker"), status
+    assert "://" not in status[crash][1]
+    assert [status[sc["run_id"]][0] for sc in c.scenarios if sc["run_id"] != crash] == ["ok", "ok"]
