@@ -48,6 +48,8 @@ def test_campaign_file_errors():
         spec.expand({"set": [{"kind": "actuator", "sizes": [1.0]}]})
     with pytest.raises(spec.CampaignError, match="kind"):
         spec.expand({"set": [{"kind": "motor"}]})
+    with pytest.raises(spec.CampaignError, match="unknown keys"):
+        spec.expand({"campaign": {"sed": 1}, "set": [{}]})
     with pytest.raises(spec.CampaignError, match="no \\[\\[set\\]\\]"):
         spec.expand({"campaign": {"seed": 1}})
 

@@ -10,7 +10,8 @@ of ManipulatorFD.fmu coupled with ManipulatorPlant.fmu.
   cluster (``--scheduler``), rows streamed back as they finish, progress bar with time left;
 - ``table``: results.csv, one row per run, appended as rows arrive and rewritten sorted by run id
   at the end, so the same campaign gives the same bytes locally and on a cluster;
-- ``report``: summary.md and the PNG plots from the table.
+- ``report``: summary.md and the PNG plots from the table;
+- ``shipping``: the Dask worker plugin that puts the FMUs on every worker.
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """Campaign description (TOML) -> a deterministic list of scenarios, each with a stable run id.
 
-A campaign file has a ``[campaign]`` table (``name``, ``seed``, defaults such as ``t_end``) and
-one or more ``[[set]]`` tables. In a set every scenario parameter (see ``PARAMETERS``) is given as
+A campaign file has a ``[campaign]`` table (``name``, ``seed``, and defaults for every set of
+``law`` and any scenario parameter, e.g. ``t_end``) and one or more ``[[set]]`` tables. In a set every scenario parameter (see ``PARAMETERS``) is given as
 
 - a scalar: fixed;
 - a list: a grid axis (the set is the product of its axes);
@@ -162,6 +162,12 @@ def run_id(sc: dict) -> str:
 def expand(doc: dict) -> Campaign:
     """The campaign document (parsed TOML) as a list of scenario dicts, in file order."""
     head = doc.get("campaign", {})
+    unknown = set(head) - {"name", "seed", "law"} - set(PARAMETERS)
+    if unknown:
+        raise CampaignError(f"[campaign]: unknown keys {sorted(unknown)}")
+    unknown = set(doc) - {"campaign", "set"}
+    if unknown:
+        raise CampaignError(f"unknown tables {sorted(unknown)}")
     seed = int(head.get("seed", 0))
     defaults = {**PARAMETERS, **{k: v for k, v in head.items() if k in PARAMETERS}}
     sets = doc.get("set", [])
@@ -177,7 +183,7 @@ def expand(doc: dict) -> Campaign:
         params = {**defaults, **{k: v for k, v in spec.items() if k in PARAMETERS}}
         if "size" in spec:
             params["size_rel"] = None
-        laws = spec.get("law", list(LAWS))
+        laws = spec.get("law", head.get("law", list(LAWS)))
         laws = laws if isinstance(laws, list) else [laws]
         axes = {k: a for k, v in params.items() if (a := _axis(k, v)) is not None}
         runs = int(spec.get("runs", 1))
