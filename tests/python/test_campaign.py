@@ -3,9 +3,7 @@ six faults with both laws, fault-free runs with noise and model error) run local
 dask.distributed LocalCluster, resumed, and runs that fail."""
 
 import filecmp
-import math
 import os
-import shutil
 from pathlib import Path
 
 import pytest

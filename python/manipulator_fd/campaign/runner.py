@@ -30,7 +30,6 @@ def _local(todo, plant, fd, workers, emit):
     ctx = multiprocessing.get_context("spawn")  # no fork of a process with threads (tqdm, Dask)
     queue = list(todo)
     while queue:
-        suspects, rest = [], []
         with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
             futures = {pool.submit(run_scenario, sc, plant, fd): i for i, sc in enumerate(queue)}
             done = set()
