@@ -357,3 +357,14 @@ fn more_platforms_go_next_to_linux64() {
         .to_string();
     assert!(e.contains("not x86-64 (62)"), "{e}");
 }
+
+#[test]
+fn a_missing_cross_setup_says_what_to_run() {
+    let e = Error::CrossSetup {
+        missing: vec!["/usr/bin/cargo".into(), "x86_64-w64-mingw32-gcc".into()],
+    };
+    let m = e.to_string();
+    assert!(m.starts_with("--all-platforms needs /usr/bin/cargo, x86_64-w64-mingw32-gcc"));
+    assert!(m.contains("run scripts/cross-setup"), "{m}");
+    assert_eq!(e.exit_code(), 1);
+}

@@ -90,7 +90,8 @@ def hosts():
 
 
 def host_env():
-    env = dict(os.environ, WINEPREFIX=str(OUT / "wineprefix"), WINEDEBUG="-all")
+    # A prefix of its own (created on first use, a few seconds); no Mono or Gecko set-up.
+    env = dict(os.environ, WINEPREFIX=str(OUT / "wineprefix"), WINEDEBUG="-all", WINEDLLOVERRIDES="mscoree,mshtml=")
     env.pop("DISPLAY", None)  # a console program: no window system needed
     return env
 
