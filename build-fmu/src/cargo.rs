@@ -98,9 +98,12 @@ pub fn target_dir(cargo: &OsString, workspace: &Path) -> PathBuf {
     }
 }
 
-/// `cargo build --release --lib -p <package> --features fmu-exports --target-dir <target_dir>`
-/// in `workspace`, with cargo's output shown. The export feature is off by default so that the
-/// model crates can be linked side by side as rlibs (a workspace build unifies features).
+/// `cargo rustc --release --lib -p <package> --features fmu-exports --target-dir <target_dir>
+/// --crate-type cdylib` in `workspace`, with cargo's output shown. The model crates are rlibs;
+/// only this build makes a cdylib of one, so a model that links others (the system FMU) never
+/// builds or overwrites their shared libraries (file names without a hash), and a second run
+/// rebuilds nothing. The export feature is off by default so that the model crates can be
+/// linked side by side (a workspace build unifies features).
 pub fn build_release_lib(
     cargo: &OsString,
     workspace: &Path,
@@ -110,7 +113,7 @@ pub fn build_release_lib(
 ) -> Result<(), Error> {
     let mut cmd = Command::new(cargo);
     cmd.args([
-        "build",
+        "rustc",
         "--release",
         "--lib",
         "-p",
@@ -120,6 +123,7 @@ pub fn build_release_lib(
         "--target-dir",
     ])
     .arg(target_dir)
+    .args(["--crate-type", "cdylib"])
     .current_dir(workspace);
     run(cmd, model)
 }
@@ -208,8 +212,8 @@ fn target_var(triple: &str, key: &str) -> String {
 ///
 /// ```text
 /// RUSTC=/usr/bin/rustc RUSTDOC=/usr/bin/rustdoc RUSTC_BOOTSTRAP=1 CARGO_TARGET_<T>_LINKER=<gcc>
-/// /usr/bin/cargo build -Z build-std=std,panic_unwind --target <T> --release --lib -p <package>
-///     --features fmu-exports --target-dir <target_dir>
+/// /usr/bin/cargo rustc -Z build-std=std,panic_unwind --target <T> --release --lib -p <package>
+///     --features fmu-exports --target-dir <target_dir> --crate-type cdylib
 /// ```
 ///
 /// `-Z build-std` compiles std for the target from Debian's sources (with `panic_unwind`:
@@ -229,7 +233,7 @@ pub fn build_cross_lib(
     };
     let mut cmd = Command::new(&tc.cargo);
     cmd.args([
-        "build",
+        "rustc",
         "-Z",
         "build-std=std,panic_unwind",
         "--target",
@@ -243,6 +247,7 @@ pub fn build_cross_lib(
         "--target-dir",
     ])
     .arg(target_dir)
+    .args(["--crate-type", "cdylib"])
     .current_dir(workspace)
     .env("RUSTC", &tc.rustc)
     .env("RUSTDOC", &tc.rustdoc)
