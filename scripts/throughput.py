@@ -16,7 +16,9 @@ Prints, as medians over `--repeat` runs (with min-max):
   medians in target/criterion, written by scripts/bench), times the number of steps, over the
   master's wall time. Skipped if scripts/bench has not been run.
 
-The container FMU and libcosim masters of issue 5 do not exist in this project yet: not measured.
+and the same 10 s through the other engines of the tests: ManipulatorFDSystem.fmu and an
+fmucontainer container of the two FMUs, each run by FMPy's `simulate_fmu` (recording 2 outputs
+per step), and libcosim (python/manipulator_fd/libcosim.py, recording 5 FD outputs).
 """
 
 from __future__ import annotations
@@ -141,7 +143,38 @@ def main():
         print(f"  FMU code alone (criterion: plant step {plant_ns / 1e3:.2f} us + FD set/step/get "
               f"{fd_ns / 1e3:.2f} us per step): {100 * code / w_full:5.1f} % of the wall time "
               f"(target <= 10 %)")
-    print("  container FMU, libcosim: not in this project (not measured)")
+    others(a, law_name, plant, fd)
+
+
+def others(a, law_name, plant, fd):
+    """Real-time factors of the other engines, median of `a.repeat` runs."""
+    import tempfile
+
+    from fmpy import simulate_fmu
+
+    from manipulator_fd import container, libcosim
+
+    def timed(f):
+        times = []
+        for _ in range(a.repeat):
+            t0 = time.perf_counter()
+            f()
+            times.append(time.perf_counter() - t0)
+        return statistics.median(times), min(times), max(times)
+
+    kw = dict(stop_time=a.t_end, step_size=1e-3, output_interval=1e-3, output=["fault", "dtau_hat[1]"])
+    with tempfile.TemporaryDirectory() as tmp:
+        box = container.build(a.dist, tmp, {"fd.law": a.law})
+        runs = {
+            "ManipulatorFDSystem.fmu, fmpy simulate_fmu": lambda: simulate_fmu(
+                f"{a.dist}/ManipulatorFDSystem.fmu", start_values={"law": a.law}, **kw),
+            "fmucontainer (parallel), fmpy simulate_fmu": lambda: simulate_fmu(str(box), **kw),
+            "libcosim (libcosimpy), plant + FD": lambda: libcosim.run(plant, fd, {}, a.law, a.t_end),
+        }
+        print(f"other engines, {law_name}, {a.t_end:g} s at 1 kHz, median of {a.repeat} (min-max):")
+        for name, f in runs.items():
+            med, lo, hi = timed(f)
+            print(f"  {name:44s} {med:7.3f} s  ({lo:.3f}-{hi:.3f})   real-time factor {a.t_end / med:6.1f}x")
 
 
 if __name__ == "__main__":
