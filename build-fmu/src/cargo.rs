@@ -111,21 +111,31 @@ pub fn build_release_lib(
     package: &str,
     model: &str,
 ) -> Result<(), Error> {
+    run(
+        cdylib_command(cargo, &[], workspace, target_dir, package),
+        model,
+    )
+}
+
+/// The one cargo invocation of every FMU library, host or cross (`target_args` before the
+/// common ones): `<cargo> rustc <target_args> --release --lib -p <package> --features
+/// fmu-exports --target-dir <target_dir> --crate-type cdylib`, run in `workspace`.
+fn cdylib_command(
+    cargo: impl AsRef<std::ffi::OsStr>,
+    target_args: &[&str],
+    workspace: &Path,
+    target_dir: &Path,
+    package: &str,
+) -> Command {
     let mut cmd = Command::new(cargo);
-    cmd.args([
-        "rustc",
-        "--release",
-        "--lib",
-        "-p",
-        package,
-        "--features",
-        "fmu-exports",
-        "--target-dir",
-    ])
-    .arg(target_dir)
-    .args(["--crate-type", "cdylib"])
-    .current_dir(workspace);
-    run(cmd, model)
+    cmd.arg("rustc")
+        .args(target_args)
+        .args(["--release", "--lib", "-p", package])
+        .args(["--features", "fmu-exports", "--target-dir"])
+        .arg(target_dir)
+        .args(["--crate-type", "cdylib"])
+        .current_dir(workspace);
+    cmd
 }
 
 /// Run `cmd` (a cargo build of `model`), cargo's output shown.
@@ -231,28 +241,12 @@ pub fn build_cross_lib(
     let (Some(triple), Some(linker)) = (platform.target(), platform.linker()) else {
         unreachable!("{platform:?} is the host build (build_release_lib), not a cross build");
     };
-    let mut cmd = Command::new(&tc.cargo);
-    cmd.args([
-        "rustc",
-        "-Z",
-        "build-std=std,panic_unwind",
-        "--target",
-        triple,
-        "--release",
-        "--lib",
-        "-p",
-        package,
-        "--features",
-        "fmu-exports",
-        "--target-dir",
-    ])
-    .arg(target_dir)
-    .args(["--crate-type", "cdylib"])
-    .current_dir(workspace)
-    .env("RUSTC", &tc.rustc)
-    .env("RUSTDOC", &tc.rustdoc)
-    .env("RUSTC_BOOTSTRAP", "1")
-    .env(target_var(triple, "LINKER"), linker);
+    let target_args = ["-Z", "build-std=std,panic_unwind", "--target", triple];
+    let mut cmd = cdylib_command(&tc.cargo, &target_args, workspace, target_dir, package);
+    cmd.env("RUSTC", &tc.rustc)
+        .env("RUSTDOC", &tc.rustdoc)
+        .env("RUSTC_BOOTSTRAP", "1")
+        .env(target_var(triple, "LINKER"), linker);
     if platform == Platform::Win64 {
         cmd.env(
             target_var(triple, "RUSTFLAGS"),
