@@ -102,6 +102,12 @@ fn latch_samples<const N: usize>(p: &FdParams<N>) -> LatchSamples {
     }
 }
 
+/// A change of q̄ by more than this within one internal step \[rad\] is no motion of an arm
+/// (50 rad/s at h = 1 ms, 200 rad/s at 0.25 ms) and far above sensor noise: during the settling
+/// time it is an importer that connected the inputs late (FMPy's SSP runner steps the FD once on
+/// zeros), and the FD restarts from it ([`Diagnoser::step`]).
+pub const RESTART_JUMP: f64 = 0.05;
+
 /// Whole samples in `duration` (tolerant to its decimal representation).
 fn samples_in(duration: f64) -> u64 {
     (duration / TS - 1e-6).ceil().max(0.0) as u64
@@ -120,8 +126,12 @@ pub struct Diagnoser<const N: usize, R> {
     t0: f64,
     /// Time reached by the last step \[s\].
     t: f64,
-    /// Completed samples since the start.
+    /// Completed samples since the start (or the last restart).
     samples: u64,
+    /// Whether the observers have stepped since they were started from the last q̄.
+    started: bool,
+    /// q̄ of the last step (the q̄ the observers were started from before the first).
+    q_prev: Vector<N>,
     differentiator: Differentiator<N>,
     uio: Uio<N>,
     gos: GosBank<N>,
@@ -168,6 +178,8 @@ where
             t0,
             t: t0,
             samples: 0,
+            started: false,
+            q_prev: *q0,
             differentiator: Differentiator::new(params.diff_order, params.diff_l, q0),
             uio: Uio::new(params.law, q0),
             gos: GosBank::new(params.law, q0),
@@ -185,6 +197,27 @@ where
             model,
             params,
         })
+    }
+
+    /// Start again from the measured positions `q0` at the current time: observers,
+    /// differentiator, laws, filters, residuals, latch and the settling time, as
+    /// [`Diagnoser::new`] does; parameters and the model are kept.
+    pub fn restart(&mut self, q0: &Vector<N>) {
+        let p = &self.params;
+        self.samples = 0;
+        self.q_prev = *q0;
+        self.differentiator = Differentiator::new(p.diff_order, p.diff_l, q0);
+        self.uio = Uio::new(p.law, q0);
+        self.gos = GosBank::new(p.law, q0);
+        self.acc = SampleAccumulator::new();
+        self.dtau_filter.reset();
+        self.rho_filter.reset();
+        self.b_z2 = Vector::zeros();
+        self.v_hat = Vector::zeros();
+        self.r_tau = [false; N];
+        self.r_q = [false; N];
+        self.isolation = Isolation::None;
+        self.latcher = Latcher::new();
     }
 
     /// Change parameters while running. The structural ones, `law`, `h` and `diff_order`, cannot change (the
@@ -239,8 +272,25 @@ where
     /// replaces it, after t_replace of net evidence. Each change is reported as an
     /// [`Event::Isolated`] with the detection time t_fault of its window.
     ///
+    /// **Start**: the observers start from the q̄ of the first step, whatever q̄ the diagnoser
+    /// was created with, and start again ([`restart`](Self::restart), with a new settling time)
+    /// when q̄ jumps by more than [`RESTART_JUMP`] in one step before t_settle has passed. So
+    /// the outputs do not depend on what an importer set at initialization (its initial
+    /// outputs, zeros, nothing) or on one step on unconnected inputs: the residuals, held at 0
+    /// over t_settle, start from observers that only ever saw the arm's own measurements.
+    ///
     /// The inputs must be finite (the FMU layer holds the last valid input otherwise).
     pub fn step(&mut self, t: f64, tau: &Vector<N>, q_meas: &Vector<N>) -> Option<Event<N>> {
+        if !self.started {
+            if *q_meas != self.q_prev {
+                self.restart(q_meas);
+            }
+            self.started = true;
+        } else if self.samples < self.settle_samples && (q_meas - self.q_prev).amax() > RESTART_JUMP
+        {
+            self.restart(q_meas);
+        }
+        self.q_prev = *q_meas;
         let h = self.params.h;
         let gains = self.params.law_gains();
         self.v_hat = self.differentiator.step(q_meas, h);
@@ -867,5 +917,84 @@ mod tests {
         p.t_q[2] = -1.0;
         assert_eq!(fd.set_params(p).unwrap_err().name, "t_q");
         assert_eq!(fd.params().t_q[2], FdParams::<3>::default().t_q[2]);
+    }
+
+    /// The whole state as text: Debug prints every f64 so that it reads back to the same bits,
+    /// so equal texts are an equal state.
+    fn state_bytes<R: std::fmt::Debug>(fd: &Diagnoser<3, R>) -> String {
+        format!("{fd:?}")
+    }
+
+    #[test]
+    fn the_start_does_not_depend_on_the_q_bar_given_at_creation() {
+        // An importer that initializes the FD from zeros (or leaves its start values) and one
+        // that gives it the plant's initial outputs: the first stepped q̄ is the start.
+        for law in [Law::SuperTwisting, Law::Suboptimal] {
+            for faults in [actuator_2_fault as FaultFn, sensor_1_fault, no_fault] {
+                let given = run(Coupled3::default(), test_params(law, 1e-3), faults, 4.0);
+                let mut zeros = Sim::new(Coupled3::default(), test_params(law, 1e-3), faults);
+                zeros.fd = Diagnoser::new(
+                    Coupled3::default(),
+                    test_params(law, 1e-3),
+                    &Vector3::zeros(),
+                    0.0,
+                )
+                .unwrap();
+                zeros.advance(4.0);
+                assert_eq!(state_bytes(&given.fd), state_bytes(&zeros.fd), "{law:?}");
+                assert_eq!(given.events, zeros.events, "{law:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn one_step_on_unconnected_inputs_restarts_the_observers() {
+        // FMPy's SSP runner steps the FD once on zeros before the first connected values: the
+        // jump of q̄ in the settling time restarts it, one step later than a master that
+        // connects first; the diagnosis is the same.
+        for law in [Law::SuperTwisting, Law::Suboptimal] {
+            for faults in [actuator_2_fault as FaultFn, sensor_1_fault, no_fault] {
+                let given = run(Coupled3::default(), test_params(law, 1e-3), faults, 4.0);
+                let mut late = Sim::new(Coupled3::default(), test_params(law, 1e-3), faults);
+                late.fd = Diagnoser::new(
+                    Coupled3::default(),
+                    test_params(law, 1e-3),
+                    &Vector3::zeros(),
+                    0.0,
+                )
+                .unwrap();
+                late.fd.step(-TS, &Vector3::zeros(), &Vector3::zeros());
+                late.advance(4.0);
+                let (a, b) = (given.fd.latch(), late.fd.latch());
+                assert_eq!(a.map(|l| l.isolation), b.map(|l| l.isolation), "{law:?}");
+                if let (Some(a), Some(b)) = (a, b) {
+                    assert!(
+                        (a.t_fault - b.t_fault).abs() <= 2e-3,
+                        "{law:?}: {a:?} {b:?}"
+                    );
+                }
+                let d = (given.fd.dtau_hat() - late.fd.dtau_hat()).amax();
+                assert!(
+                    d <= 0.01 * given.fd.dtau_hat().amax().max(1.0),
+                    "{law:?}: {d}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn a_jump_after_the_settling_time_is_a_fault_not_a_restart() {
+        let o = run(
+            Coupled3::default(),
+            test_params(Law::SuperTwisting, 1e-3),
+            sensor_1_fault,
+            3.0,
+        );
+        // 0.2 rad > RESTART_JUMP at T_ON = 2 s > t_settle: diagnosed, not restarted.
+        assert!(o.fd.samples > 2500, "{}", o.fd.samples);
+        assert_eq!(
+            o.fd.latch().map(|l| l.isolation),
+            Some(Isolation::Sensor(0))
+        );
     }
 }

@@ -4,7 +4,7 @@
 
 use crate::ffi::Fmi2Status;
 use crate::log::{Category, LogSink, Logger};
-use crate::model::{InstanceContext, Model};
+use crate::model::{InstanceContext, Model, ModelError};
 use crate::snapshot::{self, Sim};
 use crate::state::{Func, State};
 use crate::variables::{Causality, EnumerationType, Kind, Variability, Variable};
@@ -37,6 +37,13 @@ pub struct Instance<M: Model> {
     pub(crate) strings: Vec<CString>,
     /// The model's enumeration types, for range checks of `fmi2SetInteger`.
     pub(crate) enumerations: Vec<EnumerationType>,
+    /// In Initialization Mode: the model as `fmi2ExitInitializationMode` will leave it, which the
+    /// getters read (FMI 2.0 lets an importer read the InitialUnknowns there, and they must be
+    /// computed from the start values and what was set so far; OMSimulator copies them along
+    /// connections before the first step). Computed on the first get after a change and
+    /// dropped by every call that may change the model; `Err` when the parameters set so far
+    /// cannot be initialized (the getters then read the values set so far, with a warning).
+    pub(crate) at_start: Option<Result<M, ModelError>>,
 }
 
 /// Magic value of a live instance.
@@ -59,6 +66,7 @@ impl<M: Model> Instance<M> {
             states: Vec::new(),
             strings: Vec::new(),
             enumerations: M::info().enumerations,
+            at_start: None,
         }
     }
 
@@ -94,6 +102,9 @@ impl<M: Model> Instance<M> {
     /// Check that `func` may be called now; logs and fails otherwise.
     pub fn enter(&mut self, func: Func) -> Result<(), Fmi2Status> {
         let state = self.sim.state;
+        if !func.is_read_only() {
+            self.at_start = None;
+        }
         if func.allowed_in(state) {
             if self.sink.enabled(Category::ALL) {
                 self.sink.send(
@@ -240,6 +251,45 @@ impl<M: Model> Instance<M> {
 
     // ---- values ------------------------------------------------------------------------------
 
+    /// Prepare [`Self::readable`] for a get call `func`: in Initialization Mode, initialize a copy
+    /// of the model (silently: `fmi2ExitInitializationMode` logs for real) unless one is cached.
+    /// Returns the status of the get: `fmi2Warning` when the start values cannot be computed yet.
+    fn prepare_read(&mut self, func: Func) -> Fmi2Status {
+        if self.sim.state != State::InitializationMode {
+            return Fmi2Status::Ok;
+        }
+        if self.at_start.is_none() {
+            let mut model = self.sim.model.clone();
+            let silent = LogSink::silent();
+            let res = model.initialize(self.sim.start_time, &mut Logger::new(&silent));
+            if let Err(e) = &res {
+                // Logged once per change of the model, not at every get.
+                self.sink.send(
+                    Category::WARNING,
+                    Fmi2Status::Warning,
+                    format_args!(
+                        "{}: the values at the start cannot be computed from the values set so far ({e}); the values read are those set so far",
+                        func.name()
+                    ),
+                );
+            }
+            self.at_start = Some(res.map(|()| model));
+        }
+        match self.at_start {
+            Some(Err(_)) => Fmi2Status::Warning,
+            _ => Fmi2Status::Ok,
+        }
+    }
+
+    /// The model the getters read: after [`Self::prepare_read`] in Initialization Mode, the
+    /// model at the start; otherwise the instance's model.
+    fn readable(&self) -> &M {
+        match &self.at_start {
+            Some(Ok(m)) if self.sim.state == State::InitializationMode => m,
+            _ => &self.sim.model,
+        }
+    }
+
     /// Look a value reference up, checking its type class.
     fn lookup(&mut self, func: Func, vr: u32, want: &'static str) -> Result<usize, Fmi2Status> {
         let idx = (vr as usize).wrapping_sub(1);
@@ -302,45 +352,50 @@ impl<M: Model> Instance<M> {
     /// `fmi2GetReal`.
     pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Outcome {
         self.enter(Func::GetReal)?;
+        let status = self.prepare_read(Func::GetReal);
         for (k, &vr) in vrs.iter().enumerate() {
             let idx = self.lookup(Func::GetReal, vr, "Real")?;
             let v = &self.table[idx];
             if let Kind::Real { get, .. } = v.kind {
-                out[k] = get(&self.sim.model, v.index);
+                out[k] = get(self.readable(), v.index);
             }
         }
-        Ok(Fmi2Status::Ok)
+        Ok(status)
     }
 
     /// `fmi2GetInteger` (Integer and Enumeration variables).
     pub fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> Outcome {
         self.enter(Func::GetInteger)?;
+        let status = self.prepare_read(Func::GetInteger);
         for (k, &vr) in vrs.iter().enumerate() {
             let idx = self.lookup(Func::GetInteger, vr, "Integer")?;
             let v = &self.table[idx];
             if let Kind::Integer { get, .. } | Kind::Enumeration { get, .. } = v.kind {
-                out[k] = get(&self.sim.model, v.index);
+                out[k] = get(self.readable(), v.index);
             }
         }
-        Ok(Fmi2Status::Ok)
+        Ok(status)
     }
 
     /// `fmi2GetBoolean`.
     pub fn get_boolean(&mut self, vrs: &[u32], out: &mut [i32]) -> Outcome {
         self.enter(Func::GetBoolean)?;
+        let status = self.prepare_read(Func::GetBoolean);
         for (k, &vr) in vrs.iter().enumerate() {
             let idx = self.lookup(Func::GetBoolean, vr, "Boolean")?;
             let v = &self.table[idx];
             if let Kind::Boolean { get, .. } = v.kind {
-                out[k] = get(&self.sim.model, v.index) as i32;
+                out[k] = get(self.readable(), v.index) as i32;
             }
         }
-        Ok(Fmi2Status::Ok)
+        Ok(status)
     }
 
     /// `fmi2GetString`: the returned pointers stay valid until the next call.
     pub fn get_string(&mut self, vrs: &[u32]) -> Result<Vec<*const std::ffi::c_char>, Fmi2Status> {
         self.enter(Func::GetString)?;
+        // A warning of prepare_read is logged; the string pointers are what the caller needs.
+        self.prepare_read(Func::GetString);
         let mut idxs = Vec::with_capacity(vrs.len());
         for &vr in vrs {
             idxs.push(self.lookup(Func::GetString, vr, "String")?);
@@ -349,7 +404,7 @@ impl<M: Model> Instance<M> {
         for idx in idxs {
             let v = &self.table[idx];
             if let Kind::String { get, .. } = v.kind {
-                let s = get(&self.sim.model, v.index).replace('\0', "");
+                let s = get(self.readable(), v.index).replace('\0', "");
                 self.strings.push(CString::new(s).unwrap_or_default());
             }
         }

@@ -190,6 +190,30 @@ impl Func {
         }
     }
 
+    /// Whether the function only reads the instance (its model and time are the same after
+    /// it); every other call may change what the getters return.
+    pub const fn is_read_only(self) -> bool {
+        matches!(
+            self,
+            Func::GetReal
+                | Func::GetInteger
+                | Func::GetBoolean
+                | Func::GetString
+                | Func::GetFMUstate
+                | Func::FreeFMUstate
+                | Func::SerializedFMUstateSize
+                | Func::SerializeFMUstate
+                | Func::DeSerializeFMUstate
+                | Func::GetDirectionalDerivative
+                | Func::GetRealOutputDerivatives
+                | Func::GetStatus
+                | Func::GetRealStatus
+                | Func::GetIntegerStatus
+                | Func::GetBooleanStatus
+                | Func::GetStringStatus
+        )
+    }
+
     /// Whether the function may be called in `state`.
     pub fn allowed_in(self, state: State) -> bool {
         self.allowed() & state.bit() != 0
