@@ -39,7 +39,7 @@
 #include <limits.h>
 #if defined(__aarch64__)
 /* The FMI 3.0 platform tuple: FMI 2.0 names no aarch64 folder, and binaries/linux64/ holds the
- * x86-64 library (README, "Platforms"). */
+ * x86-64 library (docs/platforms.md, "The aarch64 folder"). */
 #define PLATFORM "aarch64-linux"
 #elif defined(__x86_64__)
 #define PLATFORM "linux64"

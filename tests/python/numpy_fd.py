@@ -1,7 +1,7 @@
 """An independent NumPy implementation of the FD block of Fig. 1 of the paper (ManipulatorFD).
 
-Written from the paper (Sections III-V), DESIGN.md's "Reading of the paper" and the README's
-readings and discretisation, not from the Rust code. It serves as the oracle of
+Written from the paper (Sections III-V), DESIGN.md's "Reading of the paper" and the FD FMU's
+documentation (src/fmu_doc.md: readings and discretisation), not from the Rust code. It serves as the oracle of
 tests/python/test_oracle.py and as the baseline of scripts/bench.
 
 The model (3): f(tau, q, qd) = B(q)^-1 (tau - n(q, qd)), n = C(q, qd) qd + g(q) + F_v qd
@@ -11,7 +11,7 @@ B = sum_i m_i J_P,i^T J_P,i + I_i J_O,i^T J_O,i + diag(kr^2 Jm); C q_dot from th
 symbols of the first kind of B, with dB/dq_k from the second derivatives of the link positions;
 g = dU/dq. Nothing here shares a formula with crates/robot (which expands B in cosines).
 
-Discrete-time choices (the README's / DESIGN's documented discretisation):
+Discrete-time choices (src/fmu_doc.md's / DESIGN's documented discretisation):
 
 * every observer, the differentiator and the suboptimal integrators use explicit Euler on the
   internal step h, with tau and q_bar held over the 1 ms sample, Ts / h steps per sample;

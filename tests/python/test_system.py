@@ -45,7 +45,7 @@ def test_the_system_fmu_reproduces_the_master_bit_for_bit(plant_fmu, fd_fmu, sys
 
 
 def test_the_readme_command(system_fmu, tmp_path):
-    """The command the README shows: the actuator-1 fault of -50 N.m at 4 s, suboptimal law."""
+    """The command docs/use-it-in-your-tool.md shows: the actuator-1 fault of -50 N.m at 4 s, suboptimal law."""
     out = tmp_path / "act1.csv"
     fmpy = Path(sys.executable).parent / "fmpy"
     subprocess.run([str(fmpy), "simulate", system_fmu, "--start-values", "law", "2", "plant.fault_kind", "1",
