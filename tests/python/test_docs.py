@@ -48,7 +48,8 @@ def test_every_relative_link_points_to_an_existing_file_and_heading(page):
 
 
 def test_every_docs_page_is_linked_from_the_readme():
-    linked = {(ROOT / t.partition("#")[0]).resolve() for t in LINK.findall(_prose((ROOT / "README.md").read_text()))}
+    readme = _prose((ROOT / "README.md").read_text())
+    linked = {(ROOT / t.partition("#")[0]).resolve() for t in LINK.findall(readme)}
     assert not [p.name for p in PAGES[1:] if p.resolve() not in linked]
 
 
