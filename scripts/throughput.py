@@ -168,7 +168,9 @@ def others(a, law_name, plant, fd):
         runs = {
             "ManipulatorFDSystem.fmu, fmpy simulate_fmu": lambda: simulate_fmu(
                 f"{a.dist}/ManipulatorFDSystem.fmu", start_values={"law": a.law}, **kw),
-            "fmucontainer (parallel), fmpy simulate_fmu": lambda: simulate_fmu(str(box), **kw),
+            # container.simulate: simulate_fmu with a logger that takes the runtime's fixed
+            # preamble for what it is and prints any other message.
+            "fmucontainer (parallel), fmpy simulate_fmu": lambda: container.simulate(box, **kw),
             "libcosim (libcosimpy), plant + FD": lambda: libcosim.run(plant, fd, {}, a.law, a.t_end),
         }
         print(f"other engines, {law_name}, {a.t_end:g} s at 1 kHz, median of {a.repeat} (min-max):")
