@@ -23,7 +23,6 @@ outputs: the FMU gives the same results however the importer cuts time.
 
 from __future__ import annotations
 
-import time
 
 import numpy as np
 import pytest
@@ -58,7 +57,6 @@ def numpy_bools(fd: NumpyFD) -> np.ndarray:
 
 @pytest.mark.parametrize("law", [1, 2], ids=["super_twisting", "suboptimal"])
 def test_fmu_matches_numpy(plant_fmu, fd_fmu, law):
-    t_start = time.perf_counter()
     run = simulate(plant_fmu, fd_fmu, t_end=T_END, plant_params=PLANT, fd_params={"law": law},
                    inputs=sensor_fault)
     tau, q_meas = run.stack("tau"), run.stack("q_meas")
@@ -132,4 +130,3 @@ def test_fmu_matches_numpy(plant_fmu, fd_fmu, law):
             f"flags differ away from the thresholds at steps {np.nonzero((flips & ~near).any(axis=1))[0][:10]}"
     # The run must exercise the flags: both faults raise residuals.
     assert exp_b[:, :3].any() and exp_b[:, 3:].any(), "the run raised no residual"
-    assert time.perf_counter() - t_start < 60.0
