@@ -23,7 +23,6 @@ outputs: the FMU gives the same results however the importer cuts time.
 
 from __future__ import annotations
 
-
 import numpy as np
 import pytest
 from fmpy import read_model_description
