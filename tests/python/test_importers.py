@@ -8,20 +8,30 @@ residual before the onset, t_fault within 2 ms and Δτ̂ over the last second w
 fault's size (1 % of T_tau on a healthy joint).
 
 The SSP runner is the exception by construction: its FD steps once on zeros and restarts 1 ms
-later than the others, so its chattering has another phase. Its t_fault may differ by the time
-the Δτ̂ ripple moves the threshold crossing: about ±2 N.m of the suboptimal law's ripple over
-the filter's rise of about 0.2 N.m per ms near T_tau is ±10 ms; allowed 15 ms (measured: at
-most 11 ms, actuator 1 with the suboptimal law; ≤ 1 ms with super-twisting)."""
+later than the others, from q̄(1 ms) instead of q̄(0). The suboptimal law's detection time is
+sensitive to its start (its chattering phase): measured with the master, 12 starts within
+±10 µrad of q_offset[2] spread t_fault over 20 ms (actuator 1 +70 N.m at 2.6 s), 16 ms (the
+paper's actuator 1) and 4 ms (actuator 2); so the SSP runner's t_fault is allowed 25 ms
+(measured: at most 17 ms; ≤ 1 ms with super-twisting)."""
 
 import numpy as np
 import pytest
 from fmpy import read_model_description
 
 from importer_orders import ORDERS, couple
-from manipulator_fd.scenarios import LAWS, PAPER, fault_free
+from manipulator_fd.scenarios import LAWS, PAPER, actuator, fault_free, sensor
 
 CASES = PAPER + [fault_free()]
-T_FAULT_TOL = {"ssp": 15e-3}
+#: Not tuned on: other sizes, signs and onsets, another noise draw and a plant 3 % heavier
+#: than the FD's model. Only the agreement of the orders is asserted on them (not whether the
+#: default thresholds isolate them right).
+HELD_OUT = [
+    actuator(1, +70.0, t_fault=2.6, noise_seed=7),
+    actuator(3, +4.0, t_fault=5.3),
+    sensor(2, +6.0, t_fault=3.1, **{"m[2]": 20.6}),
+    fault_free(t_end=8.0, noise_seed=11, **{"m[1]": 30.9, "m[2]": 20.6}),
+]
+T_FAULT_TOL = {"ssp": 25e-3}
 
 
 @pytest.fixture(scope="module")
@@ -36,7 +46,7 @@ def verdicts(plant_fmu, fd_fmu):
     """(law, case name) -> {order: Verdict}; one run per order, shared by the tests."""
     out = {}
     for law_name, law in LAWS.items():
-        for case in CASES:
+        for case in CASES + HELD_OUT:
             out[law_name, case.name] = {
                 order: couple(order, plant_fmu, fd_fmu, case.t_end, case.plant, {"law": law})
                 for order in ORDERS
@@ -65,6 +75,19 @@ def test_every_initialization_order_gives_the_masters_diagnosis(verdicts, t_tau,
         assert v.t_first_flag >= case.t_fault, f"{order}: a residual before the onset at {v.t_first_flag}"
         err = np.abs(v.dtau_hat_last_s - ref.dtau_hat_last_s)
         assert np.all(err <= 0.01 * scale), f"{order}: Δτ̂ {v.dtau_hat_last_s} vs {ref.dtau_hat_last_s}"
+
+
+@pytest.mark.parametrize("law", LAWS)
+@pytest.mark.parametrize("case", HELD_OUT, ids=lambda c: c.name)
+def test_held_out_scenarios_give_one_diagnosis_in_every_order(verdicts, law, case):
+    runs = verdicts[law, case.name]
+    ref = runs["master"]
+    for order, v in runs.items():
+        assert [c for _, c in v.changes] == [c for _, c in ref.changes], f"{order}: {v.changes} vs {ref.changes}"
+        if ref.code != 0:
+            tol = T_FAULT_TOL.get(order, 2e-3)
+            assert abs(v.t_fault - ref.t_fault) <= tol + 1e-9, f"{order}: {v.t_fault} vs {ref.t_fault}"
+        assert (v.t_first_flag >= case.t_fault) == (ref.t_first_flag >= case.t_fault), order
 
 
 def test_orders_that_set_the_same_inputs_at_the_first_step_are_bit_identical(verdicts):
