@@ -12,11 +12,11 @@ What differs from FMPy (libcosimpy 0.0.6):
   `integer_initial_value` (`connect_integer_variables` is its Integer connection call; this
   system connects Reals only).
 - Parameters are set through `*_initial_value` before the first step, by value reference.
-- It initializes the slaves before any connection is copied: the FD starts its observers from
-  q_meas = 0 (its start value) while the arm is at q = (0.3, -0.6, 0.5) rad. The observers
-  converge within t_settle = 1 s, but the sliding-mode chattering then differs from the
-  master's (dtau_hat within 3-13 N.m of it after 1 s, measured), so
-  tests/python/test_libcosim.py compares the diagnosis, not the numbers.
+- It initializes the slaves before any connection is copied: the FD is initialized with
+  q_meas = 0 (its start value) while the arm is at q = (0.3, -0.6, 0.5) rad, and the
+  connections are applied before the first step. The FD starts its observers from the first
+  q_meas it steps on, so the numbers are the master's bit for bit
+  (tests/python/test_libcosim.py, the paper's 12 experiments).
 - The time-series observer returns (time, step number, value) samples from a step number on,
   and drops every sample whose step number is 0 (the initial values): the first sample read
   here is the value after the first step.

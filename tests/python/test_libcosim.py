@@ -1,16 +1,17 @@
 """ManipulatorPlant.fmu and ManipulatorFD.fmu coupled by libcosim (python/manipulator_fd/libcosim.py,
 where the differences from FMPy are listed): a second co-simulation engine, independent of FMPy
-and of this project, reproduces the detection and isolation of an actuator and a sensor
-experiment with each law."""
+and of this project, which initializes the FMUs before it connects them, gives the master's
+numbers bit for bit on the paper's 12 experiments (the FD starts from the first q_meas it
+steps on, whatever it was initialized with)."""
 
 import numpy as np
 import pytest
 
 from manipulator_fd.libcosim import run
 from manipulator_fd.master import simulate
-from manipulator_fd.scenarios import LAWS, actuator, sensor
+from manipulator_fd.scenarios import LAWS, PAPER
 
-CASES = [(sc, law) for law in LAWS for sc in (actuator(2, -20.0), sensor(1, +8.0))]
+CASES = [(sc, law) for law in LAWS for sc in PAPER]
 
 @pytest.mark.parametrize("scenario,law", CASES, ids=[f"{s.name}-{law}" for s, law in CASES])
 def test_libcosim_reproduces_the_diagnosis(plant_fmu, fd_fmu, scenario, law):
@@ -20,9 +21,9 @@ def test_libcosim_reproduces_the_diagnosis(plant_fmu, fd_fmu, scenario, law):
     assert (res["fault"][res["time"] < scenario.t_fault] == 0).all(), "an alarm before the fault"
     assert res["fault"][-1] == scenario.code
     assert scenario.t_fault <= res["t_fault"][-1] <= scenario.t_fault + 0.3
-    # Its different start (below) changes the observers' chattering, not the diagnosis: the
-    # detection times agree within 10 ms (measured: equal in three cases, 3 ms in one).
-    assert abs(res["t_fault"][-1] - ref["t_fault"][-1]) <= 0.01
+    # The same start, the same coupling: every output the master's, bit for bit.
+    for name in ("fault", "t_fault", "dtau_hat[1]", "dtau_hat[2]", "dtau_hat[3]"):
+        np.testing.assert_array_equal(res[name], ref[name][1:], err_msg=name)
     if scenario.kind == "actuator":
         last = res["time"] > scenario.t_end - 1.0
         estimate = np.mean(res[f"dtau_hat[{scenario.joint}]"][last])

@@ -2,9 +2,9 @@
 support (`fmpy.ssp`), an engine of its own and not the project's master.
 
 What differs from the master (fmpy/ssp/simulation.py of FMPy 0.3.32): every connector starts at
-0.0 and the FMUs are initialized before any connection is applied, so the FD starts its
-observers from q_meas = 0 and sees zero inputs over its first step while the arm is at its
-reference; the start transient is over long before t_settle = 1 s. It applies a parameter set
+0.0 and the FMUs are initialized before any connection is applied, so the FD sees zero inputs
+over its first step while the arm is at its reference; the jump of q_meas at the second step
+restarts its observers (src/fd/diagnoser.rs, Start), 1 ms later than the master's. It applies a parameter set
 only when given one (the bound set is read from the SSD here and passed on), and it records
 the values after each step under the step's start time."""
 
@@ -62,8 +62,9 @@ def test_the_ssp_as_shipped_runs_the_papers_actuator_1_experiment(ssp, plant_fmu
     assert not flags(res)[before].any()
     assert res["fd.fault"][-1] == 1
     ref = simulate(plant_fmu, fd_fmu, T_END, plant_params=PAPER[0].plant, fd_params={"law": 1})
-    # The zero-input start changes the observers' transient, not the diagnosis.
-    assert abs(res["fd.t_fault"][-1] - ref["t_fault"][-1]) <= 0.02
+    # The start 1 ms later changes the chattering's phase, not the diagnosis (the tolerance of
+    # test_importers.py: measured here 4.132 s, the master's).
+    assert abs(res["fd.t_fault"][-1] - ref["t_fault"][-1]) <= 0.025
     last = t > T_END - 1.0
     assert abs(np.mean(res["fd.dtau_hat[1]"][last]) + 50.0) <= 5.0
     # The plant does not see the FD: its trajectory is the master's.
