@@ -3,7 +3,7 @@
 //! src/defaults.rs).
 //!
 //! With the true state (q, q̇) of the plant and the nominal model of the observers
-//! ([`default_nominal`], the plant's arm with its Coulomb friction), the unknown input seen by
+//! ([`nominal`], the plant's arm with its Coulomb friction), the unknown input seen by
 //! the actuator UIO once it slides (χ̂1 = q̄, χ̂2 = q̇) is
 //! φ = B⁻¹(q)(τ + Δτ − n(q, q̇)) − B⁻¹(q̄)(τ − n̂(q̄, q̇)) = q̈ − f̂(τ, q̄, q̇), i.e. B⁻¹(Δτ − η) of
 //! (6). Printed per joint: max |φ| (the f⁺ of (8)) and max |φ̇| (the rate part of the uncertainty
@@ -15,7 +15,7 @@
 
 use fmi2::log::LogSink;
 use fmi2::{InstanceContext, Logger, Model};
-use manipulator_fd::fmu::default_nominal;
+use manipulator_fd::defaults::nominal;
 use manipulator_plant::Plant;
 use manipulator_plant::fault::{FaultKind, FaultProfile};
 use robot::{Manipulator, Planar3, Vector};
@@ -31,7 +31,7 @@ fn run(setup: impl Fn(&mut Plant), t_end: f64, t_from: f64) -> Bounds {
     let mut plant = Plant::new(&InstanceContext::default());
     setup(&mut plant);
     plant.initialize(0.0, &mut log).expect("plant parameters");
-    let nominal = Planar3::new(default_nominal()).expect("nominal");
+    let nominal = Planar3::new(nominal()).expect("nominal");
     let h = plant.fixed_step();
     let n = (t_end / h).round() as usize;
     let mut b = Bounds {

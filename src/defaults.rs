@@ -1,10 +1,12 @@
-//! Default parameters of the FMU for the default plant: gains from measured bounds of the unknown
-//! input by the rules (8) and (11), thresholds from the fault-free calibration.
+//! The FD FMU's model size and its one default parameter set, for the default plant: the number
+//! of joints [`N`], the nominal model of the observers ([`nominal`]) and [`params`], with gains
+//! from measured bounds of the unknown input by the rules (8) and (11) and thresholds from the
+//! fault-free calibration. `crate::fmu` starts every instance from these.
 //!
 //! # Measured bounds
 //!
 //! `cargo run --release --example fd_bounds` runs the default plant with the default nominal
-//! model of the observers ([`crate::fmu::default_nominal`], the plant's arm with its Coulomb
+//! model of the observers ([`nominal`], the plant's arm with its Coulomb
 //! friction) and prints, per joint, the unknown input of (6) once the observer slides,
 //! φ = B⁻¹(Δτ − η) = q̈ − f̂(τ, q̄, q̇), and its rate φ̇: fault-free (noise on, and with masses,
 //! inertias and viscous frictions all +10 % and all −10 %, the corners of the model-error box
@@ -62,8 +64,21 @@
 //! onto the faulty sensor. A weaker loop (Kp = 4) would keep observer 1 quiet longer but drifts
 //! (see [`params`]).
 use crate::fd::FdParams;
-use crate::fmu::N;
-use robot::Vector;
+use robot::{Planar3Params, Vector};
+
+/// Number of joints of the FMU (the paper's SMART3-S2 constrained to a vertical plane).
+pub const N: usize = 3;
+
+/// The nominal model the observers use by default: the identified model n̂ of (3), taken equal to
+/// the default plant's arm, Coulomb friction included (the paper assumes n(q, q̇) identified, e.g.
+/// by the procedure of its ref. \[4\], which identifies friction too). η of (3) is then the model error
+/// of a real plant (parameters off from the identified ones) plus the sensor noise and
+/// quantisation. Without the Coulomb term, the fault-free Δτ̂_1 reaches 15–22 N·m (joint 1's
+/// Fc = 10 N·m reverses with the velocity), which makes the identification error of the paper's
+/// −50 N·m fault 20–28 %; with it, the fault-free residuals stay below 5 N·m on the nominal plant.
+pub fn nominal() -> Planar3Params {
+    Planar3Params::default()
+}
 
 /// f⁺ of (8): max |φ_j| over the scenarios above, rounded up \[rad/s²\].
 pub const F_PLUS: [f64; N] = [2.43, 5.58, 56.8];

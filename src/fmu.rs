@@ -6,6 +6,7 @@
 
 #![deny(unsafe_code)]
 
+use crate::defaults::{self, N};
 use crate::fd::differentiator::DiffOrder;
 use crate::fd::{Diagnoser, Event, FdParams, Isolation, Law};
 use fmi2::{
@@ -16,22 +17,8 @@ use robot::fmi::HasRobotParams;
 use robot::{Planar3, Planar3Params, Vector};
 use serde::{Deserialize, Serialize};
 
-/// Number of joints of the FMU (the paper's SMART3-S2 constrained to a vertical plane).
-pub const N: usize = 3;
-
 /// The `logFault` category: detections and isolations, with time, code and estimate.
 pub const LOG_FAULT: Category = Category(Category::FIRST_MODEL);
-
-/// The nominal model the observers use by default: the identified model n̂ of (3), taken equal to
-/// the default plant's arm, Coulomb friction included (the paper assumes n(q, q̇) identified, e.g.
-/// by the procedure of its ref. \[4\], which identifies friction too). η of (3) is then the model error
-/// of a real plant (parameters off from the identified ones) plus the sensor noise and
-/// quantisation. Without the Coulomb term, the fault-free Δτ̂_1 reaches 15–22 N·m (joint 1's
-/// Fc = 10 N·m reverses with the velocity), which makes the identification error of the paper's
-/// −50 N·m fault 20–28 %; with it, the fault-free residuals stay below 5 N·m on the nominal plant.
-pub fn default_nominal() -> Planar3Params {
-    Planar3Params::default()
-}
 
 /// The FD FMU's model.
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -185,8 +172,8 @@ impl Model for ManipulatorFd {
 
     fn new(_context: &InstanceContext) -> Self {
         ManipulatorFd {
-            params: crate::defaults::params(),
-            nominal: default_nominal(),
+            params: defaults::params(),
+            nominal: defaults::nominal(),
             tau: [0.0; N],
             q_meas: [0.0; N],
             reset_diagnosis: false,
