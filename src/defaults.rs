@@ -63,7 +63,7 @@
 //! the window keeps the evidence of the first few hundred ms, before (18) has pulled observer j
 //! onto the faulty sensor. A weaker loop (Kp = 4) would keep observer 1 quiet longer but drifts
 //! (see [`params`]).
-use crate::fd::FdParams;
+use crate::fd::{DiffOrder, FdParams, FilterCoefficients, Law};
 use robot::{Planar3Params, Vector};
 
 /// Number of joints of the FMU (the paper's SMART3-S2 constrained to a vertical plane).
@@ -102,6 +102,13 @@ pub const LAMBDA_OVER_BOUND: f64 = 1.05;
 
 /// α* of (11): with α* = 1 the two bounds of (11) coincide at W > 2 f⁺.
 pub const ALPHA_STAR: f64 = 1.0;
+
+/// β of the suboptimal sliding variable σ'' = e2 + β e1 \[1/s\]: the paper's (Section VI-B).
+pub const BETA: f64 = 10.0;
+
+/// Bound L of the second-order differentiator, |q⃛| ≤ L \[rad/s³\] (see
+/// [`crate::fd::Differentiator`]).
+pub const DIFF_L: f64 = 100.0;
 
 /// Internal step h of the observers \[s\]: 0.25 ms, four steps per 1 ms sample of the filter
 /// (12) (DESIGN reading 2: the filter runs on the per-sample mean of the injections, so its
@@ -205,10 +212,11 @@ pub const KP: f64 = 12.0;
 /// GOS local feedback (18) Kd \[1/s\]: critically damped with [`KP`], 2 √Kp.
 pub const KD: f64 = 7.0;
 
-/// The FMU's default parameter set.
+/// The FMU's default parameter set, the only one the crate has.
 ///
-/// Everything not set here is [`FdParams::default`]: β = 10 (the paper's), the second-order differentiator with L = 100 rad/s³, the unity-gain
-/// filter (12), t_settle = 1 s, and the latch of [`crate::fd::latch`]: t_confirm = 10 ms,
+/// Besides the gains and thresholds above: the super-twisting law, β = 10 (the paper's), the
+/// second-order differentiator with L = 100 rad/s³, the unity-gain filter (12) with the paper's
+/// a, t_settle = 1 s, and the latch of [`crate::fd::latch`]: t_confirm = 10 ms,
 /// t_window = 300 ms, t_persist = 100 ms, t_replace = 700 ms.
 ///
 /// **GOS local feedback (18), Kp = 12 s⁻², Kd = 7 s⁻¹**, chosen on evidence. Component i of
@@ -236,19 +244,30 @@ pub const KD: f64 = 7.0;
 ///   either law.
 /// - Kp = 2, Kd = 3: the components drift within 10 s (fault-free max |ρ̃_3| 36–47 rad/s²).
 pub fn params() -> FdParams<N> {
-    let base = FdParams::<N>::default();
+    let filter = FilterCoefficients::default();
     FdParams {
+        law: Law::SuperTwisting,
         h: H,
-        alpha: alpha(),
         lambda: lambda(),
-        u_m: u_m(base.beta),
+        alpha: alpha(),
+        u_m: u_m(BETA),
         alpha_star: ALPHA_STAR,
+        beta: BETA,
         z_max: z_max(),
         kp: KP,
         kd: KD,
+        diff_order: DiffOrder::Second,
+        diff_l: DIFF_L,
+        filter_a: filter.a,
+        filter_b: filter.b,
         t_tau: Vector::<N>::from(T_TAU),
         t_q: Vector::<N>::from(T_Q),
-        ..base
+        t_settle: 1.0,
+        t_confirm: 0.01,
+        t_window: 0.3,
+        t_persist: 0.1,
+        t_replace: 0.7,
+        actuator_faults_only: false,
     }
 }
 

@@ -21,7 +21,8 @@
 //! # Readings of the paper
 //!
 //! The DESIGN readings 1-7 (filter (12) discrete with b = 1 − 5a; filter on the per-sample mean
-//! of the injections; σ'' from a Levant differentiator and the Δσ_k·Δσ_{k−1} < 0 peak detector;
+//! of the injections; the velocity in σ'' from a Levant differentiator of q̄ and σ''_M from the
+//! Δσ_k·Δσ_{k−1} < 0 peak detector;
 //! position error as the super-twisting sliding variable; (18) as a PD on the position and
 //! velocity errors; thresholds and settling time as parameters; Table II as a fault code), plus:
 //!

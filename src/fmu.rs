@@ -291,7 +291,7 @@ pub fn table<M: Embeds<ManipulatorFd>>() -> Vec<Variable<M>> {
     t.integer(
         "fault",
         Shape::Scalar,
-        "Isolated fault, held until reset_diagnosis (replaced only by a row of Table II that stays consistent longer): 0 none, i = actuator i (1..3), 3 + i = sensor i (4..6), \
+        "Isolated fault: the row of Table II with the most evidence in the isolation window, held until reset_diagnosis (replaced only by a row that refines it, after t_replace of net evidence): 0 none, i = actuator i (1..3), 3 + i = sensor i (4..6), \
          7 = several actuators (with actuator_faults_only), -1 = a pattern that fits no row of Table II",
         |m, _| m.embedded().out(|d| d.fault_code()),
     )
@@ -336,7 +336,7 @@ pub fn table<M: Embeds<ManipulatorFd>>() -> Vec<Variable<M>> {
     // Gains.
     t.real("lambda", v3, "", |m, i| m.embedded().params.lambda[i])
         .parameter(|m, i, x| m.embedded_mut().params.lambda[i] = x)
-        .range(0.0, 1e6)
+        .range(1e-6, 1e6)
         .unit("1/s")
         .describe(|i| {
             format!(
@@ -346,7 +346,7 @@ pub fn table<M: Embeds<ManipulatorFd>>() -> Vec<Variable<M>> {
         });
     t.real("alpha", v3, "", |m, i| m.embedded().params.alpha[i])
         .parameter(|m, i, x| m.embedded_mut().params.alpha[i] = x)
-        .range(0.0, 1e6)
+        .range(1e-6, 1e6)
         .unit("rad/s2")
         .describe(|i| {
             format!(
@@ -356,7 +356,7 @@ pub fn table<M: Embeds<ManipulatorFd>>() -> Vec<Variable<M>> {
         });
     t.real("U_M", v3, "", |m, i| m.embedded().params.u_m[i])
         .parameter(|m, i, x| m.embedded_mut().params.u_m[i] = x)
-        .range(0.0, 1e9)
+        .range(1e-6, 1e9)
         .unit("rad/s3")
         .describe(|i| {
             format!(
@@ -384,21 +384,21 @@ pub fn table<M: Embeds<ManipulatorFd>>() -> Vec<Variable<M>> {
     t.real(
         "Kp",
         Shape::Scalar,
-        "Proportional gain of the GOS local feedback (18)",
+        "Proportional gain Kp > 0 of the GOS local feedback (18)",
         |m, _| m.embedded().params.kp,
     )
     .parameter(|m, _, x| m.embedded_mut().params.kp = x)
     .unit("1/s2")
-    .range(0.0, 1e6);
+    .range(1e-6, 1e6);
     t.real(
         "Kd",
         Shape::Scalar,
-        "Derivative gain of the GOS local feedback (18)",
+        "Derivative gain Kd > 0 of the GOS local feedback (18)",
         |m, _| m.embedded().params.kd,
     )
     .parameter(|m, _, x| m.embedded_mut().params.kd = x)
     .unit("1/s")
-    .range(0.0, 1e6);
+    .range(1e-6, 1e6);
     t.real(
         "diff_L",
         Shape::Scalar,
@@ -430,7 +430,7 @@ pub fn table<M: Embeds<ManipulatorFd>>() -> Vec<Variable<M>> {
         |m, _| m.embedded().params.filter_a,
     )
     .parameter(|m, _, x| m.embedded_mut().params.filter_a = x)
-    .range(0.0, 0.2);
+    .range(0.0, 0.2 - 1e-9);
     t.real(
         "filter_b",
         Shape::Scalar,
@@ -438,7 +438,7 @@ pub fn table<M: Embeds<ManipulatorFd>>() -> Vec<Variable<M>> {
         |m, _| m.embedded().params.filter_b,
     )
     .parameter(|m, _, x| m.embedded_mut().params.filter_b = x)
-    .range(0.0, 100.0);
+    .range(1e-6, 100.0);
     // Thresholds (tunable: a user may retune them on line).
     t.real("T_tau", v3, "", |m, i| m.embedded().params.t_tau[i])
         .tunable(|m, i, x| {
@@ -446,7 +446,7 @@ pub fn table<M: Embeds<ManipulatorFd>>() -> Vec<Variable<M>> {
             m.embedded_mut().retune();
         })
         .unit("N.m")
-        .range(0.0, 1e6)
+        .range(1e-6, 1e6)
         .describe(|i| {
             format!(
                 "Threshold T_tau of joint {} on |dtau_hat| (13), (21)",
@@ -459,7 +459,7 @@ pub fn table<M: Embeds<ManipulatorFd>>() -> Vec<Variable<M>> {
             m.embedded_mut().retune();
         })
         .unit("rad/s2")
-        .range(0.0, 1e6)
+        .range(1e-6, 1e6)
         .describe(|i| {
             format!(
                 "Threshold T_k of component {} on the filtered GOS injections (19)-(20)",

@@ -86,7 +86,7 @@ impl<const N: usize> SampleAccumulator<N> {
 }
 
 /// An episode ends when the residuals have been clear for the time the filter (12) takes to
-/// reach 1 − QUIET_TOLERANCE of a step (470 ms for the default filter).
+/// reach 1 − QUIET_TOLERANCE of a step (457 ms for the default filter).
 const QUIET_TOLERANCE: f64 = 0.05;
 
 /// The latch's durations in samples; an episode ends after the 95 % settling time of the
@@ -412,6 +412,8 @@ impl<const N: usize, R> Diagnoser<N, R> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::fd::differentiator::DiffOrder;
+    use crate::fd::filter::FilterCoefficients;
     use crate::fd::laws::Law;
     use crate::fd::residuals::{Activity, observer_activity};
     use crate::fd::test_models::{Coupled3, DoubleIntegrator, rk4_step};
@@ -460,9 +462,22 @@ mod tests {
             alpha: Vector3::new(20.0, 30.0, 20.0),
             u_m: Vector3::new(1000.0, 1000.0, 1000.0),
             z_max: Vector3::new(25.0, 25.0, 25.0),
+            alpha_star: 1.0,
+            beta: 10.0,
+            kp: 4.0,
+            kd: 4.0,
+            diff_order: DiffOrder::Second,
+            diff_l: 100.0,
+            filter_a: FilterCoefficients::default().a,
+            filter_b: FilterCoefficients::default().b,
             t_tau: Vector3::new(3.0, 3.0, 3.0),
             t_q: Vector3::new(1.5, 1.5, 1.5),
-            ..FdParams::default()
+            t_settle: 1.0,
+            t_confirm: 0.01,
+            t_window: 0.3,
+            t_persist: 0.1,
+            t_replace: 0.7,
+            actuator_faults_only: false,
         }
     }
 
@@ -846,14 +861,11 @@ mod tests {
     #[test]
     fn new_validates_and_set_params_keeps_structure() {
         let q0 = Vector3::zeros();
-        let bad = FdParams::<3> {
-            h: 3e-4,
-            ..FdParams::default()
-        };
+        let bad = test_params(Law::SuperTwisting, 3e-4);
         let e = Diagnoser::new(Coupled3::default(), bad, &q0, 0.0).unwrap_err();
         assert_eq!(e.name, "h");
-        let mut fd = Diagnoser::new(Coupled3::default(), FdParams::default(), &q0, 0.0).unwrap();
-        let mut p = FdParams::default();
+        let mut p = test_params(Law::SuperTwisting, 1e-3);
+        let mut fd = Diagnoser::new(Coupled3::default(), p.clone(), &q0, 0.0).unwrap();
         p.t_tau[1] = 7.0;
         p.diff_l = 50.0;
         assert_eq!(fd.set_params(p.clone()), Ok(()));
@@ -866,6 +878,6 @@ mod tests {
         p.h = 1e-3;
         p.t_q[2] = -1.0;
         assert_eq!(fd.set_params(p).unwrap_err().name, "t_q");
-        assert_eq!(fd.params().t_q[2], FdParams::<3>::default().t_q[2]);
+        assert_eq!(fd.params().t_q[2], 1.5);
     }
 }

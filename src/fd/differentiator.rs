@@ -1,8 +1,10 @@
 //! Robust exact (Levant) differentiator of the measured positions q̄, per joint.
 //!
 //! The joint velocities are not measured, but the suboptimal law (10) needs σ'' = e2 + β e1 with
-//! e2 = q̇ − χ̂2, and the local feedback (18) needs the velocity error too. The paper names a
-//! robust differentiator as one way to get it (DESIGN reading 3). Two orders of Levant's
+//! e2 = q̇ − χ̂2, and the local feedback (18) needs the velocity error too. The paper writes e2
+//! with the true velocity; its robust differentiator (the "second option" of Section IV-D) finds
+//! σ''_M, not q̇. Here a differentiator of q̄ gives the velocity and a peak detector σ''_M
+//! ([`PeakDetector`](super::laws::PeakDetector), DESIGN reading 3). Two orders of Levant's
 //! differentiator are available ([`DiffOrder`]), discretised with explicit Euler on the
 //! observers' internal step h, started at z0 = q̄(0) and all derivatives 0:
 //!
@@ -145,26 +147,6 @@ impl<const N: usize> Differentiator<N> {
             }
         }
         v_hat
-    }
-
-    /// The order.
-    pub fn order(&self) -> DiffOrder {
-        self.order
-    }
-
-    /// The current velocity estimate v̂ = z1.
-    pub fn velocity(&self) -> &Vector<N> {
-        &self.z1
-    }
-
-    /// The current position estimate z0.
-    pub fn position(&self) -> &Vector<N> {
-        &self.z0
-    }
-
-    /// The current acceleration estimate z2 (second order; 0 for the first order).
-    pub fn acceleration(&self) -> &Vector<N> {
-        &self.z2
     }
 }
 

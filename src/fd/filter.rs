@@ -42,15 +42,6 @@ impl FilterCoefficients {
         }
     }
 
-    /// The coefficients exactly as printed in the paper, b = 15a (DC gain ≈ 151; not the
-    /// default, see the module docs).
-    pub fn as_printed() -> Self {
-        Self {
-            a: Self::PAPER_A,
-            b: 15.0 * Self::PAPER_A,
-        }
-    }
-
     /// Static gain b / (1 − 5a).
     pub fn dc_gain(&self) -> f64 {
         self.b / (1.0 - 5.0 * self.a)
@@ -58,7 +49,7 @@ impl FilterCoefficients {
 
     /// Samples until the step response first reaches `1 − tolerance` of its final value
     /// b / (1 − 5a) (the response of the default filter rises monotonically: a > 0, so every
-    /// impulse-response sample is ≥ 0). 470 for the default filter and tolerance 0.05: the time
+    /// impulse-response sample is ≥ 0). 457 for the default filter and tolerance 0.05: the time
     /// it takes to forget an input. Capped at 10⁶ (an unstable filter never settles).
     pub fn settling_samples(&self, tolerance: f64) -> u64 {
         let target = (1.0 - tolerance) * self.dc_gain().abs();
@@ -113,25 +104,9 @@ impl<const R: usize, const C: usize> Filter12<R, C> {
         }
     }
 
-    /// The coefficients.
-    pub fn coefficients(&self) -> FilterCoefficients {
-        self.coeffs
-    }
-
     /// Change the coefficients, keeping the past outputs.
     pub fn set_coefficients(&mut self, coeffs: FilterCoefficients) {
         self.coeffs = coeffs;
-    }
-
-    /// Reset to rest (all past outputs zero).
-    pub fn reset(&mut self) {
-        self.past = [SMatrix::zeros(); 5];
-    }
-
-    /// Reset to the steady state whose output is `y`: all past outputs equal `y` (the steady
-    /// state of the constant input y / DC gain).
-    pub fn reset_to(&mut self, y: &SMatrix<f64, R, C>) {
-        self.past = [*y; 5];
     }
 
     /// One sample: `y[k] = b x[k] + a (y[k−1] + … + y[k−5])`. Returns `y[k]`.
@@ -208,14 +183,17 @@ mod tests {
             "filter (12): 95 % after {} samples",
             c.settling_samples(0.05)
         );
-        assert!((400..=550).contains(&c.settling_samples(0.05)));
+        assert_eq!(c.settling_samples(0.05), 457, "the documented 457 ms");
     }
 
     #[test]
     fn printed_coefficients_have_dc_gain_151() {
         // b = 15a: gain 15·0.1961 / (1 − 5·0.1961) = 2.9415 / 0.0195 ≈ 150.8. A constant fault
         // Δτ would be "identified" 151 times too large, contradicting (14); hence not the default.
-        let c = FilterCoefficients::as_printed();
+        let c = FilterCoefficients {
+            a: FilterCoefficients::PAPER_A,
+            b: 15.0 * FilterCoefficients::PAPER_A,
+        };
         assert!((c.dc_gain() - 150.846).abs() < 1e-2, "{}", c.dc_gain());
         let mut f = VectorFilter::<1>::new(c);
         let mut y = 0.0;
@@ -226,7 +204,7 @@ mod tests {
     }
 
     #[test]
-    fn matrix_filter_is_elementwise_and_resets() {
+    fn matrix_filter_is_elementwise() {
         let mut m = MatrixFilter::<2>::new(FilterCoefficients::default());
         let mut s = VectorFilter::<1>::new(FilterCoefficients::default());
         let x = Matrix2::new(1.0, -2.0, 0.5, 3.0);
@@ -237,13 +215,5 @@ mod tests {
                 assert!((ye - xe * ys).abs() <= 1e-14 * xe.abs().max(1.0));
             }
         }
-        // A reset to a steady value stays there under the matching input.
-        m.reset_to(&x);
-        for _ in 0..100 {
-            m.step(&x);
-        }
-        assert!((m.output() - x).amax() < 1e-12);
-        m.reset();
-        assert_eq!(*m.output(), Matrix2::zeros());
     }
 }

@@ -109,31 +109,6 @@ impl<const N: usize> GosObserver<N> {
         self.chi1 += (self.chi2 + self.z1) * h;
         self.chi2 += (f_hat + self.rho) * h;
     }
-
-    /// i (0-based).
-    pub fn index(&self) -> usize {
-        self.index
-    }
-
-    /// χ̂1^(i).
-    pub fn chi1(&self) -> &Vector<N> {
-        &self.chi1
-    }
-
-    /// χ̂2^(i).
-    pub fn chi2(&self) -> &Vector<N> {
-        &self.chi2
-    }
-
-    /// ρ^(i) applied over the last step (raw).
-    pub fn rho(&self) -> &Vector<N> {
-        &self.rho
-    }
-
-    /// z1^(i) applied over the last step.
-    pub fn z1(&self) -> &Vector<N> {
-        &self.z1
-    }
 }
 
 /// The bank of N GOS observers (Fig. 2).
@@ -163,11 +138,6 @@ impl<const N: usize> GosBank<N> {
         for obs in &mut self.observers {
             obs.step(model, inputs, gains, local, h);
         }
-    }
-
-    /// The observers, index i = observer i (0-based).
-    pub fn observers(&self) -> &[GosObserver<N>; N] {
-        &self.observers
     }
 
     /// The raw injections of the last step: column i is ρ^(i), row k its component k.

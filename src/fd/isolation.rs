@@ -45,16 +45,6 @@ impl Isolation {
             Isolation::Unknown => -1,
         }
     }
-
-    /// The faulty actuators as a bit mask (bit j = actuator j), 0 if none or not an actuator
-    /// result.
-    pub fn actuator_mask(&self) -> u64 {
-        match *self {
-            Isolation::Actuator(j) => 1 << j,
-            Isolation::SeveralActuators(m) => m,
-            _ => 0,
-        }
-    }
 }
 
 /// What a row of Table II asks of one entry.
@@ -153,7 +143,7 @@ pub fn isolate<const N: usize>(
 }
 
 /// Bit mask of a Boolean vector, bit k = entry k.
-pub fn mask_of<const N: usize>(r: &[bool; N]) -> u64 {
+fn mask_of<const N: usize>(r: &[bool; N]) -> u64 {
     r.iter()
         .enumerate()
         .fold(0, |m, (k, &b)| if b { m | (1 << k) } else { m })
@@ -162,12 +152,7 @@ pub fn mask_of<const N: usize>(r: &[bool; N]) -> u64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    const N: usize = 3;
-
-    fn bits(m: u8) -> [bool; N] {
-        std::array::from_fn(|k| m & (1 << k) != 0)
-    }
+    use crate::fd::test_models::{N, bits};
 
     fn unit(j: usize) -> u8 {
         1 << j
@@ -270,9 +255,6 @@ mod tests {
             assert_eq!(isolate(&bits(0), &bits(q), true), Isolation::None);
         }
         assert_eq!(isolate(&bits(0b101), &bits(0), false), Isolation::Unknown);
-        assert_eq!(Isolation::SeveralActuators(0b101).actuator_mask(), 0b101);
-        assert_eq!(Isolation::Actuator(2).actuator_mask(), 0b100);
-        assert_eq!(Isolation::Sensor(2).actuator_mask(), 0);
     }
 
     #[test]

@@ -229,7 +229,9 @@ impl<const N: usize> Latcher<N> {
         }
     }
 
-    /// One filter sample at time `t` with the residuals [r_τ, r_q].
+    /// One filter sample at time `t` with the residuals [r_τ, r_q]: the episode, then rules 1,
+    /// 2 and 3 of the module docs in that order; a replacement (rule 3) outranks a latch at a
+    /// window's end (rule 2), which outranks a detection.
     pub fn sample(
         &mut self,
         t: f64,
@@ -237,17 +239,34 @@ impl<const N: usize> Latcher<N> {
         r_q: &[bool; N],
         s: &LatchSamples,
     ) -> Option<Change> {
-        let mut change = None;
+        let (flagged, detected) = self.track_episode(t, r_tau, r_q, s);
+        let row = self.resolve(r_tau, r_q, s);
+        let isolated = self.window_rule(t, flagged, row, s);
+        let replaced = self.replacement_rule(t, row, s);
+        replaced.or(isolated).or(detected)
+    }
+
+    /// The runs of r_τ_j (for rule 1) and the episode: it starts at a flag and ends after more
+    /// than `quiet` samples with every residual at 0. Returns whether a residual is raised, and
+    /// [`Change::Detected`] at an episode's first flag while nothing is latched.
+    fn track_episode(
+        &mut self,
+        t: f64,
+        r_tau: &[bool; N],
+        r_q: &[bool; N],
+        s: &LatchSamples,
+    ) -> (bool, Option<Change>) {
         for (on, &r) in self.tau_on.iter_mut().zip(r_tau) {
             *on = if r { *on + 1 } else { 0 };
         }
         let flagged = r_tau.iter().chain(r_q).any(|&r| r);
+        let mut detected = None;
         if flagged {
             self.clear = 0;
             if self.episode_start.is_none() {
                 self.episode_start = Some(t);
                 if self.latch.is_none() {
-                    change = Some(Change::Detected);
+                    detected = Some(Change::Detected);
                 }
             }
         } else {
@@ -259,10 +278,20 @@ impl<const N: usize> Latcher<N> {
                 self.refinable = false;
             }
         }
-        let row = self.resolve(r_tau, r_q, s);
-        let latched = self.latch.map(|l| l.isolation);
+        (flagged, detected)
+    }
 
-        // Rule 2.
+    /// Rule 2: a flag opens the isolation window while nothing (or "unknown") is latched; at
+    /// its end the row with the most evidence, at least `confirm`, is latched, or "unknown" if
+    /// nothing is latched and residuals were raised for `confirm` samples.
+    fn window_rule(
+        &mut self,
+        t: f64,
+        flagged: bool,
+        row: Option<Isolation>,
+        s: &LatchSamples,
+    ) -> Option<Change> {
+        let latched = self.latch.map(|l| l.isolation);
         if flagged && self.window.is_none() && matches!(latched, None | Some(Isolation::Unknown)) {
             self.window = Some(Window {
                 start: self.episode_start.unwrap_or(t),
@@ -271,51 +300,54 @@ impl<const N: usize> Latcher<N> {
                 evidence: Evidence::new(),
             });
         }
-        if let Some(w) = &mut self.window {
-            w.samples += 1;
-            w.flagged += u64::from(flagged);
-            if let Some(r) = row {
-                w.evidence.add(r);
-            }
-            if w.samples >= s.window {
-                let (start, flagged, best) = (w.start, w.flagged, w.evidence.best());
-                self.window = None;
-                let decided = match best {
-                    Some((r, n)) if n >= s.confirm => Some(r),
-                    _ if latched.is_none() && flagged >= s.confirm => Some(Isolation::Unknown),
-                    _ => None,
-                };
-                if let Some(r) = decided.filter(|&r| Some(r) != latched) {
-                    change = Some(self.set(r, start, t));
-                }
-            }
+        let w = self.window.as_mut()?;
+        w.samples += 1;
+        w.flagged += u64::from(flagged);
+        if let Some(r) = row {
+            w.evidence.add(r);
         }
+        if w.samples < s.window {
+            return None;
+        }
+        let (start, flagged, best) = (w.start, w.flagged, w.evidence.best());
+        self.window = None;
+        let decided = match best {
+            Some((r, n)) if n >= s.confirm => Some(r),
+            _ if latched.is_none() && flagged >= s.confirm => Some(Isolation::Unknown),
+            _ => None,
+        };
+        let r = decided.filter(|&r| Some(r) != latched)?;
+        Some(self.set(r, start, t))
+    }
 
-        // Rule 3.
-        if let Some(l) = self
+    /// Rule 3: within the episode that latched it (or at any time for "unknown"), the latched
+    /// row is replaced by a row that refines it once that row's net evidence exceeds `replace`.
+    fn replacement_rule(
+        &mut self,
+        t: f64,
+        row: Option<Isolation>,
+        s: &LatchSamples,
+    ) -> Option<Change> {
+        let l = self
             .latch
-            .filter(|l| self.refinable || l.isolation == Isolation::Unknown)
-        {
-            let old = l.isolation;
-            self.candidate = match (self.candidate, row) {
-                (Some((c, n)), Some(r)) if r == c => Some((c, n + 1)),
-                (Some((c, n)), Some(r)) if r == old || Self::refines(old, r) => {
-                    if n <= 1 {
-                        (r != old).then_some((r, 1))
-                    } else {
-                        Some((c, n - 1))
-                    }
+            .filter(|l| self.refinable || l.isolation == Isolation::Unknown)?;
+        let old = l.isolation;
+        self.candidate = match (self.candidate, row) {
+            (Some((c, n)), Some(r)) if r == c => Some((c, n + 1)),
+            (Some((c, n)), Some(r)) if r == old || Self::refines(old, r) => {
+                if n <= 1 {
+                    (r != old).then_some((r, 1))
+                } else {
+                    Some((c, n - 1))
                 }
-                (None, Some(r)) if Self::refines(old, r) => Some((r, 1)),
-                (c, _) => c,
-            };
-            if let Some((c, n)) = self.candidate
-                && n > s.replace
-            {
-                change = Some(self.set(c, l.t_fault, t));
             }
+            (None, Some(r)) if Self::refines(old, r) => Some((r, 1)),
+            (c, _) => c,
+        };
+        match self.candidate {
+            Some((c, n)) if n > s.replace => Some(self.set(c, l.t_fault, t)),
+            _ => None,
         }
-        change
     }
 
     fn set(&mut self, isolation: Isolation, t_fault: f64, t: f64) -> Change {
@@ -334,8 +366,7 @@ impl<const N: usize> Latcher<N> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    const N: usize = 3;
+    use crate::fd::test_models::{N, bits};
 
     fn samples() -> LatchSamples {
         LatchSamples {
@@ -346,10 +377,6 @@ mod tests {
             quiet: 470,
             actuator_faults_only: false,
         }
-    }
-
-    fn bits(m: u8) -> [bool; N] {
-        std::array::from_fn(|k| m & (1 << k) != 0)
     }
 
     /// Feed (r_τ mask, r_q mask, samples) segments; the code after each segment and the

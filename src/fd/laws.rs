@@ -132,7 +132,7 @@ pub struct PeakDetector {
 
 /// Direction of motion of the sampled sliding variable.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-pub enum Direction {
+enum Direction {
     /// Not yet moved from σ''(0).
     Unknown,
     /// Rising: the running extremum is a maximum.
@@ -176,11 +176,6 @@ impl PeakDetector {
     pub fn sigma_m(&self) -> f64 {
         self.sigma_m
     }
-
-    /// The current direction of motion.
-    pub fn direction(&self) -> Direction {
-        self.direction
-    }
 }
 
 /// State of the suboptimal law (10)-(11) on one component: the continuous injection z2
@@ -199,16 +194,6 @@ impl SuboptimalComponent {
             z2: 0.0,
             peak: PeakDetector::new(sigma0),
         }
-    }
-
-    /// The current z2.
-    pub fn z2(&self) -> f64 {
-        self.z2
-    }
-
-    /// σ''_M.
-    pub fn sigma_m(&self) -> f64 {
-        self.peak.sigma_m()
     }
 
     /// One explicit Euler step of length `h` on the sliding-variable sample `sigma` = σ''(t_k):
@@ -252,14 +237,6 @@ impl<const N: usize> LawState<N> {
             Law::Suboptimal => {
                 LawState::Suboptimal(std::array::from_fn(|j| SuboptimalComponent::new(sigma0[j])))
             }
-        }
-    }
-
-    /// Which law this state belongs to.
-    pub fn law(&self) -> Law {
-        match self {
-            LawState::SuperTwisting => Law::SuperTwisting,
-            LawState::Suboptimal(_) => Law::Suboptimal,
         }
     }
 
@@ -354,7 +331,7 @@ mod tests {
         }
         assert!(p.update(1.5));
         assert_eq!(p.sigma_m(), 2.0);
-        assert_eq!(p.direction(), Direction::Falling);
+        assert_eq!(p.direction, Direction::Falling);
     }
 
     #[test]
@@ -364,24 +341,24 @@ mod tests {
         // sign(4 − 2) = +1; the returned z2 is the value before the update.
         let mut c = SuboptimalComponent::new(4.0);
         assert_eq!(c.step(4.0, w, a, 1e3, 0.1), 0.0);
-        assert!((c.z2() - 1.0).abs() < 1e-15);
+        assert!((c.z2 - 1.0).abs() < 1e-15);
         // Falling from σM = 4: σ = 3 is strictly between ½σM and σM: δ = α*, sign(3 − 2) = +1.
         let mut c = SuboptimalComponent::new(4.0);
         c.step(3.0, w, a, 1e3, 0.1);
-        assert_eq!(c.sigma_m(), 4.0);
-        assert!((c.z2() - 0.5).abs() < 1e-15);
+        assert_eq!(c.peak.sigma_m(), 4.0);
+        assert!((c.z2 - 0.5).abs() < 1e-15);
         // Below ½σM: δ = 1, sign(1 − 2) = −1.
         c.step(1.0, w, a, 1e3, 0.1);
-        assert_eq!(c.sigma_m(), 4.0);
-        assert!((c.z2() - (0.5 - 1.0)).abs() < 1e-15);
+        assert_eq!(c.peak.sigma_m(), 4.0);
+        assert!((c.z2 - (0.5 - 1.0)).abs() < 1e-15);
         // Turning up again at 1: σM := 1; σ = 1.2 > ½σM and beyond σM: δ = 1, sign(+) = +1.
         c.step(1.2, w, a, 1e3, 0.1);
-        assert_eq!(c.sigma_m(), 1.0);
-        assert!((c.z2() - 0.5).abs() < 1e-15);
+        assert_eq!(c.peak.sigma_m(), 1.0);
+        assert!((c.z2 - 0.5).abs() < 1e-15);
         // Saturation: z2 never leaves ±z_max.
         for _ in 0..10 {
             c.step(5.0, w, a, 0.7, 0.1);
         }
-        assert_eq!(c.z2(), 0.7);
+        assert_eq!(c.z2, 0.7);
     }
 }

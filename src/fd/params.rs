@@ -12,14 +12,10 @@ use super::filter::{FilterCoefficients, TS};
 use super::gos::LocalFeedback;
 use super::laws::{Law, LawGains};
 
-/// The paper's super-twisting λ (Section VI-B), joints 1..3.
-pub const PAPER_LAMBDA: [f64; 3] = [7.0, 4.0, 17.0];
-/// The paper's super-twisting α (Section VI-B), joints 1..3.
-pub const PAPER_ALPHA: [f64; 3] = [1.6, 2.0, 2.4];
-/// The paper's suboptimal U_M (Section VI-B), joints 1..3.
-pub const PAPER_U_M: [f64; 3] = [362.0, 607.0, 10286.0];
-
 /// Parameters of the FD block. Vectors are per joint (index j = the paper's joint j + 1).
+///
+/// There is no `Default`: the gains and thresholds belong to a plant, so a set is either the
+/// FMU's calibrated one for the default arm ([`crate::defaults::params`]) or written out in full.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct FdParams<const N: usize> {
     /// Input law of all observers, UIO and GOS.
@@ -42,9 +38,9 @@ pub struct FdParams<const N: usize> {
     /// [`LawGains::z_max`]). It must exceed the largest fault acceleration to identify, and
     /// keep β z_max well below W = U_M.
     pub z_max: Vector<N>,
-    /// Kp ≥ 0 of the GOS local feedback (18) \[1/s²\].
+    /// Kp > 0 of the GOS local feedback (18) \[1/s²\].
     pub kp: f64,
-    /// Kd ≥ 0 of the GOS local feedback (18) \[1/s\].
+    /// Kd > 0 of the GOS local feedback (18) \[1/s\].
     pub kd: f64,
     /// Order of the Levant differentiator of q̄ (see
     /// [`Differentiator`](super::differentiator::Differentiator) for why 2 is the default).
@@ -78,50 +74,6 @@ pub struct FdParams<const N: usize> {
     /// Faults occur on actuators only: the r_q are ignored and several r_τ at once mean several
     /// simultaneous actuator faults (Section VII).
     pub actuator_faults_only: bool,
-}
-
-impl<const N: usize> Default for FdParams<N> {
-    /// Super-twisting, h = 1 ms, the paper's gains (Section VI-B: λ = [7, 4, 17],
-    /// α = [1.6, 2.0, 2.4], U_M = [362, 607, 10286], β = 10; for N ≠ 3 the third joint's value is
-    /// repeated beyond the third), α* = 1 (the paper gives none; with δ ≡ 1 the law needs
-    /// W > 2 F), z_max = U_M / (4β) = [9.05, 15.2, 257] rad/s² (so that β z_max = W / 4
-    /// leaves W = 4F for the self-induced part of F; above the paper's fault accelerations,
-    /// e.g. 20 N m / B_22), Kp = Kd = 4 (a small 2 rad/s critically damped loop), a second-order
-    /// differentiator with L = 100 rad/s³, the
-    /// unity-gain filter a = 0.1961, b = 1 − 5a, t_settle = 1 s, t_confirm = 10 ms, t_window = 300 ms,
-    /// t_persist = 100 ms, t_replace = 700 ms.
-    ///
-    /// Thresholds: placeholders at about the fault-free maxima of the paper's Tables III–V,
-    /// T_τ = [20, 10, 3] N m, T_q = [0.35, 0.8, 2.0] rad/s²; they must be calibrated on fault-free
-    /// runs of the plant at hand (DESIGN reading 6).
-    fn default() -> Self {
-        let per_joint = |v: [f64; 3]| Vector::<N>::from_fn(|j, _| v[j.min(2)]);
-        let filter = FilterCoefficients::default();
-        Self {
-            law: Law::SuperTwisting,
-            h: 1e-3,
-            lambda: per_joint(PAPER_LAMBDA),
-            alpha: per_joint(PAPER_ALPHA),
-            u_m: per_joint(PAPER_U_M),
-            alpha_star: 1.0,
-            beta: 10.0,
-            z_max: per_joint(PAPER_U_M) / 40.0,
-            kp: 4.0,
-            kd: 4.0,
-            diff_order: DiffOrder::Second,
-            diff_l: 100.0,
-            filter_a: filter.a,
-            filter_b: filter.b,
-            t_tau: per_joint([20.0, 10.0, 3.0]),
-            t_q: per_joint([0.35, 0.8, 2.0]),
-            t_settle: 1.0,
-            t_confirm: 0.01,
-            t_window: 0.3,
-            t_persist: 0.1,
-            t_replace: 0.7,
-            actuator_faults_only: false,
-        }
-    }
 }
 
 /// A parameter value that [`FdParams::validate`] rejects.
@@ -222,8 +174,22 @@ impl<const N: usize> FdParams<N> {
             "must be in (0, 3) (11)",
         )?;
         positive("beta", None, self.beta)?;
-        non_negative("kp", None, self.kp)?;
-        non_negative("kd", None, self.kd)?;
+        // Component i of GOS observer i follows q̄_i only through (18): without stiffness or
+        // damping it runs (marginally) open loop on the model and drifts on its error.
+        check(
+            self.kp.is_finite() && self.kp > 0.0,
+            "kp",
+            None,
+            self.kp,
+            "must be finite and > 0 (local feedback (18))",
+        )?;
+        check(
+            self.kd.is_finite() && self.kd > 0.0,
+            "kd",
+            None,
+            self.kd,
+            "must be finite and > 0 (local feedback (18))",
+        )?;
         positive("diff_l", None, self.diff_l)?;
         check(
             self.filter_a.is_finite() && self.filter().is_stable(),
@@ -290,22 +256,18 @@ impl<const N: usize> FdParams<N> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::defaults;
 
     #[test]
-    fn default_is_valid_and_the_papers() {
-        let p = FdParams::<3>::default();
+    fn the_fmu_defaults_are_valid() {
+        let p = defaults::params();
         assert_eq!(p.validate(), Ok(()));
-        assert_eq!(p.substeps(), 1);
-        assert_eq!(p.lambda, Vector::<3>::from(PAPER_LAMBDA));
-        assert_eq!(p.u_m, Vector::<3>::from(PAPER_U_M));
-        let p6 = FdParams::<6>::default();
-        assert_eq!(p6.validate(), Ok(()));
-        assert_eq!(p6.alpha[5], PAPER_ALPHA[2]);
+        assert_eq!(p.substeps(), 4);
     }
 
     #[test]
     fn substeps_must_divide_the_sample() {
-        let mut p = FdParams::<3>::default();
+        let mut p = defaults::params();
         for (h, m) in [(1e-3, 1), (5e-4, 2), (2.5e-4, 4), (1e-4, 10), (1e-5, 100)] {
             p.h = h;
             assert_eq!(p.validate(), Ok(()), "h = {h}");
@@ -320,7 +282,7 @@ mod tests {
 
     #[test]
     fn errors_name_parameter_index_and_value() {
-        let mut p = FdParams::<3>::default();
+        let mut p = defaults::params();
         p.alpha[2] = -1.0;
         let e = p.validate().unwrap_err();
         assert_eq!((e.name, e.index, e.value), ("alpha", Some(2), -1.0));
@@ -330,7 +292,7 @@ mod tests {
         );
 
         type Spoil = fn(&mut FdParams<3>);
-        let cases: [(Spoil, &str); 15] = [
+        let cases: [(Spoil, &str); 17] = [
             (|p| p.lambda[0] = 0.0, "lambda"),
             (|p| p.u_m[1] = f64::NAN, "u_m"),
             (|p| p.t_tau[1] = 0.0, "t_tau"),
@@ -338,6 +300,8 @@ mod tests {
             (|p| p.alpha_star = 3.0, "alpha_star"),
             (|p| p.beta = 0.0, "beta"),
             (|p| p.kp = -1.0, "kp"),
+            (|p| p.kp = 0.0, "kp"),
+            (|p| p.kd = 0.0, "kd"),
             (|p| p.kd = f64::INFINITY, "kd"),
             (|p| p.diff_l = 0.0, "diff_l"),
             (|p| p.filter_a = 0.2, "filter_a"),
@@ -348,21 +312,25 @@ mod tests {
             (|p| p.t_replace = -1.0, "t_replace"),
         ];
         for (spoil, name) in cases {
-            let mut p = FdParams::<3>::default();
+            let mut p = defaults::params();
             spoil(&mut p);
             assert_eq!(p.validate().unwrap_err().name, name);
         }
         let p = FdParams::<3> {
-            kp: 0.0,
             kd: 0.0,
-            t_settle: 0.0,
-            t_confirm: 0.0,
-            ..FdParams::default()
+            ..defaults::params()
         };
         assert_eq!(
-            p.validate(),
-            Ok(()),
-            "zero local feedback and times are allowed"
+            p.validate().unwrap_err().to_string(),
+            "FD parameter kd = 0: must be finite and > 0 (local feedback (18))"
         );
+        let p = FdParams::<3> {
+            t_settle: 0.0,
+            t_confirm: 0.0,
+            t_persist: 0.0,
+            t_replace: 0.0,
+            ..defaults::params()
+        };
+        assert_eq!(p.validate(), Ok(()), "zero times are allowed");
     }
 }

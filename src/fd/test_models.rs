@@ -1,10 +1,19 @@
-//! Tiny manipulators and a plant integrator for the unit tests (independent of `robot::Planar3`).
+//! What the unit tests share: tiny manipulators and a plant integrator (independent of
+//! `robot::Planar3`), and residual patterns written as bit masks.
 
 #![forbid(unsafe_code)]
 
 use nalgebra::Matrix3;
 use robot::{Manipulator, Matrix, Vector};
 use serde::{Deserialize, Serialize};
+
+/// Number of joints of the residual patterns of the isolation and latch tests.
+pub const N: usize = 3;
+
+/// The residual vector of a bit mask, entry k = bit k (`0b010` is e_2 of the paper).
+pub fn bits(mask: u8) -> [bool; N] {
+    std::array::from_fn(|k| mask & (1 << k) != 0)
+}
 
 /// Decoupled double integrators: B = diag(m), n = 0.
 #[derive(Clone, Debug, Serialize, Deserialize)]

@@ -17,7 +17,7 @@
 
 #![forbid(unsafe_code)]
 
-use robot::{Manipulator, Vector};
+use robot::Vector;
 use serde::{Deserialize, Serialize};
 
 use super::ObserverInputs;
@@ -75,20 +75,6 @@ impl<const N: usize> Uio<N> {
         self.chi2 += (f_hat + self.z2) * h;
     }
 
-    /// Stand-alone step that evaluates the model itself (for use without a [`Diagnoser`]).
-    ///
-    /// [`Diagnoser`]: super::diagnoser::Diagnoser
-    pub fn step_with_model<R: Manipulator<N>>(
-        &mut self,
-        model: &R,
-        inputs: ObserverInputs<'_, N>,
-        gains: &LawGains<N>,
-        h: f64,
-    ) {
-        let (b, n_hat) = model.inertia_and_n(inputs.q_bar, &self.chi2);
-        self.step(&InertiaFactor::new(&b), &n_hat, inputs, gains, h);
-    }
-
     /// χ̂1, the position estimate.
     pub fn chi1(&self) -> &Vector<N> {
         &self.chi1
@@ -99,19 +85,9 @@ impl<const N: usize> Uio<N> {
         &self.chi2
     }
 
-    /// z1 applied over the last step.
-    pub fn z1(&self) -> &Vector<N> {
-        &self.z1
-    }
-
     /// z2 applied over the last step (raw, unfiltered).
     pub fn z2(&self) -> &Vector<N> {
         &self.z2
-    }
-
-    /// The law this observer runs.
-    pub fn law(&self) -> Law {
-        self.law.law()
     }
 }
 
@@ -122,7 +98,19 @@ mod tests {
     use crate::fd::filter::{FilterCoefficients, VectorFilter};
     use crate::fd::test_models::{DoubleIntegrator, rk4_step};
     use nalgebra::Vector1;
-    use robot::math;
+    use robot::{Manipulator, math};
+
+    /// One step of `uio` that evaluates the model itself, as the diagnoser does at q̄.
+    fn step_with_model<R: Manipulator<1>>(
+        uio: &mut Uio<1>,
+        model: &R,
+        inputs: ObserverInputs<'_, 1>,
+        gains: &LawGains<1>,
+        h: f64,
+    ) {
+        let (b, n_hat) = model.inertia_and_n(inputs.q_bar, &uio.chi2);
+        uio.step(&InertiaFactor::new(&b), &n_hat, inputs, gains, h);
+    }
 
     struct Run {
         /// max |F*z2 − F*d| after the settling time: the observer's own error.
@@ -157,7 +145,7 @@ mod tests {
                     q_bar: &x,
                     v_hat: &v_hat,
                 };
-                uio.step_with_model(&model, inputs, gains, h);
+                step_with_model(&mut uio, &model, inputs, gains, h);
                 z2_sum += uio.z2()[0];
                 (x, xd) = rk4_step(&model, &x, &xd, ts_k, h, 4, |tt| u + Vector1::new(d(tt)));
             }
