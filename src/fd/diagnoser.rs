@@ -210,8 +210,8 @@ where
         self.uio = Uio::new(p.law, q0);
         self.gos = GosBank::new(p.law, q0);
         self.acc = SampleAccumulator::new();
-        self.dtau_filter.reset();
-        self.rho_filter.reset();
+        self.dtau_filter = VectorFilter::new(p.filter());
+        self.rho_filter = MatrixFilter::new(p.filter());
         self.b_z2 = Vector::zeros();
         self.v_hat = Vector::zeros();
         self.r_tau = [false; N];
