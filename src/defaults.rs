@@ -205,6 +205,14 @@ pub const T_TAU: [f64; N] = [41.93, 14.21, 1.06];
 /// super-twisting [0.629, 1.322, 4.026], suboptimal [0.646, 1.102, 3.099].
 pub const T_Q: [f64; N] = [0.808, 1.653, 5.033];
 
+/// Jump thresholds T_jump,j of q̄ over one sample \[rad\] (0.17°). Measured on the default arm
+/// (both laws, 1 s to the end of 5 s runs): fault-free |q̄_k − q̄_{k−1} − χ̂2 Ts| ≤ 1.2e-4 rad
+/// (the resolvers' quantisation and the noise); with actuator faults up to 80 N·m on joint 1,
+/// 30 on joint 2 and 15 on joint 3 (the fast light joint, whose χ̂2 lags the fault's
+/// acceleration) ≤ 9.9e-4; a 0.5° sensor step gives 8.7e-3. 3e-3 is 3× above the largest
+/// actuator case and below a 0.2° step.
+pub const T_JUMP: [f64; N] = [3e-3; N];
+
 /// GOS local feedback (18) Kp \[1/s²\]: the smallest gain that keeps the ignored component
 /// of observers 1 and 2 stable, with a 20 % margin (see [`params`]).
 pub const KP: f64 = 12.0;
@@ -262,6 +270,7 @@ pub fn params() -> FdParams<N> {
         filter_b: filter.b,
         t_tau: Vector::<N>::from(T_TAU),
         t_q: Vector::<N>::from(T_Q),
+        t_jump: Vector::<N>::from(T_JUMP),
         t_settle: 1.0,
         t_confirm: 0.01,
         t_window: 0.3,

@@ -273,6 +273,15 @@ pub fn table<M: Embeds<ManipulatorFd>>() -> Vec<Variable<M>> {
                 i + 1
             )
         });
+    t.boolean("q_jump", v3, "", |m, i| m.embedded().out(|d| d.q_jump()[i]))
+        .output()
+        .describe(|i| {
+            format!(
+                "q_meas[{}] jumped by more than T_jump over the last sample beyond the motion the UIO predicts: a sensor step (evidence for sensor {} in the latch)",
+                i + 1,
+                i + 1
+            )
+        });
     t.real("rho", Shape::Matrix(N, N), "", |m, k| {
         m.embedded().out(|d| d.rho_filtered()[(k % N, k / N)])
     })
@@ -463,6 +472,20 @@ pub fn table<M: Embeds<ManipulatorFd>>() -> Vec<Variable<M>> {
         .describe(|i| {
             format!(
                 "Threshold T_k of component {} on the filtered GOS injections (19)-(20)",
+                i + 1
+            )
+        });
+    t.real("T_jump", v3, "", |m, i| m.embedded().params.t_jump[i])
+        .tunable(|m, i, x| {
+            m.embedded_mut().params.t_jump[i] = x;
+            m.embedded_mut().retune();
+        })
+        .unit("rad")
+        .range(1e-9, 10.0)
+        .describe(|i| {
+            format!(
+                "Jump threshold of q_meas[{}] over one 1 ms sample beyond the predicted motion: a step of sensor {} (isolation)",
+                i + 1,
                 i + 1
             )
         });

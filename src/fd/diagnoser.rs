@@ -148,6 +148,12 @@ pub struct Diagnoser<const N: usize, R> {
     r_tau: [bool; N],
     #[serde(with = "serde_array")]
     r_q: [bool; N],
+    /// q̄ at the first step of the last sample and χ̂2 at its end: the jump test's prediction.
+    q_sample: Vector<N>,
+    chi2_sample: Vector<N>,
+    /// q̄_j jumped at the start of the last sample ([`FdParams::t_jump`]).
+    #[serde(with = "serde_array")]
+    q_jump: [bool; N],
     /// Table II on the last sample.
     isolation: Isolation,
     /// The latched fault ([`super::latch`]).
@@ -190,6 +196,9 @@ where
             v_hat: Vector::zeros(),
             r_tau: [false; N],
             r_q: [false; N],
+            q_sample: *q0,
+            chi2_sample: Vector::zeros(),
+            q_jump: [false; N],
             isolation: Isolation::None,
             latcher: Latcher::new(),
             settle_samples: samples_in(params.t_settle),
@@ -216,6 +225,9 @@ where
         self.v_hat = Vector::zeros();
         self.r_tau = [false; N];
         self.r_q = [false; N];
+        self.q_sample = *q0;
+        self.chi2_sample = Vector::zeros();
+        self.q_jump = [false; N];
         self.isolation = Isolation::None;
         self.latcher = Latcher::new();
     }
@@ -291,6 +303,16 @@ where
             self.restart(q_meas);
         }
         self.q_prev = *q_meas;
+        if self.acc.steps == 0 {
+            // A sample starts: q̄ is held over it, so a jump shows here, against the motion
+            // χ̂2 Ts that the UIO predicted over the last sample.
+            let ts = TS;
+            for j in 0..N {
+                let moved = q_meas[j] - self.q_sample[j] - self.chi2_sample[j] * ts;
+                self.q_jump[j] = moved.abs() > self.params.t_jump[j];
+            }
+            self.q_sample = *q_meas;
+        }
         let h = self.params.h;
         let gains = self.params.law_gains();
         self.v_hat = self.differentiator.step(q_meas, h);
@@ -311,6 +333,7 @@ where
         self.acc.steps += 1;
         self.t = t + h;
         if self.acc.steps >= self.substeps {
+            self.chi2_sample = *self.uio.chi2();
             self.complete_sample()
         } else {
             None
@@ -328,16 +351,20 @@ where
         } else {
             self.r_tau = [false; N];
             self.r_q = [false; N];
+            self.q_jump = [false; N];
         }
         self.isolation = isolate(&self.r_tau, &self.r_q, self.params.actuator_faults_only);
         self.update_latch()
     }
 
     fn update_latch(&mut self) -> Option<Event<N>> {
-        match self
-            .latcher
-            .sample(self.t, &self.r_tau, &self.r_q, &self.latch_samples)?
-        {
+        match self.latcher.sample(
+            self.t,
+            &self.r_tau,
+            &self.r_q,
+            &self.q_jump,
+            &self.latch_samples,
+        )? {
             Change::Detected => Some(Event::Detected {
                 t: self.t,
                 r_tau: self.r_tau,
@@ -375,6 +402,11 @@ impl<const N: usize, R> Diagnoser<N, R> {
     /// The sensor residuals r_q (Table I).
     pub fn r_q(&self) -> &[bool; N] {
         &self.r_q
+    }
+
+    /// Whether q̄_j jumped by more than T_jump,j at the start of the last sample.
+    pub fn q_jump(&self) -> &[bool; N] {
+        &self.q_jump
     }
 
     /// The filtered GOS injections ρ̃: column i is observer i, row k its component k; entry
@@ -522,6 +554,7 @@ mod tests {
             filter_b: FilterCoefficients::default().b,
             t_tau: Vector3::new(3.0, 3.0, 3.0),
             t_q: Vector3::new(1.5, 1.5, 1.5),
+            t_jump: Vector3::new(3e-3, 3e-3, 3e-3),
             t_settle: 1.0,
             t_confirm: 0.01,
             t_window: 0.3,

@@ -15,11 +15,20 @@
 //!
 //! Hence the rule, all durations in filter samples Ts:
 //!
-//! 1. **Resolution of one sample.** A pattern that fits one row gives evidence for it. The
-//!    ambiguous (e_j, e_j) is evidence for actuator j once r_τ_j has been raised without
-//!    interruption for longer than `t_persist` (longer than a sensor step's UIO transient),
-//!    for sensor j before. Any other pattern (no row, or actuator j with sensor k ≠ j) is no
-//!    evidence.
+//! 1. **Resolution of one sample.** In an episode in which q̄ jumped on exactly one joint j
+//!    (within `t_window` before its first flag or during it; the FD's `q_jump`, a step of q̄_j
+//!    over one sample beyond the UIO's predicted motion, which no actuator fault can cause),
+//!    every flagged sample is evidence for sensor j, whatever its pattern: a sensor step's
+//!    transient raises every residual, and the gravity error of the wrong q̄_j keeps r_τ up
+//!    where the arm's configuration makes it large. Otherwise a pattern that fits one row
+//!    gives evidence for it; the ambiguous (e_j, e_j) is evidence for actuator j once r_τ_j has
+//!    been raised without interruption for longer than `t_persist` (longer than a sensor
+//!    step's UIO transient), for sensor j before. Any other pattern (no row, or actuator j with
+//!    sensor k ≠ j) is no evidence. Jumps on several joints give no evidence (simultaneous
+//!    sensor faults are no row of Table II); under `actuator_faults_only` jumps are ignored.
+//!    A jump is itself a detection (it opens an episode like a residual) and, on one joint,
+//!    `t_confirm` of evidence for sensor j at once: a sensor step too small to raise the GOS
+//!    residuals for long is still isolated.
 //! 2. **Isolation window.** The first flag of an episode opens a window of `t_window`; at its
 //!    end the row with the most evidence in it is latched, if it has at least `t_confirm`;
 //!    otherwise, if residuals were raised for `t_confirm` in it, "unknown" (−1) is latched.
@@ -102,9 +111,13 @@ impl<const N: usize> Evidence<N> {
     }
 
     fn add(&mut self, row: Isolation) {
+        self.add_n(row, 1);
+    }
+
+    fn add_n(&mut self, row: Isolation, n: u64) {
         match row {
-            Isolation::Actuator(j) => self.actuator[j] += 1,
-            Isolation::Sensor(j) => self.sensor[j] += 1,
+            Isolation::Actuator(j) => self.actuator[j] += n,
+            Isolation::Sensor(j) => self.sensor[j] += n,
             Isolation::SeveralActuators(m) => {
                 self.several = match self.several {
                     (s, c) if s == m => (m, c + 1),
@@ -153,6 +166,11 @@ pub struct Latcher<const N: usize> {
     /// Consecutive samples with r_τ_j raised.
     #[serde(with = "serde_array")]
     tau_on: [u64; N],
+    /// Samples since q̄_j last jumped (u64::MAX: never).
+    #[serde(with = "serde_array")]
+    jump_age: [u64; N],
+    /// Joints (bit j) whose q̄ jumped in the current episode or within a window before it.
+    episode_jumps: u32,
     /// First flag of the current episode.
     episode_start: Option<f64>,
     /// Consecutive samples with every residual at 0.
@@ -176,6 +194,8 @@ impl<const N: usize> Latcher<N> {
     pub fn new() -> Self {
         Self {
             tau_on: [0; N],
+            jump_age: [u64::MAX; N],
+            episode_jumps: 0,
             episode_start: None,
             clear: 0,
             window: None,
@@ -201,6 +221,12 @@ impl<const N: usize> Latcher<N> {
 
     /// Rule 1: the row this sample is evidence for.
     fn resolve(&self, r_tau: &[bool; N], r_q: &[bool; N], s: &LatchSamples) -> Option<Isolation> {
+        if self.episode_jumps != 0 && !s.actuator_faults_only {
+            let flagged = r_tau.iter().chain(r_q).any(|&r| r);
+            let single = self.episode_jumps.is_power_of_two();
+            return (flagged && single)
+                .then(|| Isolation::Sensor(self.episode_jumps.trailing_zeros() as usize));
+        }
         match fitting_rows(r_tau, r_q, s.actuator_faults_only) {
             [Some(Isolation::None), _] | [None, _] => None,
             [Some(row), None] => Some(row),
@@ -237,11 +263,22 @@ impl<const N: usize> Latcher<N> {
         t: f64,
         r_tau: &[bool; N],
         r_q: &[bool; N],
+        q_jump: &[bool; N],
         s: &LatchSamples,
     ) -> Option<Change> {
-        let (flagged, detected) = self.track_episode(t, r_tau, r_q, s);
+        let jumps = if s.actuator_faults_only {
+            0
+        } else {
+            (0..N).filter(|&j| q_jump[j]).fold(0u32, |m, j| m | 1 << j)
+        };
+        let (flagged, detected) = self.track_episode(t, r_tau, r_q, jumps != 0, s);
+        self.track_jumps(jumps, s);
         let row = self.resolve(r_tau, r_q, s);
-        let isolated = self.window_rule(t, flagged, row, s);
+        // A jump on one joint weighs t_confirm in the window (rule 1).
+        let jump_row = jumps
+            .is_power_of_two()
+            .then(|| Isolation::Sensor(jumps.trailing_zeros() as usize));
+        let isolated = self.window_rule(t, flagged, row, jump_row, s);
         let replaced = self.replacement_rule(t, row, s);
         replaced.or(isolated).or(detected)
     }
@@ -254,12 +291,13 @@ impl<const N: usize> Latcher<N> {
         t: f64,
         r_tau: &[bool; N],
         r_q: &[bool; N],
+        jumped: bool,
         s: &LatchSamples,
     ) -> (bool, Option<Change>) {
         for (on, &r) in self.tau_on.iter_mut().zip(r_tau) {
             *on = if r { *on + 1 } else { 0 };
         }
-        let flagged = r_tau.iter().chain(r_q).any(|&r| r);
+        let flagged = jumped || r_tau.iter().chain(r_q).any(|&r| r);
         let mut detected = None;
         if flagged {
             self.clear = 0;
@@ -281,6 +319,27 @@ impl<const N: usize> Latcher<N> {
         (flagged, detected)
     }
 
+    /// The jumps of q̄ that belong to the current episode (rule 1): those of this sample and
+    /// of the `window` samples before the episode's first flag, while it lasts.
+    fn track_jumps(&mut self, jumps: u32, s: &LatchSamples) {
+        for (j, age) in self.jump_age.iter_mut().enumerate() {
+            *age = if jumps & (1 << j) != 0 {
+                0
+            } else {
+                age.saturating_add(1)
+            };
+        }
+        if self.episode_start.is_none() {
+            self.episode_jumps = 0;
+        } else {
+            for (j, &age) in self.jump_age.iter().enumerate() {
+                if age <= s.window {
+                    self.episode_jumps |= 1 << j;
+                }
+            }
+        }
+    }
+
     /// Rule 2: a flag opens the isolation window while nothing (or "unknown") is latched; at
     /// its end the row with the most evidence, at least `confirm`, is latched, or "unknown" if
     /// nothing is latched and residuals were raised for `confirm` samples.
@@ -289,6 +348,7 @@ impl<const N: usize> Latcher<N> {
         t: f64,
         flagged: bool,
         row: Option<Isolation>,
+        jump_row: Option<Isolation>,
         s: &LatchSamples,
     ) -> Option<Change> {
         let latched = self.latch.map(|l| l.isolation);
@@ -305,6 +365,9 @@ impl<const N: usize> Latcher<N> {
         w.flagged += u64::from(flagged);
         if let Some(r) = row {
             w.evidence.add(r);
+        }
+        if let Some(r) = jump_row {
+            w.evidence.add_n(r, s.confirm);
         }
         if w.samples < s.window {
             return None;
@@ -392,7 +455,7 @@ mod tests {
         for &(rt, rq, n) in segments {
             for _ in 0..n {
                 *t += 1;
-                changes.extend(l.sample(*t as f64 * 1e-3, &bits(rt), &bits(rq), s));
+                changes.extend(l.sample(*t as f64 * 1e-3, &bits(rt), &bits(rq), &[false; N], s));
             }
             codes.push(l.latch().map_or(0, |l| l.isolation.code(N)));
         }

@@ -56,6 +56,10 @@ pub struct FdParams<const N: usize> {
     pub t_tau: Vector<N>,
     /// Sensor (GOS) thresholds T_q,k of (19)-(20) \[rad/s²\].
     pub t_q: Vector<N>,
+    /// Jump thresholds of q̄ \[rad\]: |q̄_j(k) − q̄_j(k−1) − χ̂2_j Ts| above T_jump,j over one
+    /// sample is a step of sensor j (the arm cannot move that far in 1 ms beyond what the UIO
+    /// predicts); it resolves the residuals of its window to sensor j ([`super::latch`]).
+    pub t_jump: Vector<N>,
     /// Residuals are held at 0 for this long after the start (the observers start from an
     /// error and the filter from rest) \[s\].
     pub t_settle: f64,
@@ -165,6 +169,7 @@ impl<const N: usize> FdParams<N> {
             positive("z_max", Some(j), self.z_max[j])?;
             positive("t_tau", Some(j), self.t_tau[j])?;
             positive("t_q", Some(j), self.t_q[j])?;
+            positive("t_jump", Some(j), self.t_jump[j])?;
         }
         check(
             self.alpha_star.is_finite() && self.alpha_star > 0.0 && self.alpha_star < 3.0,
