@@ -8,7 +8,7 @@
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use fmi2::Model;
-use fmi2::ffi::{FMI2_COSIMULATION, FMI2_FALSE, FMI2_TRUE, Fmi2Component};
+use fmi2::ffi::{FMI2_COSIMULATION, FMI2_FALSE, FMI2_TRUE, Fmi2CallbackFunctions, Fmi2Component};
 use libloading::Library;
 use manipulator_fd::fd::Law;
 use manipulator_fd::fmu::ManipulatorFd;
@@ -20,6 +20,8 @@ use std::time::{Duration, Instant};
 
 mod common;
 use common::{LAWS, TS};
+#[path = "../tests/common/callbacks.rs"]
+mod callbacks;
 
 type Instantiate = unsafe extern "C" fn(
     *const c_char,
@@ -121,14 +123,14 @@ fn vector(name: &str) -> Vec<String> {
 fn instance(api: &Api, law: Law, h: f64, q0: &[f64]) -> Fmi2Component {
     let guid = CString::new(fmi2::guid::guid::<ManipulatorFd>()).unwrap();
     let ok = |s: c_int, what: &str| assert_eq!(s, 0, "{what}");
-    // SAFETY: valid strings; NULL callbacks are accepted by this FMU (logging off).
+    // SAFETY: valid strings; callbacks for the process's life (logging off).
     unsafe {
         let c = (api.instantiate)(
             c"fd".as_ptr(),
             FMI2_COSIMULATION as c_int,
             guid.as_ptr(),
             std::ptr::null(),
-            std::ptr::null(),
+            (callbacks::quiet() as *const Fmi2CallbackFunctions).cast(),
             FMI2_FALSE,
             FMI2_FALSE,
         );

@@ -83,7 +83,8 @@ seeds = {
     ),
     # Instantiate with bad arguments, logging categories, status queries, unsupported calls.
     "fd_instantiate_logging": bytes(
-        [0, INSTANTIATE, 5, STEP, 1, 0, 1, INSTANTIATE, 6, INSTANTIATE, 7, INSTANTIATE, 3]
+        [0, INSTANTIATE, 5, STEP, 1, 0, 1, INSTANTIATE, 6, INSTANTIATE, 7, INSTANTIATE, 3,
+         INSTANTIATE, 2, INSTANTIATE, 1]
         + init()
         + steps(2)
         + [INSTANTIATE, 4, DEBUG_LOGGING, 2, 1, 2, 1, DEBUG_LOGGING, 1, 4, 1]

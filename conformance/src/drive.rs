@@ -156,7 +156,6 @@ pub fn rewrap_mutated(blob: &[u8], inp_bytes: &[u8]) -> Option<Vec<u8>> {
 
 struct Driver<M: Model> {
     c: Fmi2Component,
-    has_logger: bool,
     log: Box<Messages>,
     callbacks: Box<Fmi2CallbackFunctions>,
     guid: CString,
@@ -191,16 +190,12 @@ fn cached<M: Model>() -> Description {
 impl<M: Model> Driver<M> {
     fn new() -> Self {
         let log: Box<Messages> = Box::default();
-        let callbacks = Box::new(Fmi2CallbackFunctions {
-            logger: Some(capturing_logger()),
-            allocate_memory: None,
-            free_memory: None,
-            step_finished: None,
-            component_environment: &*log as *const Messages as *mut c_void,
-        });
+        let callbacks = Box::new(Fmi2CallbackFunctions::new(
+            capturing_logger(),
+            &*log as *const Messages as *mut c_void,
+        ));
         let mut d = Driver {
             c: null_mut(),
-            has_logger: true,
             log,
             callbacks,
             guid: cached::<M>().0,
@@ -213,7 +208,9 @@ impl<M: Model> Driver<M> {
         d
     }
 
-    /// Instantiate (after freeing the current instance); `how` 0 is a valid call.
+    /// Instantiate (after freeing the current instance); `how` 0, 1 and 4 (logging on) are valid
+    /// calls, 2 (no logger), 3 (NULL callbacks), 5 (empty name), 6 (Model Exchange) and 7 (wrong
+    /// GUID) are refused.
     fn instantiate(&mut self, how: u8) {
         self.free();
         let bad_guid = c"{00000000-0000-0000-0000-000000000000}";
@@ -223,15 +220,19 @@ impl<M: Model> Driver<M> {
             7 => (c"fuzz".as_ptr(), FMI2_COSIMULATION, bad_guid.as_ptr()),
             _ => (c"fuzz".as_ptr(), FMI2_COSIMULATION, self.guid.as_ptr()),
         };
-        let (callbacks, has_logger): (*const Fmi2CallbackFunctions, bool) = match how % 8 {
-            3 => (null(), false),
-            _ => (&*self.callbacks, true),
+        let no_logger = Fmi2CallbackFunctions {
+            logger: None,
+            ..*self.callbacks
+        };
+        let callbacks: *const Fmi2CallbackFunctions = match how % 8 {
+            2 => &no_logger,
+            3 => null(),
+            _ => &*self.callbacks,
         };
         let logging_on = (how % 8 == 4) as Fmi2Boolean;
         // SAFETY: valid strings; callbacks NULL or valid and outliving the instance.
         self.c = unsafe { abi::instantiate::<M>(name, ty, guid, null(), callbacks, 0, logging_on) };
-        self.has_logger = has_logger;
-        if how % 8 >= 5 {
+        if matches!(how % 8, 2 | 3 | 5..) {
             assert!(self.c.is_null(), "fmi2Instantiate accepted bad arguments");
         } else {
             assert!(!self.c.is_null(), "fmi2Instantiate refused valid arguments");
@@ -286,7 +287,7 @@ impl<M: Model> Driver<M> {
         if s == Fmi2Status::Fatal {
             panic!("{name} returned fmi2Fatal (a panic in the FMU): {new:?}");
         }
-        if self.c.is_null() || !self.has_logger {
+        if self.c.is_null() {
             return;
         }
         if matches!(s, Fmi2Status::Error | Fmi2Status::Warning) {

@@ -243,10 +243,13 @@ pub struct Args {
     pub guid: Option<CString>,
     /// fmuResourceLocation (None: NULL).
     pub resources: Option<CString>,
-    /// Pass a callback struct (with the capturing logger) or NULL.
+    /// Pass a callback struct (the capturing logger, calloc and free) or NULL.
     pub callbacks: bool,
-    /// Put the capturing logger into the callback struct (else its fields are all NULL).
+    /// Put the capturing logger into the callback struct (else its logger is NULL).
     pub logger: bool,
+    /// Put `calloc` and `free` into the callback struct as allocateMemory and freeMemory (else
+    /// they are NULL).
+    pub memory: bool,
     /// loggingOn.
     pub logging_on: bool,
 }
@@ -261,6 +264,7 @@ impl Args {
             resources: Some(c"file:///tmp/resources".into()),
             callbacks: true,
             logger: true,
+            memory: true,
             logging_on: false,
         }
     }
@@ -283,12 +287,13 @@ impl Fmu {
     pub fn instantiate_with(which: Which, args: &Args) -> Fmu {
         let api = api(which);
         let log: Box<Messages> = Box::default();
+        let all =
+            Fmi2CallbackFunctions::new(capturing_logger(), &*log as *const Messages as *mut c_void);
         let callbacks = Box::new(Fmi2CallbackFunctions {
-            logger: args.logger.then(capturing_logger),
-            allocate_memory: None,
-            free_memory: None,
-            step_finished: None,
-            component_environment: &*log as *const Messages as *mut c_void,
+            logger: all.logger.filter(|_| args.logger),
+            allocate_memory: all.allocate_memory.filter(|_| args.memory),
+            free_memory: all.free_memory.filter(|_| args.memory),
+            ..all
         });
         let p = |s: &Option<CString>| s.as_ref().map_or(std::ptr::null(), |s| s.as_ptr());
         // SAFETY: valid strings or NULL; callbacks NULL or valid, and outliving the instance.

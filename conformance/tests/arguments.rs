@@ -603,7 +603,7 @@ fn deserialize_rejects_truncated_random_and_foreign_bytes() {
 }
 
 #[test]
-fn instantiate_rejects_bad_arguments_and_accepts_missing_callbacks() {
+fn instantiate_rejects_bad_arguments_and_accepts_a_null_resource_location() {
     for which in Which::ALL {
         let refused = |args: Args, msg: &str| {
             let f = Fmu::instantiate_with(which, &args);
@@ -649,32 +649,18 @@ fn instantiate_rejects_bad_arguments_and_accepts_missing_callbacks() {
             );
         }
         assert_eq!(valid.fmu_type, FMI2_COSIMULATION);
-        // NULL callbacks, a callback struct of NULLs, NULL resource location: a working instance
-        // (errors are then reported by status only).
-        for args in [
-            Args {
-                callbacks: false,
-                ..valid.clone()
-            },
-            Args {
-                logger: false,
-                logging_on: true,
-                ..valid.clone()
-            },
-            Args {
-                resources: None,
-                ..valid.clone()
-            },
-        ] {
-            let f = Fmu::instantiate_with(which, &args);
-            assert!(!f.c.is_null(), "{which:?}: refused {args:?}");
-            f.expect(f.setup(0.0, None), Ok, "setup");
-            f.expect(f.enter_init(), Ok, "enter");
-            f.expect(f.exit_init(), Ok, "exit");
-            f.expect(f.step(0.0, 1e-3), Ok, "step");
-            assert_eq!(f.get_reals(&[0]).0, Error, "an error without a logger");
-            f.expect(f.reset(), Ok, "reset");
-        }
+        // NULL resource location: a working instance (the callbacks: tests/callbacks.rs).
+        let args = Args {
+            resources: None,
+            ..valid.clone()
+        };
+        let f = Fmu::instantiate_with(which, &args);
+        assert!(!f.c.is_null(), "{which:?}: refused {args:?}");
+        f.expect(f.setup(0.0, None), Ok, "setup");
+        f.expect(f.enter_init(), Ok, "enter");
+        f.expect(f.exit_init(), Ok, "exit");
+        f.expect(f.step(0.0, 1e-3), Ok, "step");
+        f.expect(f.reset(), Ok, "reset");
     }
 }
 

@@ -7,8 +7,11 @@
 
 use fmi2::Model;
 use fmi2::abi;
-use fmi2::ffi::{FMI2_COSIMULATION, Fmi2Component, Fmi2FmuState, Fmi2Status};
-use std::ffi::{CString, c_char};
+use fmi2::ffi::{
+    FMI2_COSIMULATION, Fmi2CallbackFunctions, Fmi2Component, Fmi2FmuState, Fmi2Status,
+};
+use fmu_conformance::so::{Messages, capturing_logger};
+use std::ffi::{CString, c_char, c_void};
 use std::ptr::{null, null_mut};
 
 /// `blob` with every 8-byte occurrence of `from` in its payload replaced by `to`, re-wrapped
@@ -34,6 +37,8 @@ fn patch(blob: &[u8], from: f64, to: f64) -> (Vec<u8>, usize) {
 
 struct Inst<M: Model> {
     c: Fmi2Component,
+    _log: Box<Messages>,
+    _callbacks: Box<Fmi2CallbackFunctions>,
     _m: std::marker::PhantomData<M>,
 }
 
@@ -41,14 +46,19 @@ impl<M: Model> Inst<M> {
     fn initialized(set: &[(&str, f64)]) -> Self {
         let guid = CString::new(fmi2::guid::guid::<M>()).unwrap();
         let vars = M::variables();
-        // SAFETY: valid strings, NULL callbacks; one-element arrays.
+        let log: Box<Messages> = Box::default();
+        let callbacks = Box::new(Fmi2CallbackFunctions::new(
+            capturing_logger(),
+            &*log as *const Messages as *mut c_void,
+        ));
+        // SAFETY: valid strings, callbacks that outlive the instance; one-element arrays.
         unsafe {
             let c = abi::instantiate::<M>(
                 c"crafted".as_ptr(),
                 FMI2_COSIMULATION,
                 guid.as_ptr(),
                 null(),
-                null(),
+                &*callbacks,
                 0,
                 0,
             );
@@ -65,6 +75,8 @@ impl<M: Model> Inst<M> {
             assert_eq!(abi::exit_initialization_mode::<M>(c), Fmi2Status::Ok);
             Inst {
                 c,
+                _log: log,
+                _callbacks: callbacks,
                 _m: std::marker::PhantomData,
             }
         }

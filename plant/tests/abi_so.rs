@@ -174,13 +174,10 @@ impl Fmu {
         // SAFETY: see `capture`.
         let logger: CallbackLogger =
             unsafe { std::mem::transmute(capture as unsafe extern "C" fn(_, _, _, _, _)) };
-        let callbacks = Box::new(Fmi2CallbackFunctions {
-            logger: Some(logger),
-            allocate_memory: None,
-            free_memory: None,
-            step_finished: None,
-            component_environment: &*log as *const Messages as *mut c_void,
-        });
+        let callbacks = Box::new(Fmi2CallbackFunctions::new(
+            logger,
+            &*log as *const Messages as *mut c_void,
+        ));
         let guid = CString::new(guid).unwrap();
         // SAFETY: valid strings and callbacks that outlive the instance (both in the Fmu).
         let c = unsafe {

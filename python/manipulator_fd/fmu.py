@@ -7,8 +7,14 @@ import tempfile
 from dataclasses import dataclass, field
 
 import numpy as np
-from fmpy import extract, read_model_description
-from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
+from fmpy import calloc, extract, free, read_model_description
+from fmpy.fmi2 import (
+    FMU2Slave,
+    fmi2CallbackAllocateMemoryTYPE,
+    fmi2CallbackFreeMemoryTYPE,
+    fmi2CallbackFunctions,
+    fmi2CallbackLoggerTYPE,
+)
 
 
 @dataclass
@@ -53,6 +59,9 @@ class Fmu:
         self._logger = fmi2CallbackLoggerTYPE(_logger)
         self._callbacks = fmi2CallbackFunctions()
         self._callbacks.logger = self._logger
+        # FMI 2.0 requires allocateMemory and freeMemory (the FMUs refuse NULL ones).
+        self._callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        self._callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
         self.time = 0.0
 
     # -- life cycle ------------------------------------------------------------------------------

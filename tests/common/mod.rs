@@ -6,6 +6,9 @@ use fmi2::abi;
 use fmi2::ffi::{FMI2_COSIMULATION, Fmi2Component, Fmi2Status};
 use manipulator_fd::fmu::ManipulatorFd;
 
+mod callbacks;
+pub use callbacks::quiet;
+
 /// The FD's inputs, in the order the tests pass values.
 pub const INPUTS: [&str; 6] = [
     "tau[1]",
@@ -30,17 +33,18 @@ pub fn vrs(names: &[&str]) -> Vec<u32> {
     names.iter().map(|n| vr(n)).collect()
 }
 
-/// A new FD instance (no logger, logging off), set up at t = 0 and in initialization mode.
+/// A new FD instance (messages dropped, logging off), set up at t = 0 and in initialization
+/// mode.
 pub fn fd_in_initialization_mode() -> Fmi2Component {
     let guid = std::ffi::CString::new(fmi2::guid::guid::<ManipulatorFd>()).unwrap();
-    // SAFETY: valid strings, NULL resource location and callbacks are allowed.
+    // SAFETY: valid strings, NULL resource location (allowed), callbacks for the process's life.
     unsafe {
         let c = abi::instantiate::<ManipulatorFd>(
             c"fd".as_ptr(),
             FMI2_COSIMULATION,
             guid.as_ptr(),
             std::ptr::null(),
-            std::ptr::null(),
+            quiet(),
             0,
             0,
         );

@@ -150,6 +150,13 @@ pub fn get_version() -> *const c_char {
 
 /// `fmi2Instantiate`.
 ///
+/// FMI 2.0.4 (section 2.1.5) requires the callback struct with `logger`, `allocateMemory` and
+/// `freeMemory`; `stepFinished` and `componentEnvironment` may be NULL. A NULL struct or a NULL
+/// logger gives NULL with nothing logged (there is nothing to log to), as in the Modelica
+/// Reference-FMUs. A NULL `allocateMemory` or `freeMemory` gives NULL too, with an error logged:
+/// the FMU never calls them (Rust's allocator serves it), but an importer that omits them does
+/// not follow the standard and would fail with other FMUs.
+///
 /// # Safety
 /// String arguments NULL or NUL-terminated; `functions` NULL or a valid callback struct.
 pub unsafe fn instantiate<M: Model>(
@@ -163,7 +170,12 @@ pub unsafe fn instantiate<M: Model>(
 ) -> Fmi2Component {
     let result = catch_unwind(AssertUnwindSafe(|| {
         // SAFETY: per the contract; the struct is copied, the importer may free it afterwards.
-        let cb = unsafe { functions.as_ref() }.copied();
+        let Some(cb) = unsafe { functions.as_ref() }.copied() else {
+            return std::ptr::null_mut();
+        };
+        let Some(logger) = cb.logger else {
+            return std::ptr::null_mut();
+        };
         let name = unsafe { opt_str(instance_name) }.map(|s| s.to_string_lossy().into_owned());
         let info = M::info();
         let mut categories: Vec<CString> = STANDARD_CATEGORIES
@@ -177,8 +189,8 @@ pub unsafe fn instantiate<M: Model>(
         );
         let all = (1u64 << categories.len()) - 1;
         let sink = LogSink {
-            callback: cb.and_then(|c| c.logger),
-            env: cb.map_or(std::ptr::null_mut(), |c| c.component_environment),
+            callback: Some(logger),
+            env: cb.component_environment,
             instance_name: CString::new(name.clone().unwrap_or_default()).unwrap_or_default(),
             category_names: categories,
             mask: if logging_on != FMI2_FALSE { all } else { 0 },
@@ -191,6 +203,17 @@ pub unsafe fn instantiate<M: Model>(
             );
             std::ptr::null_mut()
         };
+        let null_memory = match (cb.allocate_memory, cb.free_memory) {
+            (Some(_), Some(_)) => None,
+            (None, Some(_)) => Some("functions->allocateMemory is"),
+            (Some(_), None) => Some("functions->freeMemory is"),
+            (None, None) => Some("functions->allocateMemory and functions->freeMemory are"),
+        };
+        if let Some(null) = null_memory {
+            return fail(format_args!(
+                "{null} NULL: FMI 2.0 requires logger, allocateMemory and freeMemory"
+            ));
+        }
         let Some(name) = name.filter(|n| !n.trim().is_empty()) else {
             return fail(format_args!("instanceName must be a non-empty string"));
         };

@@ -74,7 +74,8 @@ pub type CallbackFreeMemory = unsafe extern "C" fn(*mut c_void);
 /// `fmi2StepFinished`.
 pub type StepFinished = unsafe extern "C" fn(Fmi2ComponentEnvironment, c_int);
 
-/// `fmi2CallbackFunctions`; every field may be NULL.
+/// `fmi2CallbackFunctions`. `fmi2Instantiate` requires `logger`, `allocateMemory` and
+/// `freeMemory` (FMI 2.0.4, section 2.1.5); `stepFinished` and `componentEnvironment` may be NULL.
 #[repr(C)]
 #[derive(Clone, Copy)]
 pub struct Fmi2CallbackFunctions {
@@ -88,6 +89,20 @@ pub struct Fmi2CallbackFunctions {
     pub step_finished: Option<StepFinished>,
     /// componentEnvironment
     pub component_environment: Fmi2ComponentEnvironment,
+}
+
+impl Fmi2CallbackFunctions {
+    /// An importer's callbacks: `logger` with its `env`, and the C library's `calloc` and `free`
+    /// as allocateMemory and freeMemory (what FMPy passes); no stepFinished.
+    pub fn new(logger: CallbackLogger, env: Fmi2ComponentEnvironment) -> Self {
+        Fmi2CallbackFunctions {
+            logger: Some(logger),
+            allocate_memory: Some(libc::calloc),
+            free_memory: Some(libc::free),
+            step_finished: None,
+            component_environment: env,
+        }
+    }
 }
 
 /// Every function of the FMI 2.0 common and Co-Simulation API (fmi2Functions.h), as

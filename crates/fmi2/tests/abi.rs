@@ -177,13 +177,10 @@ impl Fmu {
         // SAFETY: see `capture`.
         let logger: CallbackLogger =
             unsafe { std::mem::transmute(capture as unsafe extern "C" fn(_, _, _, _, _)) };
-        let funcs = Box::new(Fmi2CallbackFunctions {
-            logger: Some(logger),
-            allocate_memory: None,
-            free_memory: None,
-            step_finished: None,
-            component_environment: &*log as *const Log as *mut c_void,
-        });
+        let funcs = Box::new(Fmi2CallbackFunctions::new(
+            logger,
+            &*log as *const Log as *mut c_void,
+        ));
         let name = CString::new(name).unwrap();
         let guid = CString::new(guid).unwrap();
         let c = unsafe {
@@ -460,19 +457,54 @@ fn instantiate_checks_guid_type_and_name() {
     assert!(log.0.lock().unwrap()[0].2.contains("Co-Simulation"));
     let (c, _log, _f) = Fmu::with("  ", &good, FMI2_COSIMULATION, false);
     assert!(c.is_null());
-    // NULL callbacks and NULL resource location are accepted.
+    // The callback struct decides: FMI 2.0.4 (2.1.5) requires logger, allocateMemory and
+    // freeMemory; a NULL resource location is accepted.
     let g = CString::new(good).unwrap();
-    let c = unsafe {
+    let (_, log, full) = Fmu::with("x", "{wrong}", FMI2_COSIMULATION, false);
+    log.0.lock().unwrap().clear();
+    let instantiate = |functions: *const Fmi2CallbackFunctions| unsafe {
         abi::instantiate::<Dummy>(
             c"n".as_ptr(),
             FMI2_COSIMULATION,
             g.as_ptr(),
             null(),
-            null(),
+            functions,
             0,
-            0,
+            1,
         )
     };
+    assert!(instantiate(null()).is_null());
+    let no_logger = Fmi2CallbackFunctions {
+        logger: None,
+        ..*full
+    };
+    assert!(instantiate(&no_logger).is_null());
+    assert!(log.0.lock().unwrap().is_empty(), "nothing to log to");
+    for (cb, named) in [
+        (
+            Fmi2CallbackFunctions {
+                allocate_memory: None,
+                ..*full
+            },
+            "functions->allocateMemory is NULL",
+        ),
+        (
+            Fmi2CallbackFunctions {
+                free_memory: None,
+                ..*full
+            },
+            "functions->freeMemory is NULL",
+        ),
+    ] {
+        assert!(instantiate(&cb).is_null());
+        let (status, cat, msg) = log.0.lock().unwrap().pop().unwrap();
+        assert_eq!((status, cat.as_str()), (3, "logStatusError"));
+        assert!(
+            msg.contains(named) && msg.contains("FMI 2.0 requires"),
+            "{msg}"
+        );
+    }
+    let c = instantiate(&*full);
     assert!(!c.is_null());
     unsafe { abi::free_instance::<Dummy>(c) };
 }

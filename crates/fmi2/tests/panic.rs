@@ -165,13 +165,10 @@ impl Fmu {
         // SAFETY: see `capture`.
         let logger: CallbackLogger =
             unsafe { std::mem::transmute(capture as unsafe extern "C" fn(_, _, _, _, _)) };
-        let cb = Box::new(Fmi2CallbackFunctions {
-            logger: Some(logger),
-            allocate_memory: None,
-            free_memory: None,
-            step_finished: None,
-            component_environment: &*log as *const Log as *mut c_void,
-        });
+        let cb = Box::new(Fmi2CallbackFunctions::new(
+            logger,
+            &*log as *const Log as *mut c_void,
+        ));
         let name = CString::new(name).unwrap();
         let guid = CString::new(fmi2::guid::guid::<Bomb>()).unwrap();
         // SAFETY: valid strings and callbacks that outlive the instance.
