@@ -174,8 +174,7 @@ pub struct CrossToolchain {
 
 impl CrossToolchain {
     /// Debian's, checked: every program and folder `--all-platforms` needs (the toolchain,
-    /// the std sources, the cross linkers and MinGW's objdump), or [`Error::CrossSetup`]
-    /// naming what is missing.
+    /// the std sources and the cross linkers), or [`Error::CrossSetup`] naming what is missing.
     pub fn debian() -> Result<Self, Error> {
         let tc = CrossToolchain {
             cargo: "/usr/bin/cargo".into(),
@@ -188,8 +187,7 @@ impl CrossToolchain {
             .filter(|p| !p.exists())
             .map(|p| p.display().to_string())
             .collect();
-        let tools = Platform::CROSS.iter().filter_map(|p| p.linker());
-        for tool in tools.chain([crate::pe::OBJDUMP]) {
+        for tool in Platform::CROSS.iter().filter_map(|p| p.linker()) {
             if find_in_path(tool).is_none() {
                 missing.push(tool.to_string());
             }

@@ -57,6 +57,13 @@ pub enum Error {
         /// What is wrong.
         detail: String,
     },
+    /// `inspect`: the file is no ELF or PE file `object` can read.
+    Unreadable {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        detail: String,
+    },
     /// The SSP's SystemStructure.ssd could not be written.
     Ssp(String),
     /// The modelDescription could not be written.
@@ -141,6 +148,7 @@ impl fmt::Display for Error {
                     path.display()
                 )
             }
+            Error::Unreadable { path, detail } => write!(f, "{}: {detail}", path.display()),
             Error::ModelDescription { model, source } => {
                 write!(f, "{model}: modelDescription.xml: {source}")
             }

@@ -22,13 +22,17 @@
 //! `--all-platforms` (also the win64 and aarch64 Linux binaries, cross-built with Debian's Rust
 //! in `<target dir>/cross/`: see [`cargo::build_cross_lib`] and, for the folder names,
 //! [`platform`]; needs `scripts/cross-setup`).
+//!
+//! `cargo build-fmu inspect FILE...` prints what the packager's library check reads in each ELF
+//! or PE file (format, machine, kind, exports, needed libraries, symbol versions; see
+//! [`binary::Library::describe`]): the tests of the built binaries use it, so that they need no
+//! binutils.
 
+mod binary;
 mod cargo;
-mod elf;
 mod error;
 mod fmu_zip;
 mod package;
-mod pe;
 mod platform;
 mod ssp;
 
@@ -82,8 +86,8 @@ const MODELS: &[Entry] = &[
     ),
 ];
 
-const USAGE: &str =
-    "usage: cargo build-fmu [--out <dir>] [--only <modelName>]... [--all-platforms]";
+const USAGE: &str = "usage: cargo build-fmu [--out <dir>] [--only <modelName>]... [--all-platforms]
+       cargo build-fmu inspect <library file>...";
 
 /// The parsed command line.
 #[derive(Debug, Default, PartialEq)]
@@ -142,8 +146,34 @@ fn select<'a>(models: &'a [Entry], only: &[String]) -> Result<Vec<&'a Entry>, Er
         .collect())
 }
 
+/// `inspect FILE...`: a `file <path>` line and [`binary::Library::describe`] per file.
+fn inspect(files: &[String]) -> Result<String, Error> {
+    if files.is_empty() {
+        return Err(Error::Usage("inspect needs a library file".into()));
+    }
+    let mut out = String::new();
+    for f in files {
+        let path = PathBuf::from(f);
+        let bytes = std::fs::read(&path).map_err(|source| Error::Io {
+            model: String::new(),
+            action: "reading",
+            path: path.clone(),
+            source,
+        })?;
+        let lib =
+            binary::Library::read(&bytes).map_err(|detail| Error::Unreadable { path, detail })?;
+        out += &format!("file {f}\n{}", lib.describe());
+    }
+    Ok(out)
+}
+
 fn run() -> Result<(), Error> {
-    let args = parse_args(std::env::args().skip(1))?;
+    let argv: Vec<String> = std::env::args().skip(1).collect();
+    if let Some(("inspect", files)) = argv.split_first().map(|(c, r)| (c.as_str(), r)) {
+        print!("{}", inspect(files)?);
+        return Ok(());
+    }
+    let args = parse_args(argv)?;
     if args.help {
         println!("{USAGE}");
         return Ok(());

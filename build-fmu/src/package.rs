@@ -1,11 +1,10 @@
 //! Packaging one model: build its cdylib, write its modelDescription and documentation, zip
 //! the FMU.
 
+use crate::binary::Library;
 use crate::cargo::{self, CrossToolchain};
-use crate::elf;
 use crate::error::Error;
 use crate::fmu_zip::{FmuFile, write_zip};
-use crate::pe;
 use crate::platform::Platform;
 use fmi2::Model;
 use model_description::UtcDateTime;
@@ -138,8 +137,8 @@ pub fn read_library(model: &str, so: &Path) -> Result<Vec<u8>, Error> {
     read_platform_library(model, Platform::Linux64, so)
 }
 
-/// Read the library `so` built for `platform` and check it: an ELF shared object of the
-/// platform's machine ([`elf`]) or a PE32+ DLL importing only system DLLs ([`pe`]), exporting
+/// Read the library `so` built for `platform` and check it ([`Library::check`]): an ELF shared
+/// object of the platform's machine or a PE32+ x86-64 DLL importing only system DLLs, exporting
 /// every FMI 2.0 CS function.
 pub fn read_platform_library(model: &str, platform: Platform, so: &Path) -> Result<Vec<u8>, Error> {
     if !so.is_file() {
@@ -154,25 +153,10 @@ pub fn read_platform_library(model: &str, platform: Platform, so: &Path) -> Resu
         path: so.to_path_buf(),
         detail,
     };
-    let Some(machine) = platform.elf_machine() else {
-        pe::check_dll(so).map_err(bad)?;
-        return Ok(bytes);
-    };
-    let missing = elf::missing_fmi2_functions(&bytes, machine).map_err(bad)?;
-    if !missing.is_empty() {
-        return Err(bad(format!(
-            "it does not export {} of the FMI 2.0 Co-Simulation functions ({}{}); was it built \
-             without the crate's `fmu-exports` feature?",
-            missing.len(),
-            missing
-                .iter()
-                .take(5)
-                .copied()
-                .collect::<Vec<_>>()
-                .join(", "),
-            if missing.len() > 5 { ", ..." } else { "" }
-        )));
-    }
+    let (format, architecture) = platform.binary();
+    Library::read(&bytes)
+        .and_then(|l| l.check(format, architecture))
+        .map_err(bad)?;
     Ok(bytes)
 }
 

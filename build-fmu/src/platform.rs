@@ -15,7 +15,7 @@
 //! `FMI_PLATFORM_TUPLE`) and look in for FMI 3 FMUs. On aarch64 an importer is pointed at it
 //! (FMPy: `FMU2Slave(..., libraryPath=...)`); `platforms/fmi_host.c` loads it from there.
 
-use crate::elf::ElfMachine;
+use object::{Architecture, BinaryFormat};
 
 /// A platform of the FMU's `binaries/` folder.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
@@ -85,12 +85,12 @@ impl Platform {
         )
     }
 
-    /// The ELF machine of a Linux platform's library (`None` for Windows).
-    pub fn elf_machine(self) -> Option<ElfMachine> {
+    /// What the platform's library is: an ELF shared object or a PE DLL, for which machine.
+    pub fn binary(self) -> (BinaryFormat, Architecture) {
         match self {
-            Platform::Linux64 => Some(ElfMachine::X86_64),
-            Platform::Aarch64Linux => Some(ElfMachine::Aarch64),
-            Platform::Win64 => None,
+            Platform::Linux64 => (BinaryFormat::Elf, Architecture::X86_64),
+            Platform::Aarch64Linux => (BinaryFormat::Elf, Architecture::Aarch64),
+            Platform::Win64 => (BinaryFormat::Pe, Architecture::X86_64),
         }
     }
 }

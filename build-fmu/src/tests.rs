@@ -1,8 +1,8 @@
-//! Packager tests without cargo: a tiny model, a fake library, a temporary workspace.
+//! Packager tests without cargo: a tiny model, a temporary workspace, and as its library a
+//! copy of one that `cargo build-fmu` built (or of the committed test DLLs).
 
 use super::*;
-use crate::elf::FMI2_CS_FUNCTIONS;
-use crate::elf::tests::fake_shared_object;
+use crate::binary::tests::{built_library, test_dll, with_elf_machine};
 use crate::package::{assemble, fmu_files, read_library, resource_files};
 use crate::platform::Platform;
 use fmi2::{
@@ -92,15 +92,16 @@ impl Drop for TempDir {
     }
 }
 
-/// A workspace with a built fake library and a resources folder; returns the context.
+/// The bytes of a real FMU library (the plant's, the smallest).
+fn fmu_library() -> Vec<u8> {
+    std::fs::read(built_library("manipulator_plant")).unwrap()
+}
+
+/// A workspace with a built library and a resources folder; returns the context.
 fn workspace(tmp: &Path, with_resources: bool) -> Context {
     let target = tmp.join("target");
     std::fs::create_dir_all(target.join("release")).unwrap();
-    std::fs::write(
-        SPEC.library_path(&target),
-        fake_shared_object(&FMI2_CS_FUNCTIONS, &["malloc"]),
-    )
-    .unwrap();
+    std::fs::write(SPEC.library_path(&target), fmu_library()).unwrap();
     if with_resources {
         let r = tmp.join("dummy/resources");
         std::fs::create_dir_all(r.join("sub")).unwrap();
@@ -241,12 +242,9 @@ fn library_errors_name_model_and_file() {
     assert!(matches!(e, Error::MissingLibrary { .. }));
     assert!(e.to_string().contains("DummyModel") && e.to_string().contains("libnothing.so"));
 
+    // An x86-64 ELF without a single fmi2 function: this test program.
     let no_exports = tmp.0.join("libnoexports.so");
-    std::fs::write(
-        &no_exports,
-        fake_shared_object(&["rust_eh_personality"], &[]),
-    )
-    .unwrap();
+    std::fs::copy(std::env::current_exe().unwrap(), &no_exports).unwrap();
     let e = read_library("DummyModel", &no_exports)
         .unwrap_err()
         .to_string();
@@ -256,10 +254,26 @@ fn library_errors_name_model_and_file() {
     );
     assert!(e.contains("fmu-exports"), "{e}");
 
+    assert!(
+        e.contains("DummyModel: ") && e.contains("libnoexports.so"),
+        "{e}"
+    );
+
     let text = tmp.0.join("libtext.so");
     std::fs::write(&text, "not a library").unwrap();
     let e = read_library("DummyModel", &text).unwrap_err().to_string();
-    assert!(e.contains("not an ELF file"), "{e}");
+    assert!(
+        e.contains("libtext.so") && e.contains("not an ELF or PE file"),
+        "{e}"
+    );
+
+    let dll = tmp.0.join("m.dll");
+    std::fs::write(&dll, test_dll("fmi2_stub.dll")).unwrap();
+    let e = read_library("DummyModel", &dll).unwrap_err().to_string();
+    assert!(
+        e.contains("m.dll") && e.contains("a PE file, not an ELF shared object"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -326,12 +340,16 @@ fn more_platforms_go_next_to_linux64() {
     use crate::package::read_platform_library;
     let tmp = TempDir::new("platforms");
     let ctx = workspace(&tmp.0, false);
-    let mut arm = fake_shared_object(&FMI2_CS_FUNCTIONS, &["malloc"]);
-    arm[0x12] = 183; // EM_AARCH64
+    let arm = with_elf_machine(fmu_library(), object::elf::EM_AARCH64);
     let arm_path = tmp.0.join("libdummy_model_aarch64.so");
     std::fs::write(&arm_path, &arm).unwrap();
     let so = SPEC.library_path(&ctx.target_dir);
-    let extra = [(Platform::Aarch64Linux, arm_path.clone())];
+    let dll_path = tmp.0.join("dummy_model.dll");
+    std::fs::write(&dll_path, test_dll("fmi2_stub.dll")).unwrap();
+    let extra = [
+        (Platform::Win64, dll_path.clone()),
+        (Platform::Aarch64Linux, arm_path.clone()),
+    ];
     let p = assemble::<Dummy>(&SPEC, &ctx, &so, &extra).unwrap();
     let bytes = std::fs::read(&p.path).unwrap();
     assert_eq!(
@@ -339,23 +357,87 @@ fn more_platforms_go_next_to_linux64() {
         [
             "modelDescription.xml",
             "binaries/linux64/DummyId.so",
+            "binaries/win64/DummyId.dll",
             "binaries/aarch64-linux/DummyId.so",
             "documentation/index.html",
         ]
     );
     assert_eq!(entry(&bytes, "binaries/aarch64-linux/DummyId.so"), arm);
+    assert_eq!(
+        entry(&bytes, "binaries/win64/DummyId.dll"),
+        test_dll("fmi2_stub.dll")
+    );
     // A library of the wrong machine is refused, naming model, file and platform.
     let e = read_platform_library("DummyModel", Platform::Aarch64Linux, &so)
         .unwrap_err()
         .to_string();
     assert!(
-        e.contains("DummyModel") && e.contains("not aarch64 (183)"),
+        e.contains("DummyModel") && e.contains("machine x86-64, not aarch64"),
         "{e}"
     );
     let e = assemble::<Dummy>(&SPEC, &ctx, &so, &[(Platform::Linux64, arm_path)])
         .unwrap_err()
         .to_string();
-    assert!(e.contains("not x86-64 (62)"), "{e}");
+    assert!(e.contains("machine aarch64, not x86-64"), "{e}");
+    // A DLL that needs MinGW's runtime is refused, with every problem named.
+    std::fs::write(&dll_path, test_dll("foreign_import.dll")).unwrap();
+    let e = read_platform_library("DummyModel", Platform::Win64, &dll_path)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.starts_with("DummyModel: ")
+            && e.contains("dummy_model.dll is not a usable FMU binary: it does not export 33")
+            && e.contains("it imports libwinpthread-1.dll, not Windows system DLLs"),
+        "{e}"
+    );
+    let e = read_platform_library("DummyModel", Platform::Win64, &so)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("an ELF file, not a PE DLL"), "{e}");
+}
+
+#[test]
+fn inspect_prints_what_the_check_reads() {
+    let so = built_library("manipulator_fd");
+    let files = [so.display().to_string(), test_dll_path("fmi2_stub.dll")];
+    let out = inspect(&files).unwrap();
+    let so_part = format!(
+        "file {}\nformat ELF\nmachine x86-64\nkind shared library\n",
+        files[0]
+    );
+    assert!(out.starts_with(&so_part), "{out}");
+    let dll_part = format!(
+        "file {}\nformat PE\nmachine x86-64\nkind shared library\n",
+        files[1]
+    );
+    assert!(out.contains(&dll_part), "{out}");
+    assert_eq!(out.matches("\nexport fmi2DoStep\n").count(), 2);
+    assert!(out.contains("\nneeded libc.so.6\n") && out.contains("\nneeded KERNEL32.dll\n"));
+    assert!(out.contains("\nversion GLIBC_2."), "{out}");
+    assert!(out.ends_with('\n'));
+
+    let e = inspect(&[]).unwrap_err();
+    assert_eq!(e.exit_code(), 2);
+    assert!(
+        e.to_string()
+            .contains("cargo build-fmu inspect <library file>")
+    );
+    let manifest = format!("{}/Cargo.toml", env!("CARGO_MANIFEST_DIR"));
+    let e = inspect(std::slice::from_ref(&manifest))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.starts_with(&format!("{manifest}: not an ELF or PE file")),
+        "{e}"
+    );
+    let e = inspect(&["/nonexistent/lib.so".into()])
+        .unwrap_err()
+        .to_string();
+    assert!(e.starts_with("reading /nonexistent/lib.so: "), "{e}");
+}
+
+fn test_dll_path(name: &str) -> String {
+    format!("{}/testdata/{name}", env!("CARGO_MANIFEST_DIR"))
 }
 
 #[test]

@@ -4,8 +4,9 @@ the cross builds take minutes).
 
 * every FMU carries binaries/linux64/<id>.so, binaries/win64/<id>.dll and
   binaries/aarch64-linux/<id>.so; the DLL is a PE32+ x86-64 DLL exporting exactly the FMI 2.0
-  functions and importing only Windows system DLLs (MinGW's objdump); the aarch64 library is an
-  AArch64 ELF exporting them and needing only the C runtime (the cross binutils' readelf, nm);
+  functions and importing only Windows system DLLs; the aarch64 library is an AArch64 ELF
+  exporting them and needing only the C runtime (both read by `cargo build-fmu inspect`,
+  tests/python/binaries.py: no binutils);
 * platforms/fmi_host.c, compiled for the three platforms, runs the same coupled scenario
   (actuator-2 and sensor-3 faults, both laws) through the FMI C ABI natively, under
   qemu-aarch64 and under wine: the printed bits must be equal byte for byte, also for the
@@ -28,20 +29,14 @@ from pathlib import Path
 import pytest
 
 REPO = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(REPO / "tests" / "python"))
+from binaries import FMI2_FUNCTIONS, inspect, newest_glibc  # noqa: E402
+
 OUT = Path(os.environ.get("PLATFORMS_OUT", REPO / "target" / "platforms"))
 DIST = OUT / "dist"
 FMUS = sorted(p.stem for p in DIST.glob("*.fmu")) or ["ManipulatorFD", "ManipulatorFDSystem", "ManipulatorPlant"]
 PLATFORMS = ["linux64", "win64", "aarch64-linux"]
-FMI2_FUNCTIONS = sorted(
-    "fmi2" + f
-    for f in """GetTypesPlatform GetVersion SetDebugLogging Instantiate FreeInstance SetupExperiment
-    EnterInitializationMode ExitInitializationMode Terminate Reset GetReal GetInteger GetBoolean
-    GetString SetReal SetInteger SetBoolean SetString GetFMUstate SetFMUstate FreeFMUstate
-    SerializedFMUstateSize SerializeFMUstate DeSerializeFMUstate GetDirectionalDerivative
-    SetRealInputDerivatives GetRealOutputDerivatives DoStep CancelStep GetStatus GetRealStatus
-    GetIntegerStatus GetBooleanStatus GetStringStatus""".split()
-)
-#: Windows system DLLs (build-fmu/src/pe.rs has the same list; api-ms-win-* are API sets).
+#: Windows system DLLs (build-fmu/src/binary.rs has the same list; api-ms-win-* are API sets).
 SYSTEM_DLLS = {"advapi32.dll", "bcrypt.dll", "bcryptprimitives.dll", "kernel32.dll", "msvcrt.dll", "ntdll.dll",
                "ole32.dll", "shell32.dll", "ucrtbase.dll", "user32.dll", "userenv.dll", "ws2_32.dll"}
 AARCH64_RUNTIME = {"libc.so.6", "libm.so.6", "libgcc_s.so.1", "ld-linux-aarch64.so.1"}
@@ -118,26 +113,22 @@ def test_every_fmu_carries_the_three_platforms(name):
 
 @pytest.mark.parametrize("name", FMUS)
 def test_the_dll_exports_the_fmi2_functions_and_imports_only_system_dlls(unzipped, name):
-    text = run(["x86_64-w64-mingw32-objdump", "-p", unzipped / name / f"binaries/win64/{name}.dll"])
-    assert "file format pei-x86-64" in text and re.search(r"^\s+DLL$", text, re.M)
-    table = text.split("[Ordinal/Name Pointer] Table", 1)[1].split("\n\n", 1)[0]
-    exports = sorted(re.findall(r"^\s*\[\s*\d+\] (\S+)$", table, re.M))
-    assert exports == FMI2_FUNCTIONS
-    imports = re.findall(r"DLL Name: (\S+)", text)
+    info = inspect(unzipped / name / f"binaries/win64/{name}.dll")
+    assert (info["format"], info["machine"], info["kind"]) == (["PE"], ["x86-64"], ["shared library"])
+    assert info["export"] == FMI2_FUNCTIONS
+    imports = info["needed"]
     print(f"{name}.dll imports {', '.join(imports)}")
     assert imports and all(d.lower() in SYSTEM_DLLS or d.lower().startswith("api-ms-win-") for d in imports), imports
 
 
 @pytest.mark.parametrize("name", FMUS)
 def test_the_aarch64_library_exports_the_fmi2_functions_and_needs_only_the_c_runtime(unzipped, name):
-    so = unzipped / name / f"binaries/aarch64-linux/{name}.so"
-    assert re.search(r"Machine:\s+AArch64", run(["aarch64-linux-gnu-readelf", "-h", so]))
-    needed = set(re.findall(r"\(NEEDED\)\s+Shared library: \[(.+)\]", run(["aarch64-linux-gnu-readelf", "-d", so])))
+    info = inspect(unzipped / name / f"binaries/aarch64-linux/{name}.so")
+    assert (info["format"], info["machine"], info["kind"]) == (["ELF"], ["aarch64"], ["shared library"])
+    needed = set(info["needed"])
     assert needed <= AARCH64_RUNTIME, needed
-    nm = run(["aarch64-linux-gnu-nm", "-D", "--defined-only", so])
-    assert sorted(line.split()[-1] for line in nm.splitlines() if " T " in line) == FMI2_FUNCTIONS
-    versions = re.findall(r"GLIBC_([0-9.]+)", run(["aarch64-linux-gnu-objdump", "-T", so]))
-    glibc = max(tuple(map(int, v.split("."))) for v in versions)
+    assert info["export"] == FMI2_FUNCTIONS
+    glibc = newest_glibc(info)
     print(f"{name}.so (aarch64) needs {sorted(needed)}, GLIBC_{'.'.join(map(str, glibc))}")
     assert glibc <= (2, 34)
 

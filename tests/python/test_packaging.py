@@ -8,18 +8,9 @@ import subprocess
 import zipfile
 
 import pytest
+from binaries import FMI2_FUNCTIONS, inspect, newest_glibc
 
 FMUS = ["ManipulatorPlant", "ManipulatorFD", "ManipulatorFDSystem"]
-
-FMI2_FUNCTIONS = sorted(
-    "fmi2" + n
-    for n in """GetTypesPlatform GetVersion SetDebugLogging Instantiate FreeInstance SetupExperiment
-    EnterInitializationMode ExitInitializationMode Terminate Reset GetReal GetInteger GetBoolean GetString
-    SetReal SetInteger SetBoolean SetString GetFMUstate SetFMUstate FreeFMUstate SerializedFMUstateSize
-    SerializeFMUstate DeSerializeFMUstate GetDirectionalDerivative SetRealInputDerivatives
-    GetRealOutputDerivatives DoStep CancelStep GetStatus GetRealStatus GetIntegerStatus GetBooleanStatus
-    GetStringStatus""".split()
-)
 
 
 def sha256(path):
@@ -54,15 +45,12 @@ def test_the_fmu_layout(dist, name):
 def test_the_binary_exports_the_fmi2_functions_and_needs_only_the_c_runtime(dist, tmp_path, name):
     with zipfile.ZipFile(dist / f"{name}.fmu") as z:
         so = z.extract(f"binaries/linux64/{name}.so", tmp_path)
-    nm = subprocess.run(["nm", "-D", "--defined-only", so], capture_output=True, text=True, check=True).stdout
-    exported = sorted(line.split()[-1] for line in nm.splitlines() if " T " in line)
-    assert exported == FMI2_FUNCTIONS
-    ldd = subprocess.run(["ldd", so], capture_output=True, text=True, check=True).stdout
-    libs = {re.split(r"\s", line.strip())[0] for line in ldd.splitlines() if line.strip()}
-    assert libs <= {"linux-vdso.so.1", "libgcc_s.so.1", "libm.so.6", "libc.so.6", "/lib64/ld-linux-x86-64.so.2"}, libs
-    objdump = subprocess.run(["objdump", "-T", so], capture_output=True, text=True, check=True).stdout
-    glibc = max((tuple(map(int, v.split("."))) for v in re.findall(r"GLIBC_([0-9.]+)", objdump)))
-    print(f"{name}.so needs GLIBC_{'.'.join(map(str, glibc))}")
+    info = inspect(so)
+    assert (info["format"], info["machine"], info["kind"]) == (["ELF"], ["x86-64"], ["shared library"])
+    assert info["export"] == FMI2_FUNCTIONS
+    assert set(info["needed"]) <= {"libgcc_s.so.1", "libm.so.6", "libc.so.6", "ld-linux-x86-64.so.2"}, info["needed"]
+    glibc = newest_glibc(info)
+    print(f"{name}.so needs {sorted(info['needed'])}, GLIBC_{'.'.join(map(str, glibc))}")
     assert glibc <= (2, 34)
 
 
