@@ -23,8 +23,13 @@
 //!    where the arm's configuration makes it large. Otherwise a pattern that fits one row
 //!    gives evidence for it; the ambiguous (e_j, e_j) is evidence for actuator j once r_τ_j has
 //!    been raised without interruption for longer than `t_persist` (longer than a sensor
-//!    step's UIO transient), for sensor j before. Any other pattern (no row, or actuator j with
-//!    sensor k ≠ j) is no evidence. Jumps on several joints give no evidence (simultaneous
+//!    step's UIO transient), for sensor j before. In an episode without a jump, a pattern that
+//!    fits sensor j (alone or with actuator j) for longer than `t_persist` without
+//!    interruption is evidence for actuator j: a sensor step would have jumped, and an
+//!    actuator fault whose Δτ̂_j stays below T_τ,j raises only the GOS pattern of sensor j, for
+//!    as long as it acts (the UIO's injection shows in the GOS observers i ≠ j). The price is
+//!    a slow sensor drift (no jump), which reads as actuator j. Any other pattern (no row, or
+//!    actuator j with sensor k ≠ j) is no evidence. Jumps on several joints give no evidence (simultaneous
 //!    sensor faults are no row of Table II); under `actuator_faults_only` jumps are ignored.
 //!    A jump is itself a detection (it opens an episode like a residual) and, on one joint,
 //!    `t_confirm` of evidence for sensor j at once: a sensor step too small to raise the GOS
@@ -166,6 +171,9 @@ pub struct Latcher<const N: usize> {
     /// Consecutive samples with r_τ_j raised.
     #[serde(with = "serde_array")]
     tau_on: [u64; N],
+    /// Consecutive samples whose pattern fits sensor j (alone or with actuator j).
+    #[serde(with = "serde_array")]
+    sensor_on: [u64; N],
     /// Samples since q̄_j last jumped (u64::MAX: never).
     #[serde(with = "serde_array")]
     jump_age: [u64; N],
@@ -194,6 +202,7 @@ impl<const N: usize> Latcher<N> {
     pub fn new() -> Self {
         Self {
             tau_on: [0; N],
+            sensor_on: [0; N],
             jump_age: [u64::MAX; N],
             episode_jumps: 0,
             episode_start: None,
@@ -227,11 +236,14 @@ impl<const N: usize> Latcher<N> {
             return (flagged && single)
                 .then(|| Isolation::Sensor(self.episode_jumps.trailing_zeros() as usize));
         }
+        // No jump in this episode (checked above): a persistent sensor-j pattern is actuator j.
+        let lasting = |j: usize| self.sensor_on[j] > s.persist;
         match fitting_rows(r_tau, r_q, s.actuator_faults_only) {
             [Some(Isolation::None), _] | [None, _] => None,
+            [Some(Isolation::Sensor(j)), None] if lasting(j) => Some(Isolation::Actuator(j)),
             [Some(row), None] => Some(row),
             [Some(Isolation::Actuator(j)), Some(Isolation::Sensor(k))] if j == k => {
-                Some(if self.tau_on[j] > s.persist {
+                Some(if self.tau_on[j] > s.persist || lasting(j) {
                     Isolation::Actuator(j)
                 } else {
                     Isolation::Sensor(j)
@@ -296,6 +308,11 @@ impl<const N: usize> Latcher<N> {
     ) -> (bool, Option<Change>) {
         for (on, &r) in self.tau_on.iter_mut().zip(r_tau) {
             *on = if r { *on + 1 } else { 0 };
+        }
+        let rows = fitting_rows(r_tau, r_q, s.actuator_faults_only);
+        for (j, on) in self.sensor_on.iter_mut().enumerate() {
+            let fits = rows.contains(&Some(Isolation::Sensor(j)));
+            *on = if fits { *on + 1 } else { 0 };
         }
         let flagged = jumped || r_tau.iter().chain(r_q).any(|&r| r);
         let mut detected = None;
