@@ -43,7 +43,7 @@
 //!
 //! Not covered: a *coherent* ±10 % on all masses, inertias, rotor inertias and viscous
 //! frictions. Measured with these defaults (10 s fault-free): max |Δτ̂_1| = 47.2 / 45.0 N·m
-//! (+10 % / −10 %, super-twisting) and 43.5 / 42.8 N·m (suboptimal), mostly the gravity
+//! (+10 % / −10 %, super-twisting) and 40.0 / 39.4 N·m (suboptimal), mostly the gravity
 //! error of the nominal model: as large as the paper's −50 N·m actuator-1 fault itself, so no
 //! fixed threshold on |Δτ̂| (13) tells them apart (a threshold above 1.25 × 47 = 59 N·m would
 //! never see the fault). That needs a better identified model or adaptive thresholds, not a
@@ -123,10 +123,28 @@ pub const DIFF_L: f64 = 100.0;
 /// and α had to stay at 1.5 f⁺ (at 2 f⁺ the shared T_τ1 = 44 N·m, 88 % of the −50 N·m fault,
 /// and that fault was isolated as sensor 1 when injected at 5 s). With four steps per sample
 /// the mean of z2 over the sample averages the switching: ripple 0.38 N·m rms, sensor 3
-/// isolated 4 of 4 times with super-twisting, the other faults as before. The suboptimal law
-/// isolates the same faults at both steps (its Δτ̂_1 ripple grows from 1.4 to 2.8 N·m rms, its
-/// identification errors from 2.5, 1.6, 0.3 % to 3.5, 1.7, 0.3 %). Cost: 4 steps of ~1.3 µs per
-/// 1 ms sample.
+/// isolated 4 of 4 times with super-twisting, the other faults as before. Cost: 4 steps of
+/// ~1.3 µs per 1 ms sample.
+///
+/// The suboptimal law gains from the steps too, since its peak detector reads σ'' once per
+/// sample ([`crate::fd::laws::SuboptimalComponent::step`]). Fault-free on the nominal plant
+/// with the default noise, 10 s, after t_settle, Δτ̂ at h = 1, 0.5, 0.25, 0.1 ms:
+///
+/// ```text
+/// rms [N·m]  joint 1: 1.39 0.53 0.36 0.31   joint 2: 0.40 0.20 0.12 0.11   joint 3: 0.041 0.023 0.014 0.011
+/// max [N·m]  joint 1: 5.15 4.36 2.49 2.35   joint 2: 1.66 1.74 0.99 1.07   joint 3: 0.135 0.097 0.063 0.062
+/// ```
+///
+/// With the detector fed on every step, the former discretisation, sub-stepping made the
+/// ripple larger, not smaller: joint 1 rms 1.39, 4.50, 3.05, 0.45 N·m (max 5.15, 14.8, 10.6,
+/// 2.24), from the 1 kHz sawtooth of σ'' against the held q̄ that it took for extrema (the
+/// UIO's σ''_M changed 0.16–0.32 times per sample and joint at 1 ms, 1.6–1.8, 1.9–2.0 and 2.0
+/// times at 0.5, 0.25, 0.1 ms; read once per sample, 0.14–0.40 times at every step size;
+/// measured with the NumPy oracle, tests/python/numpy_fd.py, after t_settle).
+///
+/// The thresholds [`T_TAU`], [`T_Q`] hold at this step only: the FMU warns at initialization
+/// when `internal_step` differs while they are still the defaults
+/// ([`thresholds_off_their_step`]).
 pub const H: f64 = 2.5e-4;
 
 /// Super-twisting α / f⁺ of (8).
@@ -187,11 +205,19 @@ pub fn u_m(beta: f64) -> Vector<N> {
     Vector::<N>::from_fn(|j, _| MARGIN * w_min(suboptimal_f(j, beta, z[j])))
 }
 
+/// Whether `p` holds the default thresholds [`T_TAU`], [`T_Q`] at another internal step than
+/// [`H`], the one they were calibrated at: the ripple of Δτ̂ and ρ̃ they must stay above depends
+/// on h (see [`H`]), so the FMU warns. Thresholds set by the user are theirs to calibrate.
+pub fn thresholds_off_their_step(p: &FdParams<N>) -> bool {
+    let default_thresholds = p.t_tau == Vector::<N>::from(T_TAU) && p.t_q == Vector::<N>::from(T_Q);
+    default_thresholds && p.substeps() != params().substeps()
+}
+
 /// Actuator thresholds T_τ of (13) \[N·m\]: 1.25 × the fault-free max |Δτ̂_j| of the calibration
 /// (see the module docs), the larger of the two laws.
 ///
 /// `python -m manipulator_fd.calibrate` printed (fault-free max over the set, N·m):
-/// super-twisting [33.54, 11.36, 0.85], suboptimal [30.65, 10.82, 0.69]; both from the
+/// super-twisting [33.54, 11.36, 0.85], suboptimal [26.04, 9.32, 0.69]; both from the
 /// plant with m2, m3 +9.3 %, +8.0 % (draw #4), i.e. the gravity error. T_τ1 is 84 % of the
 /// paper's −50 N·m fault: the filter (12) alone takes ~280 ms to reach that; the detection
 /// comes earlier (95–130 ms, and first by the GOS) because the injection overshoots while the
@@ -202,8 +228,9 @@ pub const T_TAU: [f64; N] = [41.93, 14.21, 1.06];
 /// i ≠ k of |ρ̃_k^(i)|, the larger of the two laws.
 ///
 /// `python -m manipulator_fd.calibrate` printed (fault-free max over the set, rad/s²):
-/// super-twisting [0.629, 1.322, 4.026], suboptimal [0.646, 1.102, 3.099].
-pub const T_Q: [f64; N] = [0.808, 1.653, 5.033];
+/// super-twisting [0.629, 1.322, 4.026], suboptimal [0.578, 1.011, 3.154]: every entry is
+/// the super-twisting one.
+pub const T_Q: [f64; N] = [0.786, 1.653, 5.033];
 
 /// GOS local feedback (18) Kp \[1/s²\]: the smallest gain that keeps the ignored component
 /// of observers 1 and 2 stable, with a 20 % margin (see [`params`]).

@@ -22,7 +22,7 @@
 //!
 //! The DESIGN readings 1-7 (filter (12) discrete with b = 1 − 5a; filter on the per-sample mean
 //! of the injections; the velocity in σ'' from a Levant differentiator of q̄ and σ''_M from the
-//! Δσ_k·Δσ_{k−1} < 0 peak detector;
+//! Δσ_k·Δσ_{k−1} < 0 peak detector, read once per 1 ms sample;
 //! position error as the super-twisting sliding variable; (18) as a PD on the position and
 //! velocity errors; thresholds and settling time as parameters; Table II as a fault code), plus:
 //!
@@ -80,4 +80,7 @@ pub struct ObserverInputs<'a, const N: usize> {
     pub q_bar: &'a Vector<N>,
     /// v̂ ≈ q̄̇ \[rad/s\].
     pub v_hat: &'a Vector<N>,
+    /// The step is the first of a 1 ms sample, the one where a new measurement q̄ enters: the
+    /// suboptimal law's peak detector reads σ'' only then ([`laws::SuboptimalComponent::step`]).
+    pub sample_start: bool,
 }

@@ -192,6 +192,13 @@ impl Model for ManipulatorFd {
         let d = Diagnoser::new(arm, self.params.clone(), &q0, start_time)
             .map_err(|e| ModelError(e.to_string()))?;
         self.diag = Some(d);
+        if defaults::thresholds_off_their_step(&self.params) {
+            log.warn(format_args!(
+                "internal_step = {} s differs from {} s, the step the default thresholds T_tau, T_q were calibrated at: calibrate them for this step",
+                self.params.h,
+                defaults::H
+            ));
+        }
         log.info(
             Category::EVENTS,
             format_args!(
@@ -325,7 +332,7 @@ pub fn table<M: Embeds<ManipulatorFd>>() -> Vec<Variable<M>> {
     t.real(
         "internal_step",
         Shape::Scalar,
-        "Internal step h of the observers; must divide the 1 ms sample of the filter (12)",
+        "Internal step h of the observers; must divide the 1 ms sample of the filter (12). The default thresholds are calibrated at 0.25 ms: another step with them is a warning at initialization",
         |m, _| m.embedded().params.h,
     )
     .parameter(|m, _, x| m.embedded_mut().params.h = x)

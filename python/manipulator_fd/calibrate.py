@@ -14,7 +14,7 @@ of the two laws' maxima, the one set the FMU uses for both (src/defaults.rs).
 
 Why no coherent +-10 % plant: all masses, inertias, rotor inertias and viscous frictions +10 %
 (or -10 %) together give a fault-free max |dtau_hat_1| of 43-47 N.m with the default parameters
-(super-twisting 47.2 / 45.0, suboptimal 43.5 / 42.8 N.m for +10 / -10 %), mostly the gravity
+(super-twisting 47.2 / 45.0, suboptimal 40.0 / 39.4 N.m for +10 / -10 %), mostly the gravity
 error of the nominal model: as large as the paper's -50 N.m actuator-1 fault. A threshold above
 it (1.25 x 47 = 59 N.m) would never detect that fault, so no fixed threshold on |dtau_hat| (13)
 can serve both: a limit of fixed thresholds on (13) with a +-10 % model error, stated in

@@ -251,6 +251,7 @@ where
             tau,
             q_bar: q_meas,
             v_hat: &self.v_hat,
+            sample_start: self.acc.steps == 0,
         };
         self.uio.step(&inertia, &n_hat, inputs, &gains, h);
         self.b_z2 = b * self.uio.z2();

@@ -90,7 +90,12 @@ impl<const N: usize> GosObserver<N> {
         local: &LocalFeedback,
         h: f64,
     ) {
-        let ObserverInputs { tau, q_bar, v_hat } = inputs;
+        let ObserverInputs {
+            tau,
+            q_bar,
+            v_hat,
+            sample_start,
+        } = inputs;
         let e = q_bar - self.chi1;
         let e_dot = v_hat - self.chi2;
         let i = self.index;
@@ -100,7 +105,9 @@ impl<const N: usize> GosObserver<N> {
                 self.z1[j] = 0.0;
                 self.rho[j] = local.kp * e[j] + local.kd * e_dot[j];
             } else {
-                let (z1, rho) = self.law.step_component(j, e[j], e_dot[j], gains, h);
+                let (z1, rho) = self
+                    .law
+                    .step_component(j, e[j], e_dot[j], sample_start, gains, h);
                 self.z1[j] = z1;
                 self.rho[j] = rho;
             }

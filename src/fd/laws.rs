@@ -200,10 +200,30 @@ impl SuboptimalComponent {
     /// ż2 = δ W sign(σ'' − ½ σ''_M), δ = α* if (σ'' − ½ σ''_M)(σ''_M − σ'') > 0 else 1 (11),
     /// with z2 saturated at ±`z_max` ([`LawGains::z_max`]).
     ///
+    /// The peak detector reads `sigma` only when `sample_start` (the first step of a 1 ms
+    /// sample, when a new q̄ arrives). σ''_M is the last extremum the measurements reveal, and
+    /// q̄ is new once per sample: over the sample's other steps σ'' only ramps against the held
+    /// q̄ (χ̂1 moves on, q̄ does not) and jumps back at the next sample, a sawtooth at the sample
+    /// rate of about β |q̇| Ts. Fed every step, the detector took each tooth for two extrema
+    /// (1.95 turns per sample at h = 0.25 ms on the default arm against 0.3 at 1 ms), the
+    /// switching line ½ σ''_M collapsed onto σ'' and Δτ̂'s ripple grew with the number of steps
+    /// (see `src/defaults.rs`, [`H`](crate::defaults::H)). The switching function itself is
+    /// evaluated every step.
+    ///
     /// Returns z2(t_k), the value applied over this step (the state before the update), so that
     /// z2 is continuous (piecewise linear).
-    pub fn step(&mut self, sigma: f64, w: f64, alpha_star: f64, z_max: f64, h: f64) -> f64 {
-        self.peak.update(sigma);
+    pub fn step(
+        &mut self,
+        sigma: f64,
+        sample_start: bool,
+        w: f64,
+        alpha_star: f64,
+        z_max: f64,
+        h: f64,
+    ) -> f64 {
+        if sample_start {
+            self.peak.update(sigma);
+        }
         let sigma_m = self.peak.sigma_m();
         let s = sigma - 0.5 * sigma_m;
         let delta = if s * (sigma_m - sigma) > 0.0 {
@@ -241,13 +261,15 @@ impl<const N: usize> LawState<N> {
     }
 
     /// One step of the law on component `j`, from the position error e1 = q̄_j − χ̂1_j and the
-    /// velocity error e2 = v̂_j − χ̂2_j. Returns (z1_j, z2_j) to apply over this step.
+    /// velocity error e2 = v̂_j − χ̂2_j; `sample_start` on the first step of a 1 ms sample (see
+    /// [`SuboptimalComponent::step`]). Returns (z1_j, z2_j) to apply over this step.
     #[inline]
     pub fn step_component(
         &mut self,
         j: usize,
         e1: f64,
         e2: f64,
+        sample_start: bool,
         gains: &LawGains<N>,
         h: f64,
     ) -> (f64, f64) {
@@ -257,7 +279,14 @@ impl<const N: usize> LawState<N> {
             // (10) / (16), σ'' = e2 + β e1.
             LawState::Suboptimal(c) => {
                 let sigma = e2 + gains.beta * e1;
-                let z2 = c[j].step(sigma, gains.u_m[j], gains.alpha_star, gains.z_max[j], h);
+                let z2 = c[j].step(
+                    sigma,
+                    sample_start,
+                    gains.u_m[j],
+                    gains.alpha_star,
+                    gains.z_max[j],
+                    h,
+                );
                 (0.0, z2)
             }
         }
@@ -335,29 +364,52 @@ mod tests {
     }
 
     #[test]
+    fn the_peak_detector_reads_sigma_once_per_sample() {
+        // A held measurement with σ'' ramping within each sample of 4 steps and jumping back at
+        // the next: the samples themselves rise monotonically, so no extremum is revealed.
+        let sawtooth = |k: usize, s: usize| 1e-3 * k as f64 + 5e-3 * s as f64;
+        let (w, a, z_max, h) = (100.0, 0.5, 10.0, 2.5e-4);
+        let mut once = SuboptimalComponent::new(0.0);
+        let mut every = SuboptimalComponent::new(0.0);
+        let mut turns_every = 0;
+        for k in 0..100 {
+            for s in 0..4 {
+                let sigma = sawtooth(k, s);
+                once.step(sigma, s == 0, w, a, z_max, h);
+                let before = every.peak.sigma_m();
+                every.step(sigma, true, w, a, z_max, h);
+                turns_every += usize::from(every.peak.sigma_m() != before);
+            }
+        }
+        assert_eq!(once.peak.sigma_m(), 0.0, "no extremum in the samples");
+        // Fed every step, each tooth's top is taken for an extremum.
+        assert!(turns_every >= 99, "{turns_every}");
+    }
+
+    #[test]
     fn suboptimal_delta_switches_per_11() {
         let (w, a) = (10.0, 0.5);
         // σ''_M = 4 (the initial sample). σ = σM: (σ − ½σM)(σM − σ) = 0 → δ = 1,
         // sign(4 − 2) = +1; the returned z2 is the value before the update.
         let mut c = SuboptimalComponent::new(4.0);
-        assert_eq!(c.step(4.0, w, a, 1e3, 0.1), 0.0);
+        assert_eq!(c.step(4.0, true, w, a, 1e3, 0.1), 0.0);
         assert!((c.z2 - 1.0).abs() < 1e-15);
         // Falling from σM = 4: σ = 3 is strictly between ½σM and σM: δ = α*, sign(3 − 2) = +1.
         let mut c = SuboptimalComponent::new(4.0);
-        c.step(3.0, w, a, 1e3, 0.1);
+        c.step(3.0, true, w, a, 1e3, 0.1);
         assert_eq!(c.peak.sigma_m(), 4.0);
         assert!((c.z2 - 0.5).abs() < 1e-15);
         // Below ½σM: δ = 1, sign(1 − 2) = −1.
-        c.step(1.0, w, a, 1e3, 0.1);
+        c.step(1.0, true, w, a, 1e3, 0.1);
         assert_eq!(c.peak.sigma_m(), 4.0);
         assert!((c.z2 - (0.5 - 1.0)).abs() < 1e-15);
         // Turning up again at 1: σM := 1; σ = 1.2 > ½σM and beyond σM: δ = 1, sign(+) = +1.
-        c.step(1.2, w, a, 1e3, 0.1);
+        c.step(1.2, true, w, a, 1e3, 0.1);
         assert_eq!(c.peak.sigma_m(), 1.0);
         assert!((c.z2 - 0.5).abs() < 1e-15);
         // Saturation: z2 never leaves ±z_max.
         for _ in 0..10 {
-            c.step(5.0, w, a, 0.7, 0.1);
+            c.step(5.0, true, w, a, 0.7, 0.1);
         }
         assert_eq!(c.z2, 0.7);
     }

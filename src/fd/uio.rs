@@ -62,11 +62,18 @@ impl<const N: usize> Uio<N> {
         gains: &LawGains<N>,
         h: f64,
     ) {
-        let ObserverInputs { tau, q_bar, v_hat } = inputs;
+        let ObserverInputs {
+            tau,
+            q_bar,
+            v_hat,
+            sample_start,
+        } = inputs;
         let e1 = q_bar - self.chi1;
         let e2 = v_hat - self.chi2;
         for j in 0..N {
-            let (z1, z2) = self.law.step_component(j, e1[j], e2[j], gains, h);
+            let (z1, z2) = self
+                .law
+                .step_component(j, e1[j], e2[j], sample_start, gains, h);
             self.z1[j] = z1;
             self.z2[j] = z2;
         }
@@ -122,7 +129,15 @@ mod tests {
     /// Plant ẍ = u + d(t), d = 2 + sin t, known u = −4x − 4ẋ (held over each 1 ms sample),
     /// observed by the UIO on the double integrator B = 1, n = 0, with `m` internal steps per
     /// 1 ms sample; the mean of z2 over each sample goes through the filter (12), as does d.
-    fn double_integrator_run(law: Law, gains: &LawGains<1>, m: usize, order: DiffOrder) -> Run {
+    /// The UIO sees x at every internal step, or, with `held`, x of the sample's start held over
+    /// the sample, as the FMU sees q̄.
+    fn double_integrator_run(
+        law: Law,
+        gains: &LawGains<1>,
+        m: usize,
+        order: DiffOrder,
+        held: bool,
+    ) -> Run {
         let (ts, t_settle, t_end) = (1e-3, 2.0, 12.0);
         let h = ts / m as f64;
         let model = DoubleIntegrator::<1>::new([1.0]);
@@ -136,14 +151,17 @@ mod tests {
         for k in 0..(t_end / ts).round() as usize {
             let t = k as f64 * ts;
             let u = Vector1::new(-4.0 * x[0] - 4.0 * xd[0]);
+            let x_sample = x;
             let mut z2_sum = 0.0;
             for s in 0..m {
                 let ts_k = t + s as f64 * h;
-                let v_hat = diff.step(&x, h);
+                let q_bar = if held { x_sample } else { x };
+                let v_hat = diff.step(&q_bar, h);
                 let inputs = ObserverInputs {
                     tau: &u,
-                    q_bar: &x,
+                    q_bar: &q_bar,
                     v_hat: &v_hat,
+                    sample_start: s == 0,
                 };
                 step_with_model(&mut uio, &model, inputs, gains, h);
                 z2_sum += uio.z2()[0];
@@ -175,8 +193,8 @@ mod tests {
             beta: 10.0,
             z_max: Vector1::new(50.0),
         };
-        let r1 = double_integrator_run(Law::SuperTwisting, &gains, 1, DiffOrder::Second);
-        let r10 = double_integrator_run(Law::SuperTwisting, &gains, 10, DiffOrder::Second);
+        let r1 = double_integrator_run(Law::SuperTwisting, &gains, 1, DiffOrder::Second, false);
+        let r10 = double_integrator_run(Law::SuperTwisting, &gains, 10, DiffOrder::Second, false);
         println!(
             "UIO super-twisting, d = 2 + sin t, after 2 s: h = 1 ms: max |F*z2 − F*d| = {:.3}, \
              max |F*z2 − d| = {:.3}; h = 0.1 ms: {:.3}, {:.3}",
@@ -206,7 +224,7 @@ mod tests {
             beta: 10.0,
             z_max: Vector1::new(50.0),
         };
-        let r = double_integrator_run(Law::Suboptimal, &gains, 1, DiffOrder::Second);
+        let r = double_integrator_run(Law::Suboptimal, &gains, 1, DiffOrder::Second, false);
         println!(
             "UIO suboptimal, d = 2 + sin t, after 2 s, h = 1 ms: max |F*z2 − F*d| = {:.2e}, \
              max |F*z2 − d| = {:.3}",
@@ -217,6 +235,35 @@ mod tests {
         // tolerance 2e-2. |F*z2 − d| is dominated by the filter lag (≤ 0.16).
         assert!(r.err_vs_filtered_d < 2e-2, "{}", r.err_vs_filtered_d);
         assert!(r.err_vs_d < 0.2, "{}", r.err_vs_d);
+    }
+
+    #[test]
+    fn sub_stepping_with_a_held_measurement_keeps_the_suboptimal_law_converging() {
+        // q̄ held over each 1 ms sample, as the FMU sees it, and m internal steps: σ'' ramps
+        // against the held q̄ within the sample. With the peak detector fed on every step the
+        // observer diverged at m = 4 and 10 until z2 swung between its ±z_max = 50 saturations
+        // (measured error 52.6, 52.1); fed once per sample its error stays at the h = 1 ms
+        // level (measured 6.7e-3, 9.9e-3, 3.9e-3, 2.0e-3 for m = 1, 2, 4, 10).
+        let gains = LawGains {
+            lambda: Vector1::new(1.0),
+            alpha: Vector1::new(1.0),
+            u_m: Vector1::new(50.0),
+            alpha_star: 0.6,
+            beta: 10.0,
+            z_max: Vector1::new(50.0),
+        };
+        let err = |m| {
+            double_integrator_run(Law::Suboptimal, &gains, m, DiffOrder::Second, true)
+                .err_vs_filtered_d
+        };
+        let e1 = err(1);
+        for m in [2, 4, 10] {
+            let e = err(m);
+            println!(
+                "UIO suboptimal, q̄ held, m = {m}: max |F*z2 − F*d| = {e:.2e} (m = 1: {e1:.2e})"
+            );
+            assert!(e < 2.0 * e1, "m = {m}: {e} against {e1} at m = 1");
+        }
     }
 
     #[test]
@@ -233,7 +280,7 @@ mod tests {
             beta: 10.0,
             z_max: Vector1::new(50.0),
         };
-        let r = double_integrator_run(Law::Suboptimal, &gains, 1, DiffOrder::First);
+        let r = double_integrator_run(Law::Suboptimal, &gains, 1, DiffOrder::First, false);
         println!(
             "UIO suboptimal, first-order differentiator: max |F*z2 − F*d| = {:.2e}",
             r.err_vs_filtered_d

@@ -21,7 +21,9 @@ Discrete-time choices (the README's / DESIGN's documented discretisation):
   a step is z1 at the start of that step;
 * the peak detector takes sigma''_M = sigma_{k-1} when the sampled sigma'' changes direction
   (a plateau neither turns nor hides a turn), starting from sigma''(0) = 0 (the observers start
-  at chi1 = q_bar(0), chi2 = 0 and the differentiator at z1 = 0, so e1 = e2 = 0 at t = 0);
+  at chi1 = q_bar(0), chi2 = 0 and the differentiator at z1 = 0, so e1 = e2 = 0 at t = 0); it
+  samples sigma'' once per 1 ms sample, at the sample's first step (when q_bar is new), while
+  the switching function uses sigma'' at every step;
 * the suboptimal injection is saturated at +-z_max;
 * the filter (12) is y[k] = b x[k] + a (y[k-1] + ... + y[k-5]) at Ts = 1 ms, fed with the mean
   over the sample's steps of B(q_bar) z2 (for (14)) and of rho^(i) (for (19)-(20));
@@ -283,19 +285,21 @@ class NumpyFD:
             s = sign(e)
             return p.lambda_ * np.sqrt(np.abs(e)) * s, p.alpha * s
         sigma = e_dot + p.beta * e
-        # Peak detector on the sampled sigma''.
-        up, down = sigma > self.sigma_prev, sigma < self.sigma_prev
-        turned = (up & (self.direction < 0)) | (down & (self.direction > 0))
-        sigma_m = np.where(turned, self.sigma_prev, self.sigma_m)
-        direction = np.where(up, 1.0, np.where(down, -1.0, self.direction))
+        keep = self.law_mask
+        if self.steps_in_sample == 0:
+            # Peak detector on sigma'' sampled at the sample's first step.
+            up, down = sigma > self.sigma_prev, sigma < self.sigma_prev
+            turned = (up & (self.direction < 0)) | (down & (self.direction > 0))
+            sigma_m = np.where(turned, self.sigma_prev, self.sigma_m)
+            direction = np.where(up, 1.0, np.where(down, -1.0, self.direction))
+            self.sigma_m = np.where(keep, sigma_m, self.sigma_m)
+            self.direction = np.where(keep, direction, self.direction)
+            self.sigma_prev = np.where(keep, sigma, self.sigma_prev)
+        sigma_m = self.sigma_m
         s = sigma - 0.5 * sigma_m
         delta = np.where(s * (sigma_m - sigma) > 0.0, p.alpha_star, 1.0)
         z2 = self.z2_int.copy()
         z2_next = np.clip(self.z2_int + h * delta * p.U_M * sign(s), -p.z_max, p.z_max)
-        keep = self.law_mask
-        self.sigma_m = np.where(keep, sigma_m, self.sigma_m)
-        self.direction = np.where(keep, direction, self.direction)
-        self.sigma_prev = np.where(keep, sigma, self.sigma_prev)
         self.z2_int = np.where(keep, z2_next, self.z2_int)
         return np.zeros_like(e), z2
 
