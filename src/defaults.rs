@@ -135,6 +135,9 @@ pub const DIFF_L: f64 = 100.0;
 /// max [N·m]  joint 1: 5.15 4.36 2.49 2.35   joint 2: 1.66 1.74 0.99 1.07   joint 3: 0.135 0.097 0.063 0.062
 /// ```
 ///
+/// At 0.25 ms its identification errors of the paper's actuator faults (`./run`) are 0.5, 0.4,
+/// 0.1 % (3.5, 1.7, 0.3 % with the former discretisation below).
+///
 /// With the detector fed on every step, the former discretisation, sub-stepping made the
 /// ripple larger, not smaller: joint 1 rms 1.39, 4.50, 3.05, 0.45 N·m (max 5.15, 14.8, 10.6,
 /// 2.24), from the 1 kHz sawtooth of σ'' against the held q̄ that it took for extrema (the
