@@ -255,7 +255,16 @@ pub const KD: f64 = 7.0;
 /// Besides the gains and thresholds above: the super-twisting law, β = 10 (the paper's), the
 /// second-order differentiator with L = 100 rad/s³, the unity-gain filter (12) with the paper's
 /// a, t_settle = 1 s, and the latch of [`crate::fd::latch`]: t_confirm = 10 ms,
-/// t_window = 300 ms, t_persist = 100 ms, t_replace = 700 ms.
+/// t_window = 300 ms, t_persist = 0, t_replace = 700 ms.
+///
+/// **t_persist = 0**: in an episode without a jump of q̄, the GOS pattern of sensor j is read
+/// as actuator j from its first sample (latch rule 1). Measured on a held-out sweep of 57 runs
+/// per law (actuator steps of 0.2-1.2 × the paper's sizes, sensor steps of 1-8°, 1 s ramps of
+/// both kinds, fault-free; onsets 2.5-5 s, other noise seeds): actuator faults latched as sensor
+/// faults 0 and 0 (super-twisting, suboptimal), against 2 and 0 with t_persist = 0.1 s and 4
+/// and 4 before the jump rule; the price is the 1 s sensor ramps of 8° on joints 1 and 2, which
+/// make no jump and read as actuators (4 of 12 ramp runs; 2 with 0.1 s). Correct final codes
+/// 48 / 48 of 57 either way; the rest are faults below the thresholds, never detected.
 ///
 /// **GOS local feedback (18), Kp = 12 s⁻², Kd = 7 s⁻¹**, chosen on evidence. Component i of
 /// observer i runs on the model with ρ_i = Kp e_i + Kd ė_i; linearised,
@@ -304,7 +313,7 @@ pub fn params() -> FdParams<N> {
         t_settle: 1.0,
         t_confirm: 0.01,
         t_window: 0.3,
-        t_persist: 0.1,
+        t_persist: 0.0,
         t_replace: 0.7,
         actuator_faults_only: false,
     }

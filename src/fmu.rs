@@ -526,7 +526,7 @@ pub fn table<M: Embeds<ManipulatorFd>>() -> Vec<Variable<M>> {
     t.real(
         "t_persist",
         Shape::Scalar,
-        "r_tau[j] raised without interruption for longer than this makes the pattern r_tau = r_q = e_j evidence for actuator j, before it for sensor j",
+        "In an episode without a jump of q_meas: for this long from its first flag, the pattern of sensor j (with or without r_tau[j]) is evidence for sensor j, after it for actuator j (r_tau[j] raised without interruption for longer than this also makes r_tau = r_q = e_j actuator j)",
         |m, _| m.embedded().params.t_persist,
     )
     .parameter(|m, _, x| m.embedded_mut().params.t_persist = x)

@@ -23,13 +23,13 @@
 //!    where the arm's configuration makes it large. Otherwise a pattern that fits one row
 //!    gives evidence for it; the ambiguous (e_j, e_j) is evidence for actuator j once r_τ_j has
 //!    been raised without interruption for longer than `t_persist` (longer than a sensor
-//!    step's UIO transient), for sensor j before. In an episode without a jump, a pattern that
-//!    fits sensor j (alone or with actuator j) for longer than `t_persist` without
-//!    interruption is evidence for actuator j: a sensor step would have jumped, and an
-//!    actuator fault whose Δτ̂_j stays below T_τ,j raises only the GOS pattern of sensor j, for
-//!    as long as it acts (the UIO's injection shows in the GOS observers i ≠ j). The price is
-//!    a slow sensor drift (no jump), which reads as actuator j. Any other pattern (no row, or
-//!    actuator j with sensor k ≠ j) is no evidence. Jumps on several joints give no evidence (simultaneous
+//!    step's UIO transient), for sensor j before. In an episode without a jump, once the
+//!    episode is older than `t_persist`, a pattern that fits sensor j (alone or with actuator
+//!    j) is evidence for actuator j: a sensor step would have jumped, and an actuator fault
+//!    whose Δτ̂_j stays below T_τ,j raises only the GOS pattern of sensor j, often flickering
+//!    at the threshold, for as long as it acts (the UIO's injection shows in the GOS observers
+//!    i ≠ j). The price is a sensor drift or ramp (no jump), which reads as actuator j. Any
+//!    other pattern (no row, or actuator j with sensor k ≠ j) is no evidence. Jumps on several joints give no evidence (simultaneous
 //!    sensor faults are no row of Table II); under `actuator_faults_only` jumps are ignored.
 //!    A jump is itself a detection (it opens an episode like a residual) and, on one joint,
 //!    `t_confirm` of evidence for sensor j at once: a sensor step too small to raise the GOS
@@ -171,9 +171,8 @@ pub struct Latcher<const N: usize> {
     /// Consecutive samples with r_τ_j raised.
     #[serde(with = "serde_array")]
     tau_on: [u64; N],
-    /// Consecutive samples whose pattern fits sensor j (alone or with actuator j).
-    #[serde(with = "serde_array")]
-    sensor_on: [u64; N],
+    /// Samples since the current episode's first flag.
+    episode_age: u64,
     /// Samples since q̄_j last jumped (u64::MAX: never).
     #[serde(with = "serde_array")]
     jump_age: [u64; N],
@@ -202,7 +201,7 @@ impl<const N: usize> Latcher<N> {
     pub fn new() -> Self {
         Self {
             tau_on: [0; N],
-            sensor_on: [0; N],
+            episode_age: 0,
             jump_age: [u64::MAX; N],
             episode_jumps: 0,
             episode_start: None,
@@ -237,7 +236,7 @@ impl<const N: usize> Latcher<N> {
                 .then(|| Isolation::Sensor(self.episode_jumps.trailing_zeros() as usize));
         }
         // No jump in this episode (checked above): a persistent sensor-j pattern is actuator j.
-        let lasting = |j: usize| self.sensor_on[j] > s.persist;
+        let lasting = |_j: usize| self.episode_age > s.persist;
         match fitting_rows(r_tau, r_q, s.actuator_faults_only) {
             [Some(Isolation::None), _] | [None, _] => None,
             [Some(Isolation::Sensor(j)), None] if lasting(j) => Some(Isolation::Actuator(j)),
@@ -309,17 +308,13 @@ impl<const N: usize> Latcher<N> {
         for (on, &r) in self.tau_on.iter_mut().zip(r_tau) {
             *on = if r { *on + 1 } else { 0 };
         }
-        let rows = fitting_rows(r_tau, r_q, s.actuator_faults_only);
-        for (j, on) in self.sensor_on.iter_mut().enumerate() {
-            let fits = rows.contains(&Some(Isolation::Sensor(j)));
-            *on = if fits { *on + 1 } else { 0 };
-        }
         let flagged = jumped || r_tau.iter().chain(r_q).any(|&r| r);
         let mut detected = None;
         if flagged {
             self.clear = 0;
             if self.episode_start.is_none() {
                 self.episode_start = Some(t);
+                self.episode_age = 0;
                 if self.latch.is_none() {
                     detected = Some(Change::Detected);
                 }
@@ -332,6 +327,9 @@ impl<const N: usize> Latcher<N> {
                 self.episode_start = None;
                 self.refinable = false;
             }
+        }
+        if self.episode_start.is_some() {
+            self.episode_age += 1;
         }
         (flagged, detected)
     }
@@ -460,19 +458,32 @@ mod tests {
     }
 
     /// Feed (r_τ mask, r_q mask, samples) segments; the code after each segment and the
-    /// changes.
+    /// changes. No q̄ jump.
     fn feed(
         l: &mut Latcher<N>,
         s: &LatchSamples,
         t: &mut u64,
         segments: &[(u8, u8, u64)],
     ) -> (Vec<i32>, Vec<Change>) {
+        let with_jumps: Vec<_> = segments.iter().map(|&(rt, rq, n)| (rt, rq, 0, n)).collect();
+        feed_jumps(l, s, t, &with_jumps)
+    }
+
+    /// As [`feed`], with (r_τ mask, r_q mask, q̄ jump mask of the segment's first sample,
+    /// samples).
+    fn feed_jumps(
+        l: &mut Latcher<N>,
+        s: &LatchSamples,
+        t: &mut u64,
+        segments: &[(u8, u8, u8, u64)],
+    ) -> (Vec<i32>, Vec<Change>) {
         let mut codes = Vec::new();
         let mut changes = Vec::new();
-        for &(rt, rq, n) in segments {
-            for _ in 0..n {
+        for &(rt, rq, jump, n) in segments {
+            for k in 0..n {
                 *t += 1;
-                changes.extend(l.sample(*t as f64 * 1e-3, &bits(rt), &bits(rq), &[false; N], s));
+                let jumps = bits(if k == 0 { jump } else { 0 });
+                changes.extend(l.sample(*t as f64 * 1e-3, &bits(rt), &bits(rq), &jumps, s));
             }
             codes.push(l.latch().map_or(0, |l| l.isolation.code(N)));
         }
@@ -483,12 +494,16 @@ mod tests {
         feed(&mut Latcher::new(), &samples(), &mut 0, segments)
     }
 
+    fn run_jumps(segments: &[(u8, u8, u8, u64)]) -> (Vec<i32>, Vec<Change>) {
+        feed_jumps(&mut Latcher::new(), &samples(), &mut 0, segments)
+    }
+
     #[test]
     fn an_actuator_fault_seen_first_by_the_gos() {
         // Actuator 2 as the coupled runs show it: r_q = e2 for 140 ms (observer 2 quiet), then
-        // r_τ2 rises: (e2, e2) for 400 ms, then r_τ2 alone. The window (300 samples from the
-        // first flag) has 140 + 100 samples of sensor 2 and 60 of actuator 2: sensor 2; then
-        // the net evidence for actuator 2 passes 700 and replaces it, same t_fault.
+        // r_τ2 rises: (e2, e2) for 400 ms, then r_τ2 alone. No q̄ jump: the sensor-2 pattern
+        // counts for sensor 2 for t_persist, then for actuator 2 (100 against 200 samples of
+        // the window): actuator 2 at the window's end, not sensor 2 first.
         let (codes, changes) = run(&[
             (0, 0, 9),
             (0, 0b010, 140),
@@ -497,7 +512,7 @@ mod tests {
             (0b010, 0, 420),
             (0b010, 0, 100),
         ]);
-        assert_eq!(codes, [0, 0, 0, 5, 5, 2]);
+        assert_eq!(codes, [0, 0, 0, 2, 2, 2]);
         let latches: Vec<_> = changes
             .iter()
             .filter_map(|c| match c {
@@ -506,13 +521,19 @@ mod tests {
             })
             .collect();
         assert_eq!(changes[0], Change::Detected);
-        assert_eq!(latches.len(), 2);
+        assert_eq!(latches.len(), 1);
         let close = |a: f64, b: f64| (a - b).abs() < 1e-12;
         assert!(close(latches[0].t_fault, 0.010) && close(latches[0].t_isolated, 0.309));
-        assert!(close(latches[1].t_fault, 0.010));
-        // The net evidence for actuator 2 counts from the latch (sample 309, the 60th sample
-        // of persistent (e2, e2)) and passes 700 at sample 309 + 700.
-        assert!(close(latches[1].t_isolated, 1.009), "{latches:?}");
+    }
+
+    #[test]
+    fn an_actuator_fault_below_its_threshold_is_no_sensor_fault() {
+        // Only the GOS pattern of sensor 2, for as long as the fault acts (Δτ̂_2 < T_τ,2).
+        let (codes, _) = run(&[(0, 0b010, 300), (0, 0b010, 1000)]);
+        assert_eq!(codes, [2, 2]);
+        // The same pattern after a jump of q̄_2 is a sensor-2 step.
+        let (codes, _) = run_jumps(&[(0, 0b010, 0b010, 300), (0, 0b010, 0, 1000)]);
+        assert_eq!(codes, [5, 5]);
     }
 
     #[test]
@@ -523,19 +544,19 @@ mod tests {
 
     #[test]
     fn a_sensor_fault_keeps_its_row_whatever_follows() {
-        // Sensor 1: the onset transient fits nothing useful ((e3, e3) for 30 ms reads as
-        // sensor 3), then the Table I signature of sensor 1 for 150 ms among no-row patterns;
-        // later, once observer 1 has followed the faulty q̄_1, "sensor 2" for a second and
-        // the ambiguous (e1, e1) with r_τ1 persistent for 300 ms: neither refines sensor 1
-        // enough to replace it.
-        let (codes, _) = run(&[
-            (0b100, 0b100, 30),
-            (0b111, 0, 50),
-            (0b111, 0b001, 150),
-            (0, 0, 70),
-            (0, 0b010, 1000),
-            (0b001, 0b001, 400),
-            (0, 0, 500),
+        // Sensor 1 (q̄_1 jumps at the onset): the onset transient fits nothing useful ((e3, e3)
+        // for 30 ms), then the Table I signature of sensor 1 for 150 ms among no-row patterns;
+        // later, once observer 1 has followed the faulty q̄_1, "sensor 2" for a second and the
+        // ambiguous (e1, e1) with r_τ1 persistent for 300 ms: the episode's jump makes all of it
+        // evidence for sensor 1.
+        let (codes, _) = run_jumps(&[
+            (0b100, 0b100, 0b001, 30),
+            (0b111, 0, 0, 50),
+            (0b111, 0b001, 0, 150),
+            (0, 0, 0, 70),
+            (0, 0b010, 0, 1000),
+            (0b001, 0b001, 0, 400),
+            (0, 0, 0, 500),
         ]);
         assert_eq!(codes, [0, 0, 0, 4, 4, 4, 4]);
     }
@@ -627,13 +648,59 @@ mod tests {
 
     #[test]
     fn a_later_episode_does_not_refine() {
-        // Sensor 2 latched; the residuals clear for longer than the filter's settling time;
-        // later the arm moves to where the gravity error of the wrong q̄_2 raises r_τ2 for good.
-        let (codes, _) = run(&[(0, 0b010, 300), (0, 0, 471), (0b010, 0b010, 2000)]);
+        // Sensor 2 latched on its jump; the residuals clear for longer than the filter's
+        // settling time; later the arm moves to where the gravity error of the wrong q̄_2
+        // raises r_τ2 for good: a new episode, which cannot refine the latch.
+        let (codes, _) = run_jumps(&[
+            (0, 0b010, 0b010, 300),
+            (0, 0, 0, 471),
+            (0b010, 0b010, 0, 2000),
+        ]);
         assert_eq!(codes, [5, 5, 5]);
-        // Without the pause, the same evidence refines it.
-        let (codes, _) = run(&[(0, 0b010, 300), (0, 0, 470), (0b010, 0b010, 2000)]);
-        assert_eq!(codes, [5, 5, 2]);
+        // Without the pause the episode is the jump's: its evidence is all for sensor 2.
+        let (codes, _) = run_jumps(&[
+            (0, 0b010, 0b010, 300),
+            (0, 0, 0, 470),
+            (0b010, 0b010, 0, 2000),
+        ]);
+        assert_eq!(codes, [5, 5, 5]);
+        // The ambiguous pattern of a sensor-2 latch without a jump does refine it.
+        let (codes, _) = run(&[
+            (0b100, 0b100, 5),
+            (0, 0b010, 90),
+            (0, 0, 205),
+            (0b010, 0b010, 2000),
+        ]);
+        assert_eq!(codes, [0, 0, 5, 2]);
+    }
+
+    #[test]
+    fn a_jump_alone_isolates_a_small_sensor_step() {
+        // A step of q̄_1 too small to raise any residual: the jump opens the episode and
+        // weighs t_confirm; sensor 1 at the window's end, t_fault at the jump.
+        let (codes, changes) = run_jumps(&[(0, 0, 0, 10), (0, 0, 0b001, 400)]);
+        assert_eq!(codes, [0, 4]);
+        assert_eq!(changes[0], Change::Detected);
+        assert!(matches!(changes[1], Change::Isolated(l) if (l.t_fault - 0.011).abs() < 1e-12));
+    }
+
+    #[test]
+    fn jumps_on_two_joints_are_no_row() {
+        let (codes, _) = run_jumps(&[(0, 0b011, 0b011, 300)]);
+        assert_eq!(codes, [-1]);
+    }
+
+    #[test]
+    fn jumps_are_ignored_under_actuator_faults_only() {
+        let s = LatchSamples {
+            actuator_faults_only: true,
+            ..samples()
+        };
+        let (codes, changes) = feed_jumps(&mut Latcher::new(), &s, &mut 0, &[(0, 0, 0b001, 400)]);
+        assert_eq!(codes, [0]);
+        assert!(changes.is_empty());
+        let (codes, _) = feed_jumps(&mut Latcher::new(), &s, &mut 0, &[(0b001, 0, 0b001, 400)]);
+        assert_eq!(codes, [1]);
     }
 
     #[test]

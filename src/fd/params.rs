@@ -69,8 +69,10 @@ pub struct FdParams<const N: usize> {
     pub t_confirm: f64,
     /// Length of the isolation window opened by the first flag of an episode \[s\].
     pub t_window: f64,
-    /// r_τ_j raised without interruption for longer than this makes r_τ = r_q = e_j evidence for
-    /// actuator j rather than sensor j \[s\]: longer than the UIO transient of a sensor step.
+    /// In an episode without a jump of q̄, the pattern of sensor j counts for sensor j for this
+    /// long from the episode's first flag and for actuator j after it; r_τ_j raised without
+    /// interruption for longer than this also makes r_τ = r_q = e_j actuator j \[s\]
+    /// ([`super::latch`], rule 1).
     pub t_persist: f64,
     /// Net evidence a refining row (sensor j → actuator j, actuator → several actuators,
     /// unknown → any row) needs to replace the latched one \[s\].
