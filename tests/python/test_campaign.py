@@ -1,16 +1,17 @@
 """Fault-injection campaigns (python/manipulator_fd/campaign): campaigns/small.toml (the paper's
 six faults with both laws, fault-free runs with noise and model error) run locally and through a
-dask.distributed LocalCluster, resumed, and runs that fail."""
+dask.distributed LocalCluster, resumed, and runs that fail, never end or find no worker."""
 
 import filecmp
 import os
+import time
 from pathlib import Path
 
 import pytest
 
 from manipulator_fd import campaign
 from manipulator_fd.campaign import report, spec, table
-from manipulator_fd.campaign.task import CRASH_ENV
+from manipulator_fd.campaign.task import CRASH_ENV, HANG_ENV
 from manipulator_fd.scenarios import LAWS
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -50,6 +51,12 @@ def test_campaign_file_errors():
         spec.expand({"campaign": {"sed": 1}, "set": [{}]})
     with pytest.raises(spec.CampaignError, match="no \\[\\[set\\]\\]"):
         spec.expand({"campaign": {"seed": 1}})
+    for bad in (0, -5, "60", float("nan")):
+        with pytest.raises(spec.CampaignError, match="run_timeout"):
+            spec.expand({"campaign": {"run_timeout": bad}, "set": [{}]})
+    # The time limit is the campaign's, not a scenario parameter: the same runs and run ids.
+    timed = spec.expand({"campaign": {"run_timeout": 60}, "set": [{}]})
+    assert timed.run_timeout == 60.0 and timed.scenarios == spec.expand({"set": [{}]}).scenarios
 
 
 def test_default_campaign_expands():
@@ -120,29 +127,37 @@ def test_resume_runs_only_the_missing_rows(small, tmp_path, dist):
         campaign.run(SMALL, str(tmp_path), dist=str(dist), workers=1, resume=True, progress=False, make_plots=False)
 
 
-def test_failed_and_crashed_runs_are_rows(tmp_path, dist, monkeypatch):
+def test_failed_crashed_and_endless_runs_are_rows(tmp_path, dist, monkeypatch):
     """An out-of-range plant parameter makes the FMU return fmi2Error (an FMICallException in
-    FMPy): status error with the FMU's message. A worker process that dies: status error too, and
-    the other runs are unaffected."""
+    FMPy): status error with the FMU's message. A worker process that dies: status error too. A
+    run that does not end: status error at the per-run time limit (its process killed). The other
+    runs are unaffected, also the one cut short by the kill."""
     doc = {
         "campaign": {"name": "errors", "seed": 1, "t_end": 2.0},
         "set": [
             {"name": "bad", "law": "suboptimal", "kind": "none", "plant": {"noise_std[1]": 5.0}},
-            {"name": "good", "law": "suboptimal", "kind": "none", "runs": 3, "noise_seed": "random"},
+            {"name": "good", "law": "suboptimal", "kind": "none", "runs": 4, "noise_seed": "random"},
         ],
     }
     c = spec.expand(doc)
-    crash = c.scenarios[2]["run_id"]
+    crash, hang = c.scenarios[2]["run_id"], c.scenarios[3]["run_id"]
     monkeypatch.setenv(CRASH_ENV, crash)
-    res = campaign.run(c, str(tmp_path), dist=str(dist), workers=2, progress=False, make_plots=False)
+    monkeypatch.setenv(HANG_ENV, hang)
+    t0 = time.monotonic()
+    res = campaign.run(c, str(tmp_path), dist=str(dist), workers=2, progress=False, make_plots=False, run_timeout=8)
+    elapsed = time.monotonic() - t0
     rows = res.rows
-    assert len(rows) == 4
+    assert len(rows) == 5
     bad = rows[c.scenarios[0]["run_id"]]
     assert bad["status"] == "error"
     assert "FMICallException" in bad["error"] and "noise_std[1] = 5 is outside its range [0, 0.1]" in bad["error"]
     assert rows[crash]["status"] == "error" and "worker process died" in rows[crash]["error"]
-    others = [rows[sc["run_id"]] for sc in c.scenarios[1:] if sc["run_id"] != crash]
+    assert rows[hang]["status"] == "error"
+    assert rows[hang]["error"] == ("RunTimeout: still running at the per-run time limit of 8 s (run_timeout); "
+                                   "its process was killed")
+    others = [rows[sc["run_id"]] for sc in c.scenarios[1:] if sc["run_id"] not in (crash, hang)]
     assert [r["status"] for r in others] == ["ok", "ok"]
+    assert elapsed < 120, f"{elapsed:.0f} s: the endless run was not stopped at its limit"
     assert "Runs with status error" in Path(res.summary_path).read_text()
     # The same rows in the written table.
     assert table.read(res.table_path) == rows
@@ -150,17 +165,66 @@ def test_failed_and_crashed_runs_are_rows(tmp_path, dist, monkeypatch):
 
 def test_a_dask_worker_that_dies_is_an_error_row_the_others_run(tmp_path, dist):
     """On a LocalCluster of worker processes, one run kills its worker on every attempt: that run
-    is a KilledWorker row, the runs queued beside it (which Dask blames too) are re-run and ok."""
+    is a KilledWorker row, the runs queued beside it (which Dask blames too) are re-run and ok.
+
+    The LocalCluster gives up on a worker that is absent lost-worker-timeout (15 s) after any
+    earlier death: on a busy machine the nanny's restarts outlast that and the cluster ends with no
+    worker (a row "NoWorker" then, no longer a hang), so the test waits longer; one allowed failure
+    instead of 3 halves the restarts."""
     distributed = pytest.importorskip("distributed")
+    import dask
+
     doc = {"campaign": {"name": "killed", "seed": 3, "t_end": 2.0},
            "set": [{"law": "suboptimal", "kind": "none", "runs": 3, "noise_seed": "random"}]}
     c = spec.expand(doc)
     crash = c.scenarios[1]["run_id"]
-    with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=True, dashboard_address=None,
-                                  env={CRASH_ENV: crash, "PYTHONPATH": str(ROOT / "python")}) as cluster:
+    with dask.config.set({"distributed.deploy.lost-worker-timeout": "10 minutes",
+                          "distributed.scheduler.allowed-failures": 1}), \
+            distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=True, dashboard_address=None,
+                                     env={CRASH_ENV: crash, "PYTHONPATH": str(ROOT / "python")}) as cluster:
         with distributed.Client(cluster) as client:
             res = campaign.run(c, str(tmp_path), dist=str(dist), scheduler=client, progress=False, make_plots=False)
     status = {rid: (r["status"], r["error"]) for rid, r in res.rows.items()}
     assert status[crash][0] == "error" and status[crash][1].startswith("KilledWorker"), status
     assert "://" not in status[crash][1]
     assert [status[sc["run_id"]][0] for sc in c.scenarios if sc["run_id"] != crash] == ["ok", "ok"]
+
+
+def test_a_dask_run_over_its_time_limit_is_an_error_row_the_others_run(tmp_path, dist):
+    """A run that does not end, on a LocalCluster of 2 threads: at the campaign file's run_timeout
+    (counted from its start on the worker) it is an error row; the other runs finish on the other
+    thread."""
+    distributed = pytest.importorskip("distributed")
+    doc = {"campaign": {"name": "endless", "seed": 5, "t_end": 2.0, "run_timeout": 8},
+           "set": [{"law": "suboptimal", "kind": "none", "runs": 3, "noise_seed": "random"}]}
+    c = spec.expand(doc)
+    hang = c.scenarios[0]["run_id"]
+    t0 = time.monotonic()
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=True, dashboard_address=None,
+                                  env={HANG_ENV: hang, "PYTHONPATH": str(ROOT / "python")}) as cluster:
+        with distributed.Client(cluster) as client:
+            res = campaign.run(c, str(tmp_path), dist=str(dist), scheduler=client, progress=False, make_plots=False)
+    elapsed = time.monotonic() - t0
+    status = {rid: (r["status"], r["error"]) for rid, r in res.rows.items()}
+    assert status[hang] == ("error", "RunTimeout: still running at the per-run time limit of 8 s (run_timeout); "
+                                     "its task was cancelled"), status
+    assert [status[sc["run_id"]][0] for sc in c.scenarios if sc["run_id"] != hang] == ["ok", "ok"]
+    assert elapsed < 120, f"{elapsed:.0f} s"
+
+
+def test_a_dask_cluster_without_workers_ends_the_runs_as_error_rows(tmp_path, dist):
+    """A scheduler with no worker (all died, none came back): after no_worker_timeout every run is
+    an error row saying so, instead of a campaign that waits for ever."""
+    distributed = pytest.importorskip("distributed")
+    doc = {"campaign": {"name": "no-worker", "seed": 6, "t_end": 2.0},
+           "set": [{"law": "suboptimal", "kind": "none", "runs": 3, "noise_seed": "random"}]}
+    c = spec.expand(doc)
+    t0 = time.monotonic()
+    with distributed.LocalCluster(n_workers=0, processes=False, dashboard_address=None) as cluster:
+        with distributed.Client(cluster) as client:
+            res = campaign.run(c, str(tmp_path), dist=str(dist), scheduler=client, progress=False, make_plots=False,
+                               no_worker_timeout=2)
+    elapsed = time.monotonic() - t0
+    assert {(r["status"], r["error"]) for r in res.rows.values()} == {
+        ("error", "NoWorker: the Dask cluster had no worker for 2 s (no_worker_timeout)")}
+    assert len(res.rows) == 3 and 2 <= elapsed < 60, elapsed

@@ -3,15 +3,18 @@ of ManipulatorFD.fmu coupled with ManipulatorPlant.fmu.
 
     python -m manipulator_fd.campaign CAMPAIGN.toml [--out DIR] [--workers N]
                                       [--scheduler ADDRESS] [--resume] [--dist dist]
+                                      [--run-timeout SECONDS] [--no-worker-timeout SECONDS]
 
 - ``spec``: the campaign file (TOML) -> a deterministic list of scenarios with stable run ids;
 - ``task``: one scenario through ``master.simulate`` and ``metrics.evaluate`` -> its row;
 - ``runner``: a local process pool (default, one process per core) or a dask.distributed
-  cluster (``--scheduler``), rows streamed back as they finish, progress bar with time left;
+  cluster (``--scheduler``), rows streamed back as they finish, progress bar with time left; a
+  run past its time limit, and on Dask a cluster left with no worker, end as error rows;
 - ``table``: results.csv, one row per run, appended as rows arrive and rewritten sorted by run id
   at the end, so the same campaign gives the same bytes locally and on a cluster;
 - ``report``: summary.md and the PNG plots from the table;
-- ``shipping``: the Dask worker plugin that puts the FMUs on every worker.
+- ``shipping``: the Dask worker plugin that puts the FMUs on every worker, and the Dask task;
+- ``fmucache``: the FMUs named by content in a worker's cache (``shipping`` stores, ``task`` opens).
 """
 
 from __future__ import annotations
@@ -25,7 +28,7 @@ import time
 from dataclasses import dataclass
 
 from . import report, table
-from .runner import execute
+from .runner import NO_WORKER_TIMEOUT, RUN_TIMEOUT, execute
 from .spec import Campaign, CampaignError, expand, load  # noqa: F401
 
 
@@ -47,19 +50,27 @@ class Result:
 
 
 def run(path_or_campaign, out: str, dist: str = "dist", workers: int | None = None, scheduler=None,
-        resume: bool = False, retry_errors: bool = False, progress: bool = True, make_plots: bool = True) -> Result:
+        resume: bool = False, retry_errors: bool = False, progress: bool = True, make_plots: bool = True,
+        run_timeout: float | None = None, no_worker_timeout: float | None = None) -> Result:
     """Run a campaign file (or an expanded Campaign) into `out`: results.csv, fmus.json,
     summary.md, plots. The FMUs of `dist` are copied first and the tasks run those copies.
 
     With `resume`, the rows already in out/results.csv are kept and only the missing run ids run
     (also the error rows with `retry_errors`); rows of run ids no longer in the campaign are dropped.
-    `scheduler`: a Dask scheduler address (or a distributed.Client)."""
+    `scheduler`: a Dask scheduler address (or a distributed.Client). `run_timeout`: the per-run
+    time limit [s] (default: the campaign's, else ``runner.RUN_TIMEOUT``); `no_worker_timeout`: how
+    long a Dask cluster may have no worker [s] (default ``runner.NO_WORKER_TIMEOUT``)."""
     t0 = time.time()
     campaign = load(path_or_campaign) if isinstance(path_or_campaign, (str, os.PathLike)) else path_or_campaign
+    if run_timeout is None:
+        run_timeout = campaign.run_timeout if campaign.run_timeout is not None else RUN_TIMEOUT
+    limits = {"run_timeout": run_timeout,
+              "no_worker_timeout": NO_WORKER_TIMEOUT if no_worker_timeout is None else no_worker_timeout}
     os.makedirs(out, exist_ok=True)
     snapshot = tempfile.mkdtemp(prefix="campaign_fmus_")
     try:
-        return _run(campaign, out, dist, snapshot, workers, scheduler, resume, retry_errors, progress, make_plots, t0)
+        return _run(campaign, out, dist, snapshot, workers, scheduler, resume, retry_errors, progress, make_plots,
+                    limits, t0)
     finally:
         shutil.rmtree(snapshot, ignore_errors=True)
 
@@ -82,7 +93,8 @@ def snapshot_fmus(dist: str, folder: str) -> tuple[str, str, dict]:
     return paths[0], paths[1], digests
 
 
-def _run(campaign, out, dist, snapshot, workers, scheduler, resume, retry_errors, progress, make_plots, t0) -> Result:
+def _run(campaign, out, dist, snapshot, workers, scheduler, resume, retry_errors, progress, make_plots, limits,
+         t0) -> Result:
     plant, fd, digests = snapshot_fmus(dist, snapshot)
     table_path = os.path.join(out, table.FILENAME)
     fmus_path = os.path.join(out, FMUS_FILE)
@@ -111,7 +123,8 @@ def _run(campaign, out, dist, snapshot, workers, scheduler, resume, retry_errors
         appender.append(row)
 
     try:
-        execute(todo, plant, fd, emit, workers=workers, scheduler=scheduler, progress=progress, desc=campaign.name)
+        execute(todo, plant, fd, emit, workers=workers, scheduler=scheduler, progress=progress, desc=campaign.name,
+                **limits)
     finally:
         appender.close()
         table.write_sorted(table_path, rows)

@@ -1,7 +1,8 @@
 """Campaign description (TOML) -> a deterministic list of scenarios, each with a stable run id.
 
-A campaign file has a ``[campaign]`` table (``name``, ``seed``, and defaults for every set of
-``law`` and any scenario parameter, e.g. ``t_end``) and one or more ``[[set]]`` tables. In a set every scenario parameter (see ``PARAMETERS``) is given as
+A campaign file has a ``[campaign]`` table (``name``, ``seed``, ``run_timeout``: the per-run time
+limit in seconds, and defaults for every set of ``law`` and any scenario parameter, e.g.
+``t_end``) and one or more ``[[set]]`` tables. In a set every scenario parameter (see ``PARAMETERS``) is given as
 
 - a scalar: fixed;
 - a list: a grid axis (the set is the product of its axes);
@@ -78,6 +79,8 @@ class Campaign:
     scenarios: list[dict]
     #: Scenarios dropped because an identical one came first.
     merged: int = 0
+    #: The per-run time limit [s] of the file's [campaign] table (None: the runner's default).
+    run_timeout: float | None = None
 
 
 def load(path: str) -> Campaign:
@@ -162,9 +165,12 @@ def run_id(sc: dict) -> str:
 def expand(doc: dict) -> Campaign:
     """The campaign document (parsed TOML) as a list of scenario dicts, in file order."""
     head = doc.get("campaign", {})
-    unknown = set(head) - {"name", "seed", "law"} - set(PARAMETERS)
+    unknown = set(head) - {"name", "seed", "law", "run_timeout"} - set(PARAMETERS)
     if unknown:
         raise CampaignError(f"[campaign]: unknown keys {sorted(unknown)}")
+    run_timeout = head.get("run_timeout")
+    if run_timeout is not None and not (type(run_timeout) in (int, float) and 0 < run_timeout < math.inf):
+        raise CampaignError(f"[campaign]: run_timeout = {run_timeout!r}: a time in seconds > 0")
     unknown = set(doc) - {"campaign", "set"}
     if unknown:
         raise CampaignError(f"unknown tables {sorted(unknown)}")
@@ -211,4 +217,5 @@ def expand(doc: dict) -> Campaign:
                         continue
                     seen.add(rid)
                     out.append({"run_id": rid, "set": spec.get("name", f"set{s + 1}"), **row})
-    return Campaign(name=head.get("name", "campaign"), seed=seed, scenarios=out, merged=merged)
+    return Campaign(name=head.get("name", "campaign"), seed=seed, scenarios=out, merged=merged,
+                    run_timeout=None if run_timeout is None else float(run_timeout))

@@ -9,10 +9,9 @@ FMUs logged with status error or fatal (e.g. "fmi2SetReal: noise_std[1] = 5 is o
 from __future__ import annotations
 
 import functools
-import hashlib
 import math
 import os
-import tempfile
+import time
 
 import numpy as np
 from fmpy import read_model_description
@@ -22,10 +21,13 @@ from ..fmu import Fmu, vector
 from ..master import simulate
 from ..metrics import evaluate, residual_maxima, sensor_fs_ft
 from ..scenarios import LAWS, Scenario, actuator, fault_free, sensor
+from .fmucache import fmu_file
 from .spec import PROFILES
 
 #: Test hook: a worker that gets this run id exits at once (a crashed worker process).
 CRASH_ENV = "MANIPULATOR_FD_CAMPAIGN_CRASH"
+#: Test hook: a worker that gets this run id sleeps for an hour (a run that does not end).
+HANG_ENV = "MANIPULATOR_FD_CAMPAIGN_HANG"
 
 
 @functools.lru_cache(maxsize=8)
@@ -36,39 +38,6 @@ def start_values(path: str) -> dict:
         if v.start is not None and v.type in ("Real", "Integer", "Enumeration"):
             out[v.name] = float(v.start)
     return out
-
-
-#: Prefix of an FMU named by its content: "sha256:<hex>" (see FmuShipping).
-SHA_PREFIX = "sha256:"
-
-
-def _cache_path(digest: str) -> str:
-    folder = os.path.join(tempfile.gettempdir(), "manipulator_fd_campaign")
-    os.makedirs(folder, exist_ok=True)
-    return os.path.join(folder, f"{digest}.fmu")
-
-
-def fmu_file(source) -> str:
-    """A path for an FMU given as a path, as its bytes, or as "sha256:<hex>" of bytes a
-    FmuShipping plugin has put in this machine's cache."""
-    if isinstance(source, str) and source.startswith(SHA_PREFIX):
-        path = _cache_path(source[len(SHA_PREFIX):])
-        if not os.path.exists(path):  # a task that came before the plugin's setup finished
-            from .shipping import ship_here
-
-            ship_here()
-        if not os.path.exists(path):
-            raise FileNotFoundError(f"{source}: not shipped to this worker (FmuShipping plugin missing)")
-        return path
-    if isinstance(source, str):
-        return source
-    path = _cache_path(hashlib.sha256(source).hexdigest())
-    if not os.path.exists(path):  # a unique temporary name: threads of one worker race here
-        fd, tmp = tempfile.mkstemp(dir=os.path.dirname(path), suffix=".tmp")
-        with os.fdopen(fd, "wb") as f:
-            f.write(source)
-        os.replace(tmp, path)
-    return path
 
 
 def scenario_of(sc: dict) -> Scenario:
@@ -116,9 +85,12 @@ def _fmu_errors(fmus, plant_path, fd_path, plant_params, fd_params) -> list[str]
 
 
 def run_scenario(sc: dict, plant, fd) -> dict:
-    """Simulate one scenario and evaluate it: the result columns of its row (see ``table``)."""
+    """Simulate one scenario and evaluate it: the result columns of its row (see ``table``).
+    `plant`, `fd`: the FMUs' paths or content names (``fmucache``)."""
     if os.environ.get(CRASH_ENV) == sc["run_id"]:
         os._exit(70)
+    if os.environ.get(HANG_ENV) == sc["run_id"]:
+        time.sleep(3600)
     plant_path, fd_path = fmu_file(plant), fmu_file(fd)
     base = scenario_of(sc)
     plant_params = plant_parameters(sc, base, start_values(plant_path))
