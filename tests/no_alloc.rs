@@ -14,8 +14,15 @@ use common::{INPUTS, fd_in_initialization_mode, vrs};
 mod counting_alloc;
 use counting_alloc::allocations;
 
+#[path = "common/deadline.rs"]
+mod deadline;
+
+/// Wall-clock bound of each test: 10 000 coupled steps take seconds in the debug build.
+const BOUND: std::time::Duration = std::time::Duration::from_secs(300);
+
 #[test]
 fn ten_thousand_plant_and_fd_steps_allocate_nothing() {
+    let _bound = deadline::bound(BOUND);
     let sink = LogSink::silent();
     let mut log = Logger::new(&sink);
     let ctx = InstanceContext::default();
@@ -80,6 +87,7 @@ fn ten_thousand_plant_and_fd_steps_allocate_nothing() {
 
 #[test]
 fn the_c_abi_steps_allocate_nothing_with_logging_off() {
+    let _bound = deadline::bound(BOUND);
     use fmi2::abi;
     let c = fd_in_initialization_mode();
     unsafe {

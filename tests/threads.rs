@@ -9,6 +9,9 @@ use manipulator_fd::fmu::ManipulatorFd;
 mod common;
 use common::{INPUTS, fd_in_initialization_mode, vrs};
 
+#[path = "common/deadline.rs"]
+mod deadline;
+
 /// A deterministic input signal per instance: a torque step on joint `1 + id % 3` at 1 s.
 fn inputs(id: usize, k: usize) -> [f64; 6] {
     let t = k as f64 * 1e-3;
@@ -61,6 +64,8 @@ fn run(id: usize) -> Vec<u64> {
 
 #[test]
 fn eight_instances_on_four_threads_match_a_sequential_run() {
+    // 16 runs of 2000 steps take seconds in the debug build.
+    let _bound = deadline::bound(std::time::Duration::from_secs(300));
     let sequential: Vec<Vec<u64>> = (0..8).map(run).collect();
     let parallel: Vec<Vec<u64>> = std::thread::scope(|s| {
         let handles: Vec<_> = (0..4)

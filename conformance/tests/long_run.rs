@@ -14,6 +14,18 @@ use fmi2::{InstanceContext, Kind, Logger, Model, Variable};
 use manipulator_fd::fmu::ManipulatorFd;
 use manipulator_plant::Plant;
 use manipulator_plant::fault::FaultKind;
+use std::time::Duration;
+
+#[path = "../../tests/common/deadline.rs"]
+mod deadline;
+
+/// The wall-clock bound of a run of `t_end` simulated seconds, at least a minute: 10 times what
+/// the debug build of ./test takes (60 s in about 45 s), 20 times what release takes (an hour in
+/// 8.3 s; 37.5 s with other builds running).
+fn wall_bound(t_end: f64) -> Duration {
+    let per_simulated_second = if cfg!(debug_assertions) { 7.5 } else { 0.05 };
+    Duration::from_secs_f64((t_end * per_simulated_second).max(60.0))
+}
 
 /// A getter of the FD's variable table, by name.
 fn real(vars: &[Variable<ManipulatorFd>], name: &str) -> impl Fn(&ManipulatorFd) -> f64 + use<> {
@@ -71,6 +83,7 @@ struct Summary {
 
 /// Plant + FD from 0 to `t_end` [s]; `fault` = (time, value [N.m]) of a step fault on actuator 1.
 fn run(t_end: f64, fault: Option<(f64, f64)>) -> Summary {
+    let _bound = deadline::bound(wall_bound(t_end));
     let wall = std::time::Instant::now();
     let sink = LogSink::silent();
     let mut log = Logger::new(&sink);

@@ -9,8 +9,13 @@ use manipulator_fd_system::{COUPLING_STEP, System};
 mod counting_alloc;
 use counting_alloc::allocations;
 
+#[path = "../../tests/common/deadline.rs"]
+mod deadline;
+
 #[test]
 fn six_thousand_coupling_steps_allocate_nothing() {
+    // 6000 coupled steps take seconds in the debug build.
+    let _bound = deadline::bound(std::time::Duration::from_secs(300));
     let vars = System::variables();
     let mut m = System::new(&InstanceContext::default());
     for (name, x) in [("plant.fault_value", -50.0), ("plant.fault_time", 4.0)] {
