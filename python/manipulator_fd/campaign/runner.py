@@ -53,8 +53,11 @@ NO_WORKER_TIMEOUT = 120.0
 #: How often the runners look at the clocks and at the cluster while they wait [s].
 POLL = 0.5
 #: Bound on one call that should return at once [s]: the futures of a broken pool failing, a
-#: question to the Dask scheduler, the fetch of a finished run's result.
+#: question to the Dask scheduler.
 CALL_TIMEOUT = 30.0
+#: Bound on fetching a finished Dask run's result [s]; if its worker died meanwhile, Dask computes
+#: it again and the runner asks again later (the guards keep running meanwhile).
+RESULT_WAIT = 5.0
 
 
 def _error(text: str) -> dict:
@@ -196,7 +199,7 @@ def _outcome(fut):
     """The result of a finished Dask future, an error row for its exception, or None if its result
     was lost with a worker (Dask computes it again)."""
     try:
-        result = fut.result(timeout=CALL_TIMEOUT)
+        result = fut.result(timeout=RESULT_WAIT)
     except Exception as e:  # noqa: BLE001: KilledWorker, CommClosedError, ...
         if isinstance(e, TimeoutError) and fut.status != "error":
             return None
