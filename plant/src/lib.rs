@@ -21,6 +21,18 @@ use serde::{Deserialize, Serialize};
 /// Controller sample time [s] (the SMART3-S2 controller of the paper runs at 1 kHz).
 pub const SAMPLE_TIME: f64 = 1e-3;
 
+/// Number of harmonics of the excitation trajectory (fixed, so that its coefficients are arrays).
+pub const EXC_HARMONICS: usize = 5;
+
+/// Which reference the built-in controller follows (FMU Integer `trajectory`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Trajectory {
+    /// One sine per joint, `q_offset + q_amp sin(2π q_freq t)`: the paper's experiments.
+    Reference = 1,
+    /// A periodic excitation for identification: a finite Fourier series per joint.
+    Excitation = 2,
+}
+
 /// Which torques drive the arm (FMU enumeration `ControllerKind`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum ControllerKind {
@@ -57,6 +69,14 @@ pub struct PlantParams {
     pub q_freq: [f64; 3],
     /// Reference: duration of the smooth start (1 − cos) [s].
     pub t_ramp: f64,
+    /// Which reference the controller follows.
+    pub trajectory: Trajectory,
+    /// Excitation: base frequency f_f of the Fourier series [Hz]; its period is 1 / f_f.
+    pub exc_freq: f64,
+    /// Excitation: sine coefficients a_ik, velocity amplitudes [rad/s] (joint i, harmonic k).
+    pub exc_a: [[f64; EXC_HARMONICS]; 3],
+    /// Excitation: cosine coefficients b_ik [rad/s].
+    pub exc_b: [[f64; EXC_HARMONICS]; 3],
     /// The built-in fault.
     pub fault: Fault,
     /// Quantisation step of the position measurement per joint [rad] (0: none).
@@ -66,6 +86,32 @@ pub struct PlantParams {
     /// Seed of the noise.
     pub noise_seed: i32,
 }
+
+/// Default base frequency of the excitation [Hz]: a 10 s period, five harmonics up to 0.5 Hz,
+/// the band of the default reference (0.25-0.5 Hz), well below the controller's 4 Hz.
+pub const EXC_FREQ: f64 = 0.1;
+
+/// Default sine coefficients a_ik of the excitation [rad/s] (row: joint, column: harmonic).
+///
+/// With [`EXC_B`], the minimum of the condition number of the column-scaled regressor of the
+/// 14 base parameters of the nominal arm over one period (perfect tracking), found numerically
+/// under |q − q_offset| ≤ (0.8, 1.0, 1.2) rad, |q̇| ≤ (0.8, 1.2, 2.0) rad/s, |q̈| ≤ (1.5, 3, 6) rad/s²
+/// (about the envelope of trajectory 1), |τ| ≤ half the limits and Σ_k b_ik / k = 0 (the orbit
+/// passes through q_offset at t = 0, so the start ramp only fades the motion in), then rounded to
+/// 0.01: condition number 3.0; peaks |q − q_offset| = (0.47, 0.83, 1.21) rad, |q̇| = (0.72, 1.22,
+/// 1.97) rad/s, |q̈| = (1.51, 1.86, 3.62) rad/s², |τ| ≈ (401, 115, 6.1) N·m.
+pub const EXC_A: [[f64; EXC_HARMONICS]; 3] = [
+    [-0.01, -0.18, 0.1, 0.18, 0.07],
+    [0.03, 0.1, 0.02, 0.0, 0.14],
+    [-0.66, -0.05, -0.66, -0.24, -0.3],
+];
+
+/// Default cosine coefficients b_ik of the excitation [rad/s], see [`EXC_A`].
+pub const EXC_B: [[f64; EXC_HARMONICS]; 3] = [
+    [-0.11, 0.14, 0.14, 0.06, -0.11],
+    [-0.29, 0.56, -0.06, -0.12, 0.3],
+    [0.01, -0.22, 0.14, -0.1, 0.39],
+];
 
 impl Default for PlantParams {
     fn default() -> Self {
@@ -87,6 +133,10 @@ impl Default for PlantParams {
             q_amp: [0.4, 0.5, 0.6],
             q_freq: [0.25, 0.35, 0.5],
             t_ramp: 1.0,
+            trajectory: Trajectory::Reference,
+            exc_freq: EXC_FREQ,
+            exc_a: EXC_A,
+            exc_b: EXC_B,
             fault: Fault::default(),
             quant_step: [quant(0), quant(1), quant(2)],
             noise_std: [5e-6; 3],
@@ -157,10 +207,21 @@ impl Plant {
         self.dq_in = dq;
     }
 
-    /// Reference position and velocity at `t`: offset + amplitude·sin(2πft), faded in smoothly.
+    /// Reference position and velocity at `t` of the selected trajectory.
     fn reference(&self, t: f64) -> (Vector3<f64>, Vector3<f64>) {
+        match self.p.trajectory {
+            Trajectory::Reference => self.sine_reference(t),
+            Trajectory::Excitation => {
+                let [q, qd, _] = self.excitation(t);
+                (q, qd)
+            }
+        }
+    }
+
+    /// The smooth start s(t) = ½ (1 − cos(π t / t_ramp)) for t < t_ramp, then 1, and ṡ.
+    fn start_ramp(&self, t: f64) -> (f64, f64) {
         let p = &self.p;
-        let (s, ds) = if t < p.t_ramp && p.t_ramp > 0.0 {
+        if t < p.t_ramp && p.t_ramp > 0.0 {
             let x = std::f64::consts::PI * t / p.t_ramp;
             (
                 0.5 * (1.0 - math::cos(x)),
@@ -168,7 +229,13 @@ impl Plant {
             )
         } else {
             (1.0, 0.0)
-        };
+        }
+    }
+
+    /// Trajectory 1 at `t`: offset + amplitude·sin(2πft), faded in smoothly.
+    fn sine_reference(&self, t: f64) -> (Vector3<f64>, Vector3<f64>) {
+        let p = &self.p;
+        let (s, ds) = self.start_ramp(t);
         let mut q = Vector3::zeros();
         let mut qd = Vector3::zeros();
         for i in 0..3 {
@@ -178,6 +245,43 @@ impl Plant {
             qd[i] = p.q_amp[i] * (w * cs * s + sn * ds);
         }
         (q, qd)
+    }
+
+    /// Trajectory 2 at `t`: [q, q̇, q̈] of the excitation q = q_offset + s(t) Δ(t) with the
+    /// finite Fourier series (Swevers et al.)
+    /// Δ_i(t) = Σ_k a_ik / (ω_f k) sin(ω_f k t) − b_ik / (ω_f k) cos(ω_f k t), ω_f = 2π exc_freq,
+    /// so a_ik, b_ik are the amplitudes of Δ̇. The start ramp s makes the arm start at rest at
+    /// q_offset; q̇ and q̈ are the exact derivatives (product rule with ṡ, s̈).
+    pub fn excitation(&self, t: f64) -> [Vector3<f64>; 3] {
+        let p = &self.p;
+        let (s, ds) = self.start_ramp(t);
+        let dds = if t < p.t_ramp && p.t_ramp > 0.0 {
+            let w = std::f64::consts::PI / p.t_ramp;
+            0.5 * w * w * math::cos(w * t)
+        } else {
+            0.0
+        };
+        let wf = 2.0 * std::f64::consts::PI * p.exc_freq;
+        // sin, cos of ω_f k t for every harmonic, shared by the joints.
+        let mut sc = [(0.0, 0.0); EXC_HARMONICS];
+        for (k, v) in sc.iter_mut().enumerate() {
+            *v = math::sin_cos(wf * (k + 1) as f64 * t);
+        }
+        let (mut q, mut qd, mut qdd) = (Vector3::zeros(), Vector3::zeros(), Vector3::zeros());
+        for i in 0..3 {
+            let (mut d, mut dd, mut ddd) = (0.0, 0.0, 0.0);
+            for (k, &(sn, cs)) in sc.iter().enumerate() {
+                let wk = wf * (k + 1) as f64;
+                let (a, b) = (p.exc_a[i][k], p.exc_b[i][k]);
+                d += (a * sn - b * cs) / wk;
+                dd += a * cs + b * sn;
+                ddd += wk * (b * cs - a * sn);
+            }
+            q[i] = p.q_offset[i] + s * d;
+            qd[i] = s * dd + ds * d;
+            qdd[i] = s * ddd + 2.0 * ds * dd + dds * d;
+        }
+        [q, qd, qdd]
     }
 
     fn arm(&self) -> &Planar3 {
@@ -257,6 +361,17 @@ impl Plant {
     }
 }
 
+impl TryFrom<i32> for Trajectory {
+    type Error = i32;
+    fn try_from(v: i32) -> Result<Self, i32> {
+        match v {
+            1 => Ok(Trajectory::Reference),
+            2 => Ok(Trajectory::Excitation),
+            _ => Err(v),
+        }
+    }
+}
+
 impl TryFrom<i32> for ControllerKind {
     type Error = i32;
     fn try_from(v: i32) -> Result<Self, i32> {
@@ -332,6 +447,14 @@ impl Model for Plant {
             )));
         }
         self.p.fault.validate().map_err(ModelError)?;
+        if self.p.trajectory == Trajectory::Excitation
+            && !(self.p.exc_freq.is_finite() && self.p.exc_freq > 0.0)
+        {
+            return Err(ModelError(format!(
+                "exc_freq = {} must be > 0 for the excitation trajectory",
+                self.p.exc_freq
+            )));
+        }
         self.arm = Some(arm);
         self.steps_per_sample = n as u64;
         self.steps = 0;

@@ -2,7 +2,7 @@
 //! interface.
 
 use crate::fault::{FaultKind, FaultProfile};
-use crate::{ControllerKind, Plant};
+use crate::{ControllerKind, EXC_HARMONICS, Plant, Trajectory};
 use fmi2::{DefaultExperiment, Embeds, ModelInfo, Shape, Table, Variable};
 
 const V3: Shape = Shape::Vector(3);
@@ -185,7 +185,7 @@ pub fn variables<M: Embeds<Plant>>() -> Vec<Variable<M>> {
         .range(-std::f64::consts::PI, std::f64::consts::PI)
         .describe(|i| {
             format!(
-                "Reference offset of joint {} (also the initial position)",
+                "Reference offset of joint {} (also the initial position; the centre of the excitation, trajectory = 2)",
                 i + 1
             )
         });
@@ -194,12 +194,22 @@ pub fn variables<M: Embeds<Plant>>() -> Vec<Variable<M>> {
         .unit("rad")
         .display_unit("deg")
         .range(0.0, std::f64::consts::PI)
-        .describe(|i| format!("Reference sine amplitude of joint {}", i + 1));
+        .describe(|i| {
+            format!(
+                "Reference sine amplitude of joint {} (trajectory = 1)",
+                i + 1
+            )
+        });
     t.real("q_freq", V3, "", |m, i| m.embedded().p.q_freq[i])
         .parameter(|m, i, x| m.embedded_mut().p.q_freq[i] = x)
         .unit("Hz")
         .range(0.0, 10.0)
-        .describe(|i| format!("Reference sine frequency of joint {}", i + 1));
+        .describe(|i| {
+            format!(
+                "Reference sine frequency of joint {} (trajectory = 1)",
+                i + 1
+            )
+        });
     t.real(
         "t_ramp",
         Shape::Scalar,
@@ -209,6 +219,52 @@ pub fn variables<M: Embeds<Plant>>() -> Vec<Variable<M>> {
     .parameter(|m, _, x| m.embedded_mut().p.t_ramp = x)
     .unit("s")
     .range(0.0, 100.0);
+    t.integer(
+        "trajectory",
+        Shape::Scalar,
+        "Reference of the built-in controller: 1 = one sine per joint (q_offset, q_amp, q_freq), the paper's experiments; 2 = periodic excitation for identification, a Fourier series per joint (exc_freq, exc_a, exc_b) around q_offset",
+        |m, _| m.embedded().p.trajectory as i32,
+    )
+    .parameter(|m, _, x| {
+        m.embedded_mut().p.trajectory = Trajectory::try_from(x).unwrap_or(Trajectory::Reference)
+    })
+    .int_range(1, 2);
+    t.real(
+        "exc_freq",
+        Shape::Scalar,
+        "Base frequency of the excitation trajectory (trajectory = 2); its period is 1/exc_freq, its harmonics k = 1..5 at k exc_freq",
+        |m, _| m.embedded().p.exc_freq,
+    )
+    .parameter(|m, _, x| m.embedded_mut().p.exc_freq = x)
+    .unit("Hz")
+    .range(1e-3, 10.0);
+    const EXC: Shape = Shape::Matrix(3, EXC_HARMONICS);
+    t.real("exc_a", EXC, "", |m, k| {
+        m.embedded().p.exc_a[k / EXC_HARMONICS][k % EXC_HARMONICS]
+    })
+    .parameter(|m, k, x| m.embedded_mut().p.exc_a[k / EXC_HARMONICS][k % EXC_HARMONICS] = x)
+    .unit("rad/s")
+    .range(-10.0, 10.0)
+    .describe(|k| {
+        format!(
+            "Excitation, joint {}, harmonic {}: sine coefficient a of the velocity (position term a/(w k) sin(w k t), w = 2 pi exc_freq)",
+            k / EXC_HARMONICS + 1,
+            k % EXC_HARMONICS + 1
+        )
+    });
+    t.real("exc_b", EXC, "", |m, k| {
+        m.embedded().p.exc_b[k / EXC_HARMONICS][k % EXC_HARMONICS]
+    })
+    .parameter(|m, k, x| m.embedded_mut().p.exc_b[k / EXC_HARMONICS][k % EXC_HARMONICS] = x)
+    .unit("rad/s")
+    .range(-10.0, 10.0)
+    .describe(|k| {
+        format!(
+            "Excitation, joint {}, harmonic {}: cosine coefficient b of the velocity (position term -b/(w k) cos(w k t), w = 2 pi exc_freq)",
+            k / EXC_HARMONICS + 1,
+            k % EXC_HARMONICS + 1
+        )
+    });
     // Built-in fault.
     t.integer(
         "fault_kind",
