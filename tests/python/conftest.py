@@ -130,3 +130,27 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "python"))
 def system_fmu(dist):
     """Path of dist/ManipulatorFDSystem.fmu (plant + FD in one FMU)."""
     return _fmu(dist, "ManipulatorFDSystem")
+
+
+# Commissioning (test_identify.py, test_commission.py): one drawn plant and its excitation log.
+#: Seed of the drawn plant: m, lc, I, Jm, Fv, Fc each off by an independent uniform +-20 %.
+DRAWN_PLANT_SEED = 7
+
+
+@pytest.fixture(scope="session")
+def drawn_plant():
+    """Plant start values of a robot whose m, lc, I, Jm, Fv, Fc are each off by an independent
+    uniform +-20 % from the FD's nominal model (identify.drawn_plant, fixed seed)."""
+    from manipulator_fd.identify import drawn_plant as draw
+
+    return draw(DRAWN_PLANT_SEED)
+
+
+@pytest.fixture(scope="session")
+def excitation_log(plant_fmu, drawn_plant, tmp_path_factory):
+    """Path of a CSV log of 60 s of the drawn plant on trajectory = 2, default noise (as
+    `commission --plant` records it)."""
+    from manipulator_fd.identify import record_excitation
+
+    path = tmp_path_factory.mktemp("commissioning") / "excitation.csv"
+    return record_excitation(plant_fmu, str(path), drawn_plant, duration=60.0)
