@@ -3,6 +3,7 @@
 Each communication step at time t: the plant's outputs `tau`, `q_meas` at t are passed to the
 FD's inputs, both FMUs' outputs at t are recorded, then both step to t + h (a Jacobi scheme with
 no extra delay: the plant's outputs at t are computed at the end of its previous step).
+`replay` drives the FD alone with recorded `tau`, `q_meas` in the same order.
 """
 
 from __future__ import annotations
@@ -88,4 +89,46 @@ def simulate(plant_path: str, fd_path: str, t_end: float, plant_params: dict | N
         return Run(t=t, signals=signals, plant_log=list(plant.log), fd_log=list(fd.log))
     finally:
         plant.close()
+        fd.close()
+
+
+def replay(fd_path: str, tau: np.ndarray, q_meas: np.ndarray, fd_params: dict | None = None, h: float = 1e-3) -> Run:
+    """The FD driven by a recorded log: sample k of `tau`, `q_meas` (arrays of shape (n, 3), at
+    t = k h) is its input over [k h, (k + 1) h), as in `simulate` (the first one also in
+    initialization mode). Records the FD's outputs (no plant signals)."""
+    tau = np.asarray(tau, dtype=float)
+    q_meas = np.asarray(q_meas, dtype=float)
+    n = len(tau) - 1
+    inputs = np.hstack([tau, q_meas])
+    fd = Fmu(fd_path, name="fd")
+    try:
+        f = fd.slave
+        vr_in = fd.vrs(COUPLING)
+        vr_fr = fd.vrs(FD_REAL_RECORD)
+        vr_fb = fd.vrs(FD_BOOL_RECORD)
+        vr_fi = fd.vrs(FD_INT_RECORD)
+        f.instantiate(callbacks=fd._callbacks, loggingOn=False)
+        f.setupExperiment(startTime=0.0, stopTime=n * h)
+        f.enterInitializationMode()
+        if fd_params:
+            fd.set_many(fd_params)
+        f.setReal(vr_in, list(inputs[0]))
+        f.exitInitializationMode()
+        rec_r = np.empty((n + 1, len(vr_fr)))
+        rec_b = np.empty((n + 1, len(vr_fb)), dtype=bool)
+        rec_i = np.empty((n + 1, len(vr_fi)), dtype=int)
+        for k in range(n + 1):
+            f.setReal(vr_in, list(inputs[k]))
+            rec_r[k] = f.getReal(vr_fr)
+            rec_b[k] = f.getBoolean(vr_fb)
+            rec_i[k] = f.getInteger(vr_fi)
+            if k == n:
+                break
+            f.doStep(currentCommunicationPoint=k * h, communicationStepSize=h)
+        signals = {}
+        for names, rec in ((FD_REAL_RECORD, rec_r), (FD_BOOL_RECORD, rec_b), (FD_INT_RECORD, rec_i)):
+            for j, name in enumerate(names):
+                signals[name] = rec[:, j]
+        return Run(t=np.arange(n + 1) * h, signals=signals, fd_log=list(fd.log))
+    finally:
         fd.close()

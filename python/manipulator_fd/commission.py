@@ -1,0 +1,123 @@
+"""Commissioning: identify the arm from a fault-free log, then calibrate the FD's thresholds on it.
+
+    python -m manipulator_fd.commission LOG.csv --out fd_params.json [--law 1|2] [--margin 1.25]
+    python -m manipulator_fd.commission LOG.csv --out fd_params.json --plant dist/ManipulatorPlant.fmu
+           [--plant-params P.json] [--duration 60] [--noise-scale k]
+
+1. Identification of the base parameters from LOG.csv (``manipulator_fd.identify``), mapped to the
+   FD's own parameter names.
+2. Replay of the log's τ and q̄ into ManipulatorFD.fmu (``--fd``) with the identified model: the FD
+   needs no plant. The thresholds are ``margin`` × the largest fault-free residual after t_settle
+   (``calibrate.residual_maxima``: |Δτ̂_j| for T_tau, |ρ_k^(i)|, k ≠ i, for T_q), as the defaults
+   are calibrated (docs/calibration.md).
+3. ``--out``: one JSON object of FD start values, the identified model and T_tau[1..3], T_q[1..3].
+   With ``--law``, the thresholds of that law and ``law`` itself; without, the larger of the two
+   laws' thresholds, one file that serves both (as the FMU's defaults do).
+
+With ``--plant``, LOG.csv is first recorded: the plant alone (FMPy) on its excitation trajectory
+(``trajectory = 2``) for ``--duration`` seconds with the parameters of ``--plant-params`` (a JSON
+object of plant start values: the robot to commission) and its sensor noise × ``--noise-scale``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+
+import numpy as np
+from fmpy import read_model_description
+
+from . import identify as ident
+from .calibrate import residual_maxima
+from .master import replay
+from .scenarios import LAWS
+
+#: Default margin on the fault-free residual maxima (the one of the FMU's defaults).
+MARGIN = 1.25
+#: Default length of the recorded excitation [s].
+DURATION = ident.EXCITATION_DURATION
+
+
+def fd_start(fd_fmu: str, name: str) -> float:
+    md = read_model_description(fd_fmu)
+    return float(next(v.start for v in md.modelVariables if v.name == name))
+
+
+def thresholds(fd_fmu: str, log: ident.Log, fd_params: dict, laws, margin: float = MARGIN):
+    """{law name: (max |dtau_hat|, max |rho|)} of the FD with `fd_params` replaying `log`, and the
+    thresholds margin × their maxima over `laws` ({"T_tau[1]": ..., "T_q[3]": ...})."""
+    t_settle = float(fd_params.get("t_settle", fd_start(fd_fmu, "t_settle")))
+    maxima = {}
+    for law in laws:
+        run = replay(fd_fmu, log.tau, log.q_meas, {**fd_params, "law": LAWS[law]})
+        maxima[law] = residual_maxima(run, t_settle)
+    tau = np.max([m[0] for m in maxima.values()], axis=0)
+    rho = np.max([m[1] for m in maxima.values()], axis=0)
+    out = {f"T_tau[{i + 1}]": float(margin * tau[i]) for i in range(3)}
+    out.update({f"T_q[{i + 1}]": float(margin * rho[i]) for i in range(3)})
+    return maxima, out
+
+
+def commission(log: ident.Log, fd_fmu: str, law: int | None = None, margin: float = MARGIN,
+               data_sheet: dict | None = None, verbose: bool = False):
+    """(FD start values: the identified model and the thresholds, the Identification, the residual
+    maxima per law). `law` 1 or 2: its thresholds and ``law`` in the output; None: both laws'
+    larger."""
+    result = ident.identify(log, data_sheet)
+    if verbose:
+        print(result.summary())
+    laws = [name for name, code in LAWS.items() if law is None or code == law]
+    maxima, limits = thresholds(fd_fmu, log, result.fd_params, laws, margin)
+    out = {**result.fd_params, **limits}
+    if law is not None:
+        out["law"] = int(law)
+    if verbose:
+        fmt = lambda v, p: np.array2string(np.asarray(v), precision=p, floatmode="fixed")  # noqa: E731
+        for name, (tau, rho) in maxima.items():
+            print(f"{name:<15} fault-free max |dtau_hat| = {fmt(tau, 3)} N.m   max |rho| = {fmt(rho, 4)} rad/s2 "
+                  f"(after t_settle, replaying the log)")
+        print(f"x {margin}: T_tau = {fmt([limits[f'T_tau[{i}]'] for i in (1, 2, 3)], 3)} N.m   "
+              f"T_q = {fmt([limits[f'T_q[{i}]'] for i in (1, 2, 3)], 4)} rad/s2"
+              + ("" if law is not None else "   (the larger of the two laws)"))
+    return out, result, maxima
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
+                                 epilog="See the module's docstring for the steps.")
+    ap.add_argument("log", help="fault-free CSV log (time, tau[1..3], q_meas[1..3] at 1 kHz); written first with --plant")
+    ap.add_argument("--out", required=True, help="the FD start values (JSON): identified model and thresholds")
+    ap.add_argument("--law", type=int, choices=(1, 2), help="1 super-twisting, 2 suboptimal (default: thresholds for both)")
+    ap.add_argument("--margin", type=float, default=MARGIN, help=f"threshold = margin x fault-free maximum (default {MARGIN})")
+    ap.add_argument("--fd", default=os.path.join("dist", "ManipulatorFD.fmu"), help="the FD FMU to calibrate")
+    ap.add_argument("--data-sheet", metavar="JSON", help="FD parameters known from the data sheet (see identify)")
+    ap.add_argument("--report", metavar="DIR", help="the identification's report (torque_fit.png, identification.txt)")
+    ap.add_argument("--plant", metavar="FMU", help="record LOG.csv first: this plant on trajectory = 2")
+    ap.add_argument("--plant-params", metavar="JSON", help="plant start values for the recording (the robot)")
+    ap.add_argument("--duration", type=float, default=DURATION, help=f"recording length [s] (default {DURATION:g})")
+    ap.add_argument("--noise-scale", type=float, default=1.0, help="x the plant's sensor noise for the recording")
+    args = ap.parse_args(argv)
+    try:
+        if args.plant:
+            ident.record_excitation(args.plant, args.log, ident.load_json(args.plant_params) if args.plant_params else None,
+                              args.duration, args.noise_scale)
+            print(f"recorded {args.duration:g} s of trajectory = 2 to {args.log}")
+        log = ident.read_log(args.log)
+        sheet = ident.load_json(args.data_sheet) if args.data_sheet else None
+        out, result, _ = commission(log, args.fd, args.law, args.margin, sheet, verbose=True)
+    except ident.IdentificationError as e:
+        print(f"commission: {e}", file=sys.stderr)
+        return 2
+    if args.report:
+        for p in ident.write_report(result, args.report):
+            print(f"written {p}")
+    with open(args.out, "w") as f:
+        json.dump(out, f, indent=2)
+    print(f"written {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

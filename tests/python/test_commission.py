@@ -1,0 +1,141 @@
+"""Commissioning (python/manipulator_fd/commission.py): the replay equals the coupled run, the
+thresholds are the margin times the replayed fault-free maxima, and the FD commissioned on 60 s of
+trajectory = 2 of a drawn +-20 % plant diagnoses that plant on the default trajectory: no alarm
+fault-free, an actuator-2 step of 8 N.m (0.4 x the paper's) and a sensor-1 step of 3 degrees
+detected and isolated."""
+
+import json
+import math
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from manipulator_fd import commission as com
+from manipulator_fd import identify as idf
+from manipulator_fd.calibrate import residual_maxima
+from manipulator_fd.master import replay, simulate
+
+ROOT = Path(__file__).resolve().parents[2]
+T_SETTLE = 1.0
+THRESHOLDS = [f"T_tau[{i}]" for i in (1, 2, 3)] + [f"T_q[{i}]" for i in (1, 2, 3)]
+#: The FMU's default thresholds, calibrated for the nominal model with +-10 % errors.
+DEFAULT_T_TAU = [41.93, 14.21, 1.06]
+
+
+@pytest.mark.timeout(120)
+def test_the_replay_of_a_coupled_runs_inputs_gives_the_same_diagnosis(plant_fmu, fd_fmu):
+    run = simulate(plant_fmu, fd_fmu, 3.0, plant_params={"fault_kind": 1, "fault_joint": 2, "fault_value": -20,
+                                                         "fault_time": 2.0}, fd_params={"law": 2})
+    again = replay(fd_fmu, run.stack("tau"), run.stack("q_meas"), {"law": 2})
+    assert np.array_equal(again.t, run.t)
+    for name in ("dtau_hat[1]", "dtau_hat[2]", "rho[1,3]", "rho[3,2]", "fault", "t_fault", "r_tau[2]"):
+        assert np.array_equal(again[name], run[name]), name
+    assert run["fault"][-1] != 0
+
+
+@pytest.fixture(scope="module")
+def commissioned(excitation_log, fd_fmu):
+    """(FD start values, Identification, residual maxima per law) of the drawn plant, both laws."""
+    return com.commission(idf.read_log(excitation_log), fd_fmu)
+
+
+@pytest.mark.timeout(120)
+def test_the_output_is_the_identified_model_and_margin_times_the_replayed_maxima(commissioned):
+    out, result, maxima = commissioned
+    assert set(out) == set(idf.MODEL_NAMES) | set(THRESHOLDS)
+    assert {k: out[k] for k in idf.MODEL_NAMES} == result.fd_params
+    tau = np.max([m[0] for m in maxima.values()], axis=0)
+    rho = np.max([m[1] for m in maxima.values()], axis=0)
+    assert [out[f"T_tau[{i}]"] for i in (1, 2, 3)] == pytest.approx(com.MARGIN * tau, rel=1e-12)
+    assert [out[f"T_q[{i}]"] for i in (1, 2, 3)] == pytest.approx(com.MARGIN * rho, rel=1e-12)
+    assert set(maxima) == {"super_twisting", "suboptimal"}
+    # The identified model takes the model error out of the floor: T_tau well below the defaults
+    # (measured 13.7, 4.3, 0.50 N.m).
+    assert np.all(np.array([out[f"T_tau[{i}]"] for i in (1, 2, 3)]) < 0.6 * np.array(DEFAULT_T_TAU))
+
+
+def diagnose(plant_fmu, fd_fmu, plant, fd_params, law, t_end, fault=None):
+    return simulate(plant_fmu, fd_fmu, t_end, plant_params={**plant, **(fault or {})},
+                    fd_params={**fd_params, "law": law})
+
+
+@pytest.mark.timeout(120)
+@pytest.mark.parametrize("law", [1, 2], ids=["super_twisting", "suboptimal"])
+def test_the_commissioned_fd_raises_no_alarm_fault_free_on_the_default_trajectory(plant_fmu, fd_fmu, drawn_plant,
+                                                                                  commissioned, law):
+    out = commissioned[0]
+    run = diagnose(plant_fmu, fd_fmu, drawn_plant, out, law, 20.0)
+    after = run.t > T_SETTLE
+    flags = np.column_stack([run[f"r_tau[{i}]"] for i in (1, 2, 3)] + [run[f"r_q[{i}]"] for i in (1, 2, 3)])
+    assert not flags[after].any() and not run["fault"].any()
+    tau, rho = residual_maxima(run, T_SETTLE)
+    # Thresholds calibrated on the excitation hold on trajectory 1 with room (measured ratios
+    # 1.3 or more).
+    assert np.all(tau < np.array([out[f"T_tau[{i}]"] for i in (1, 2, 3)]) / 1.1)
+    assert np.all(rho < np.array([out[f"T_q[{i}]"] for i in (1, 2, 3)]) / 1.1)
+
+
+T_FAULT = 4.0
+FAULTS = {
+    "actuator 2 +8 N.m": ({"fault_kind": 1, "fault_joint": 2, "fault_value": 8.0, "fault_time": T_FAULT}, 2),
+    "actuator 2 -8 N.m": ({"fault_kind": 1, "fault_joint": 2, "fault_value": -8.0, "fault_time": T_FAULT}, 2),
+    "sensor 1 +3 deg": ({"fault_kind": 2, "fault_joint": 1, "fault_value": math.radians(3), "fault_time": T_FAULT}, 4),
+}
+
+
+@pytest.fixture(scope="module")
+def fault_runs(plant_fmu, fd_fmu, drawn_plant, commissioned):
+    runs = {}
+    for law in (1, 2):
+        for name, (fault, _) in FAULTS.items():
+            runs[(law, name)] = diagnose(plant_fmu, fd_fmu, drawn_plant, commissioned[0], law, 7.0, fault)
+    return runs
+
+
+@pytest.mark.timeout(120)
+@pytest.mark.parametrize("law", [1, 2], ids=["super_twisting", "suboptimal"])
+@pytest.mark.parametrize("name", list(FAULTS))
+def test_the_commissioned_fd_detects_a_small_fault_without_false_alarm(fault_runs, law, name):
+    run = fault_runs[(law, name)]
+    before = (run.t > T_SETTLE) & (run.t < T_FAULT)
+    assert not run["fault"][before].any()
+    latched = np.nonzero(run["fault"] != 0)[0]
+    assert latched.size and run["fault"][-1] != 0, "not detected"
+    assert T_FAULT <= run["t_fault"][-1] < T_FAULT + 0.3
+    assert run.t[latched[0]] < T_FAULT + 0.6
+
+
+@pytest.mark.timeout(120)
+@pytest.mark.parametrize("law", [1, 2], ids=["super_twisting", "suboptimal"])
+@pytest.mark.parametrize("name", list(FAULTS))
+def test_the_commissioned_fd_isolates_a_small_fault(fault_runs, law, name):
+    run, code = fault_runs[(law, name)], FAULTS[name][1]
+    assert run["fault"][-1] == code
+    if FAULTS[name][0]["fault_kind"] == 1:
+        # Δτ̂ of the faulty joint within 25 % of the step over the last second.
+        last = run.t > run.t[-1] - 1.0
+        value = FAULTS[name][0]["fault_value"]
+        assert abs(np.mean(run["dtau_hat[2]"][last]) - value) < 0.25 * abs(value)
+
+
+@pytest.mark.timeout(120)
+def test_the_command_records_the_plant_and_writes_one_law(plant_fmu, fd_fmu, drawn_plant, tmp_path):
+    (tmp_path / "plant.json").write_text(json.dumps(drawn_plant))
+    log, out = tmp_path / "log.csv", tmp_path / "fd.json"
+    cmd = [sys.executable, "-m", "manipulator_fd.commission", str(log), "--out", str(out), "--law", "1",
+           "--fd", fd_fmu, "--plant", plant_fmu, "--plant-params", str(tmp_path / "plant.json"), "--duration", "15"]
+    p = subprocess.run(cmd, capture_output=True, text=True, timeout=110, cwd=ROOT,
+                       env={**os.environ, "PYTHONPATH": str(ROOT / "python")})
+    assert p.returncode == 0, p.stderr
+    assert log.stat().st_size > 0 and "super_twisting" in p.stdout and "suboptimal" not in p.stdout
+    values = json.loads(out.read_text())
+    assert values["law"] == 1 and set(values) == set(idf.MODEL_NAMES) | set(THRESHOLDS) | {"law"}
+    # A log the identification refuses: exit status 2 and the reason, no file.
+    p = subprocess.run(cmd[:4] + ["--out", str(tmp_path / "none.json"), "--fd", fd_fmu, "--plant", plant_fmu,
+                                  "--duration", "5"], capture_output=True, text=True, timeout=110, cwd=ROOT,
+                       env={**os.environ, "PYTHONPATH": str(ROOT / "python")})
+    assert p.returncode == 2 and "too short" in p.stderr and not (tmp_path / "none.json").exists()
