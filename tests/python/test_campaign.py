@@ -184,6 +184,9 @@ def test_a_dask_worker_that_dies_is_an_error_row_the_others_run(tmp_path, dist):
                                      env={CRASH_ENV: crash, "PYTHONPATH": str(ROOT / "python")}) as cluster:
         with distributed.Client(cluster) as client:
             res = campaign.run(c, str(tmp_path), dist=str(dist), scheduler=client, progress=False, make_plots=False)
+            # The nanny may still be restarting the worker the last run killed; closing the
+            # cluster then fails in distributed ("can only join a started process").
+            client.wait_for_workers(1, timeout=120)
     status = {rid: (r["status"], r["error"]) for rid, r in res.rows.items()}
     assert status[crash][0] == "error" and status[crash][1].startswith("KilledWorker"), status
     assert "://" not in status[crash][1]
