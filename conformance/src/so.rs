@@ -333,8 +333,8 @@ impl Fmu {
         f
     }
 
-    /// A new instance in state StepComplete at t = 0 (no stop time).
-    pub fn initialized(which: Which) -> Fmu {
+    /// A new instance in Initialization Mode at t = 0 (no stop time).
+    pub fn in_initialization_mode(which: Which) -> Fmu {
         let f = Fmu::new(which);
         f.expect(f.setup(0.0, None), Fmi2Status::Ok, "fmi2SetupExperiment");
         f.expect(
@@ -342,6 +342,12 @@ impl Fmu {
             Fmi2Status::Ok,
             "fmi2EnterInitializationMode",
         );
+        f
+    }
+
+    /// A new instance in state StepComplete at t = 0 (no stop time).
+    pub fn initialized(which: Which) -> Fmu {
+        let f = Fmu::in_initialization_mode(which);
         f.expect(f.exit_init(), Fmi2Status::Ok, "fmi2ExitInitializationMode");
         f
     }

@@ -44,13 +44,7 @@ fn read_all(f: &Fmu) -> Vec<(String, u64)> {
 /// Sets `changes` one by one in Initialization Mode, reading everything after each; the last
 /// read must equal the read after exit, and each read must already show the earlier sets.
 fn check(which: Which, changes: &[(&str, f64)]) {
-    let f = Fmu::new(which);
-    f.expect(f.setup(0.0, None), Fmi2Status::Ok, "fmi2SetupExperiment");
-    f.expect(
-        f.enter_init(),
-        Fmi2Status::Ok,
-        "fmi2EnterInitializationMode",
-    );
+    let f = Fmu::in_initialization_mode(which);
     let mut during = read_all(&f);
     for &(name, x) in changes {
         f.expect(f.set(name, x), Fmi2Status::Ok, &format!("set {name}"));
@@ -114,13 +108,7 @@ fn sets_in_initialization_mode_show_at_the_next_get() {
 #[test]
 fn the_plant_outputs_in_initialization_mode_are_not_zero() {
     // The defect this guards against: tau, q_meas, q read 0.0 until the exit.
-    let f = Fmu::new(Which::Plant);
-    f.expect(f.setup(0.0, None), Fmi2Status::Ok, "fmi2SetupExperiment");
-    f.expect(
-        f.enter_init(),
-        Fmi2Status::Ok,
-        "fmi2EnterInitializationMode",
-    );
+    let f = Fmu::in_initialization_mode(Which::Plant);
     let q_offset = 0.25;
     f.expect(
         f.set("q_offset[1]", q_offset),

@@ -971,6 +971,19 @@ mod tests {
         format!("{fd:?}")
     }
 
+    /// The coupled test run with its diagnoser created from q̄ = 0 (the plant starts elsewhere).
+    fn started_from_zeros(law: Law, faults: FaultFn) -> Sim<Coupled3> {
+        let mut sim = Sim::new(Coupled3::default(), test_params(law, 1e-3), faults);
+        sim.fd = Diagnoser::new(
+            Coupled3::default(),
+            test_params(law, 1e-3),
+            &Vector3::zeros(),
+            0.0,
+        )
+        .unwrap();
+        sim
+    }
+
     #[test]
     fn the_start_does_not_depend_on_the_q_bar_given_at_creation() {
         // An importer that initializes the FD from zeros (or leaves its start values) and one
@@ -978,14 +991,7 @@ mod tests {
         for law in [Law::SuperTwisting, Law::Suboptimal] {
             for faults in [actuator_2_fault as FaultFn, sensor_1_fault, no_fault] {
                 let given = run(Coupled3::default(), test_params(law, 1e-3), faults, 4.0);
-                let mut zeros = Sim::new(Coupled3::default(), test_params(law, 1e-3), faults);
-                zeros.fd = Diagnoser::new(
-                    Coupled3::default(),
-                    test_params(law, 1e-3),
-                    &Vector3::zeros(),
-                    0.0,
-                )
-                .unwrap();
+                let mut zeros = started_from_zeros(law, faults);
                 zeros.advance(4.0);
                 assert_eq!(state_bytes(&given.fd), state_bytes(&zeros.fd), "{law:?}");
                 assert_eq!(given.events, zeros.events, "{law:?}");
@@ -1001,14 +1007,7 @@ mod tests {
         for law in [Law::SuperTwisting, Law::Suboptimal] {
             for faults in [actuator_2_fault as FaultFn, sensor_1_fault, no_fault] {
                 let given = run(Coupled3::default(), test_params(law, 1e-3), faults, 4.0);
-                let mut late = Sim::new(Coupled3::default(), test_params(law, 1e-3), faults);
-                late.fd = Diagnoser::new(
-                    Coupled3::default(),
-                    test_params(law, 1e-3),
-                    &Vector3::zeros(),
-                    0.0,
-                )
-                .unwrap();
+                let mut late = started_from_zeros(law, faults);
                 late.fd.step(-TS, &Vector3::zeros(), &Vector3::zeros());
                 late.advance(4.0);
                 let (a, b) = (given.fd.latch(), late.fd.latch());
