@@ -14,8 +14,8 @@ What differs from FMPy (libcosimpy 0.0.6):
 - Parameters are set through `*_initial_value` before the first step, by value reference.
 - It initializes the slaves before any connection is copied: the FD is initialized with
   q_meas = 0 (its start value) while the arm is at q = (0.3, -0.6, 0.5) rad, and the
-  connections are applied before the first step. The FD starts its observers from the first
-  q_meas it steps on, so the numbers are the master's bit for bit
+  connections are applied before the first step. The FD starts its observers again from the
+  first q_meas it steps on (more than 0.05 rad from its start value), so the numbers are the master's bit for bit
   (tests/python/test_libcosim.py, the paper's 12 experiments).
 - The time-series observer returns (time, step number, value) samples from a step number on,
   and drops every sample whose step number is 0 (the initial values): the first sample read

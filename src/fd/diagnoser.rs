@@ -128,8 +128,6 @@ pub struct Diagnoser<const N: usize, R> {
     t: f64,
     /// Completed samples since the start (or the last restart).
     samples: u64,
-    /// Whether the observers have stepped since they were started from the last q̄.
-    started: bool,
     /// q̄ of the last step (the q̄ the observers were started from before the first).
     q_prev: Vector<N>,
     differentiator: Differentiator<N>,
@@ -184,7 +182,6 @@ where
             t0,
             t: t0,
             samples: 0,
-            started: false,
             q_prev: *q0,
             differentiator: Differentiator::new(params.diff_order, params.diff_l, q0),
             uio: Uio::new(params.law, q0),
@@ -284,22 +281,19 @@ where
     /// replaces it, after t_replace of net evidence. Each change is reported as an
     /// [`Event::Isolated`] with the detection time t_fault of its window.
     ///
-    /// **Start**: the observers start from the q̄ of the first step, whatever q̄ the diagnoser
-    /// was created with, and start again ([`restart`](Self::restart), with a new settling time)
-    /// when q̄ jumps by more than [`RESTART_JUMP`] in one step before t_settle has passed. So
-    /// the outputs do not depend on what an importer set at initialization (its initial
-    /// outputs, zeros, nothing) or on one step on unconnected inputs: the residuals, held at 0
-    /// over t_settle, start from observers that only ever saw the arm's own measurements.
+    /// **Start**: before t_settle has passed, a step whose q̄ differs by more than
+    /// [`RESTART_JUMP`] from the one before (for the first step: from the q̄ the diagnoser was
+    /// created with) starts the diagnoser again from it ([`restart`](Self::restart), with a new
+    /// settling time). So the outputs do not depend on what an importer set at initialization
+    /// (its initial outputs, zeros, nothing) or on one step on unconnected inputs: the
+    /// residuals, held at 0 over t_settle, start from observers that only ever saw the arm's
+    /// own measurements. A first q̄ within RESTART_JUMP of the created one is an ordinary start
+    /// error, which the observers absorb (a container that hands the FD q̄(h) for its step from
+    /// 0 stays the master's run one step ahead).
     ///
     /// The inputs must be finite (the FMU layer holds the last valid input otherwise).
     pub fn step(&mut self, t: f64, tau: &Vector<N>, q_meas: &Vector<N>) -> Option<Event<N>> {
-        if !self.started {
-            if *q_meas != self.q_prev {
-                self.restart(q_meas);
-            }
-            self.started = true;
-        } else if self.samples < self.settle_samples && (q_meas - self.q_prev).amax() > RESTART_JUMP
-        {
+        if self.samples < self.settle_samples && (q_meas - self.q_prev).amax() > RESTART_JUMP {
             self.restart(q_meas);
         }
         self.q_prev = *q_meas;

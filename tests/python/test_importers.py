@@ -2,7 +2,7 @@
 both laws, coupled in the initialization orders of the project's master, OMSimulator, an
 importer that starts the FD from zeros, libcosim and FMPy's SSP runner (importer_orders.py).
 
-The FD starts its observers from the first q̄ it steps on and restarts on a jump of q̄ within
+The FD starts its observers again from q̄ when it jumps (from its initial value at the first step) within
 t_settle, so what it was given at initialization cannot matter: the same latched code, no
 residual before the onset, t_fault within 2 ms and Δτ̂ over the last second within 1 % of the
 fault's size (1 % of T_tau on a healthy joint).

@@ -1,8 +1,8 @@
 """ManipulatorPlant.fmu and ManipulatorFD.fmu coupled by libcosim (python/manipulator_fd/libcosim.py,
 where the differences from FMPy are listed): a second co-simulation engine, independent of FMPy
 and of this project, which initializes the FMUs before it connects them, gives the master's
-numbers bit for bit on the paper's 12 experiments (the FD starts from the first q_meas it
-steps on, whatever it was initialized with)."""
+numbers bit for bit on the paper's 12 experiments (the FD starts again from the first q_meas it
+steps on, more than 0.05 rad from the zeros it was initialized with)."""
 
 import numpy as np
 import pytest
