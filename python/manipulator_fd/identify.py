@@ -39,8 +39,10 @@ samples at velocity reversals, where the tanh of a filtered q̇ is least accurat
 Reported: the condition number of the weighted, column-scaled regressor, the standard deviation of
 every base parameter (σ² (YᵀWY)⁻¹ from the weighted residual) and the RMS fit error per joint.
 Refused (IdentificationError, exit code 2): missing columns, non-finite values, a sampling other
-than uniform 1 kHz, less than MIN_DURATION seconds, and non-exciting data (condition number above
-COND_MAX, or a base parameter whose standard deviation exceeds REL_STD_MAX of its value).
+than uniform 1 kHz, less than MIN_DURATION (10) seconds, and non-exciting data: a condition number
+above COND_MAX = 100 (measured on a ±20 % plant: trajectory = 2 3.3, trajectory = 1 6.5, joints 2
+and 3 at rest 123, the arm at rest 9e5), or a base parameter whose standard deviation exceeds
+REL_STD_MAX = 5 % of its value (trajectory = 2: at most 0.1 %).
 
 Output: a physically consistent set of the FD FMU's own parameters with the same base parameters
 (so the same B, C, g, friction): l, kr, g, coulomb_velocity from the data sheet; Jm1 from the data
