@@ -212,18 +212,23 @@ mod tests {
         assert!(r10.err_vs_d < 0.25, "{}", r10.err_vs_d);
     }
 
-    #[test]
-    fn suboptimal_uio_estimates_the_unknown_input() {
-        // The unknown term of σ̈'' = ḋ + β(d − z2) − ż2 is bounded by F ≈ 1 + β·(transient
-        // error); W = 50 is above max(F/α*, 4F/(3 − α*)) = 1.67 F for α* = 0.6 up to F ≈ 30.
-        let gains = LawGains {
+    /// Suboptimal gains of the double-integrator tests: W = 50, α* = 0.6, β = 10, z_max = 50.
+    fn suboptimal_gains() -> LawGains<1> {
+        LawGains {
             lambda: Vector1::new(1.0),
             alpha: Vector1::new(1.0),
             u_m: Vector1::new(50.0),
             alpha_star: 0.6,
             beta: 10.0,
             z_max: Vector1::new(50.0),
-        };
+        }
+    }
+
+    #[test]
+    fn suboptimal_uio_estimates_the_unknown_input() {
+        // The unknown term of σ̈'' = ḋ + β(d − z2) − ż2 is bounded by F ≈ 1 + β·(transient
+        // error); W = 50 is above max(F/α*, 4F/(3 − α*)) = 1.67 F for α* = 0.6 up to F ≈ 30.
+        let gains = suboptimal_gains();
         let r = double_integrator_run(Law::Suboptimal, &gains, 1, DiffOrder::Second, false);
         println!(
             "UIO suboptimal, d = 2 + sin t, after 2 s, h = 1 ms: max |F*z2 − F*d| = {:.2e}, \
@@ -244,14 +249,7 @@ mod tests {
         // observer diverged at m = 4 and 10 until z2 swung between its ±z_max = 50 saturations
         // (measured error 52.6, 52.1); fed once per sample its error stays at the h = 1 ms
         // level (measured 6.7e-3, 9.9e-3, 3.9e-3, 2.0e-3 for m = 1, 2, 4, 10).
-        let gains = LawGains {
-            lambda: Vector1::new(1.0),
-            alpha: Vector1::new(1.0),
-            u_m: Vector1::new(50.0),
-            alpha_star: 0.6,
-            beta: 10.0,
-            z_max: Vector1::new(50.0),
-        };
+        let gains = suboptimal_gains();
         let err = |m| {
             double_integrator_run(Law::Suboptimal, &gains, m, DiffOrder::Second, true)
                 .err_vs_filtered_d
@@ -272,14 +270,7 @@ mod tests {
         // L = 100 rad/s², z1 chatters by ±0.11 rad/s every step, the peak detector takes that
         // noise for extrema and the suboptimal observer oscillates with growing amplitude until z2
         // swings between its ±z_max = 50 saturations (measured error ≈ 52).
-        let gains = LawGains {
-            lambda: Vector1::new(1.0),
-            alpha: Vector1::new(1.0),
-            u_m: Vector1::new(50.0),
-            alpha_star: 0.6,
-            beta: 10.0,
-            z_max: Vector1::new(50.0),
-        };
+        let gains = suboptimal_gains();
         let r = double_integrator_run(Law::Suboptimal, &gains, 1, DiffOrder::First, false);
         println!(
             "UIO suboptimal, first-order differentiator: max |F*z2 − F*d| = {:.2e}",
