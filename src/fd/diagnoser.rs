@@ -300,9 +300,8 @@ where
         if self.acc.steps == 0 {
             // A sample starts: q̄ is held over it, so a jump shows here, against the motion
             // χ̂2 Ts that the UIO predicted over the last sample.
-            let ts = TS;
             for j in 0..N {
-                let moved = q_meas[j] - self.q_sample[j] - self.chi2_sample[j] * ts;
+                let moved = q_meas[j] - self.q_sample[j] - self.chi2_sample[j] * TS;
                 self.q_jump[j] = moved.abs() > self.params.t_jump[j];
             }
             self.q_sample = *q_meas;
@@ -981,7 +980,8 @@ mod tests {
     #[test]
     fn the_start_does_not_depend_on_the_q_bar_given_at_creation() {
         // An importer that initializes the FD from zeros (or leaves its start values) and one
-        // that gives it the plant's initial outputs: the first stepped q̄ is the start.
+        // that gives it the plant's initial outputs: the first stepped q̄, 0.3 rad from the
+        // zeros, restarts it from the plant's.
         for law in [Law::SuperTwisting, Law::Suboptimal] {
             for faults in [actuator_2_fault as FaultFn, sensor_1_fault, no_fault] {
                 let given = run(Coupled3::default(), test_params(law, 1e-3), faults, 4.0);
