@@ -29,8 +29,9 @@
 //!    whose Δτ̂_j stays below T_τ,j raises only the GOS pattern of sensor j, often flickering
 //!    at the threshold, for as long as it acts (the UIO's injection shows in the GOS observers
 //!    i ≠ j). The price is a sensor drift or ramp (no jump), which reads as actuator j. Any
-//!    other pattern (no row, or actuator j with sensor k ≠ j) is no evidence. Jumps on several joints give no evidence (simultaneous
-//!    sensor faults are no row of Table II); under `actuator_faults_only` jumps are ignored.
+//!    other pattern (no row, or actuator j with sensor k ≠ j) is no evidence. Jumps on several
+//!    joints give no evidence (simultaneous sensor faults are no row of Table II); under
+//!    `actuator_faults_only` jumps are ignored.
 //!    A jump is itself a detection (it opens an episode like a residual) and, on one joint,
 //!    `t_confirm` of evidence for sensor j at once: a sensor step too small to raise the GOS
 //!    residuals for long is still isolated.
@@ -235,14 +236,15 @@ impl<const N: usize> Latcher<N> {
             return (flagged && single)
                 .then(|| Isolation::Sensor(self.episode_jumps.trailing_zeros() as usize));
         }
-        // No jump in this episode (checked above): a persistent sensor-j pattern is actuator j.
-        let lasting = |_j: usize| self.episode_age > s.persist;
+        // No jump in this episode (checked above): past t_persist the sensor-j pattern is
+        // actuator j.
+        let past_persist = self.episode_age > s.persist;
         match fitting_rows(r_tau, r_q, s.actuator_faults_only) {
             [Some(Isolation::None), _] | [None, _] => None,
-            [Some(Isolation::Sensor(j)), None] if lasting(j) => Some(Isolation::Actuator(j)),
+            [Some(Isolation::Sensor(j)), None] if past_persist => Some(Isolation::Actuator(j)),
             [Some(row), None] => Some(row),
             [Some(Isolation::Actuator(j)), Some(Isolation::Sensor(k))] if j == k => {
-                Some(if self.tau_on[j] > s.persist || lasting(j) {
+                Some(if self.tau_on[j] > s.persist || past_persist {
                     Isolation::Actuator(j)
                 } else {
                     Isolation::Sensor(j)
