@@ -243,6 +243,16 @@ pub const T_Q: [f64; N] = [0.786, 1.653, 5.033];
 /// actuator case and below a 0.2° step.
 pub const T_JUMP: [f64; N] = [3e-3; N];
 
+/// Kink thresholds T_kink,j of q̄ \[rad\] (a slope change of 0.1 rad/s within one sample).
+/// Measured on a ±20 % plant, commissioned, suboptimal law, 3 s around the onset: the kink
+/// statistic ([`crate::fd::kink`]) stays at the noise's level, ≤ 5.6e-5 rad with the default
+/// noise and ≤ 1.1e-4 with noise × 2, under every actuator step tried (−50…+4 N·m on joint 1, −20 and +4
+/// on joint 2, −10…+10 on joint 3: identical to fault-free); a sensor ramp gives c Ts:
+/// 1.2e-4 … 2.3e-4 for 6…12° over 1 s. A noise kink only matters inside a fault's episode
+/// (kinks open none), so the threshold sits between the default noise's level and the
+/// paper's ramps.
+pub const T_KINK: [f64; N] = [1e-4; N];
+
 /// GOS local feedback (18) Kp \[1/s²\]: the smallest gain that keeps the ignored component
 /// of observers 1 and 2 stable, with a 20 % margin (see [`params`]).
 pub const KP: f64 = 12.0;
@@ -310,6 +320,7 @@ pub fn params() -> FdParams<N> {
         t_tau: Vector::<N>::from(T_TAU),
         t_q: Vector::<N>::from(T_Q),
         t_jump: Vector::<N>::from(T_JUMP),
+        t_kink: Vector::<N>::from(T_KINK),
         t_settle: 1.0,
         t_confirm: 0.01,
         t_window: 0.3,

@@ -11,6 +11,7 @@
 //! | [`gos`] | generalized observer scheme (15)-(18) |
 //! | [`residuals`] | residuals (13)/(21) and Table I / (19)-(20) |
 //! | [`isolation`] | fault-signature Table II |
+//! | [`kink`] | kinks of q̄ (a sensor ramp's start), evidence for the latch |
 //! | [`latch`] | from the sample-wise Table II pattern to one latched fault |
 //! | [`params`] | the parameters of the whole block and their validation |
 //! | [`diagnoser`] | composition of all the above, one internal step at a time |
@@ -50,6 +51,7 @@ mod dynamics;
 pub mod filter;
 pub mod gos;
 pub mod isolation;
+pub mod kink;
 pub mod latch;
 pub mod laws;
 pub mod params;

@@ -289,6 +289,15 @@ pub fn table<M: Embeds<ManipulatorFd>>() -> Vec<Variable<M>> {
                 i + 1
             )
         });
+    t.boolean("q_kink", v3, "", |m, i| m.embedded().out(|d| d.q_kink()[i]))
+        .output()
+        .describe(|i| {
+            format!(
+                "The slope of q_meas[{}] changed by more than T_kink within one sample, 5 samples ago: a sensor ramp's start or end (within a fault's episode, evidence for sensor {} in the latch)",
+                i + 1,
+                i + 1
+            )
+        });
     t.real("rho", Shape::Matrix(N, N), "", |m, k| {
         m.embedded().out(|d| d.rho_filtered()[(k % N, k / N)])
     })
@@ -492,6 +501,20 @@ pub fn table<M: Embeds<ManipulatorFd>>() -> Vec<Variable<M>> {
         .describe(|i| {
             format!(
                 "Jump threshold of q_meas[{}] over one 1 ms sample beyond the predicted motion: a step of sensor {} (isolation)",
+                i + 1,
+                i + 1
+            )
+        });
+    t.real("T_kink", v3, "", |m, i| m.embedded().params.t_kink[i])
+        .tunable(|m, i, x| {
+            m.embedded_mut().params.t_kink[i] = x;
+            m.embedded_mut().retune();
+        })
+        .unit("rad")
+        .range(1e-9, 10.0)
+        .describe(|i| {
+            format!(
+                "Kink threshold of q_meas[{}]: a change of its slope within one 1 ms sample (second difference against the mean of the 5 samples after and before) beyond this is a sensor {} ramp's start or end (isolation)",
                 i + 1,
                 i + 1
             )

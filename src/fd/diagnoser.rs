@@ -24,6 +24,7 @@ use super::dynamics::InertiaFactor;
 use super::filter::{MatrixFilter, TS, VectorFilter};
 use super::gos::GosBank;
 use super::isolation::{Isolation, isolate};
+use super::kink::KinkDetector;
 use super::latch::{Change, Latch, LatchSamples, Latcher};
 use super::params::{FdParamError, FdParams};
 use super::residuals::{actuator_residuals, sensor_residuals};
@@ -152,6 +153,10 @@ pub struct Diagnoser<const N: usize, R> {
     /// q̄_j jumped at the start of the last sample ([`FdParams::t_jump`]).
     #[serde(with = "serde_array")]
     q_jump: [bool; N],
+    /// The kink test of q̄ over the last samples, and whether q̄_j kinked M samples ago.
+    kinks: KinkDetector<N>,
+    #[serde(with = "serde_array")]
+    q_kink: [bool; N],
     /// Table II on the last sample.
     isolation: Isolation,
     /// The latched fault ([`super::latch`]).
@@ -196,6 +201,8 @@ where
             q_sample: *q0,
             chi2_sample: Vector::zeros(),
             q_jump: [false; N],
+            kinks: KinkDetector::new(),
+            q_kink: [false; N],
             isolation: Isolation::None,
             latcher: Latcher::new(),
             settle_samples: samples_in(params.t_settle),
@@ -225,6 +232,8 @@ where
         self.q_sample = *q0;
         self.chi2_sample = Vector::zeros();
         self.q_jump = [false; N];
+        self.kinks = KinkDetector::new();
+        self.q_kink = [false; N];
         self.isolation = Isolation::None;
         self.latcher = Latcher::new();
     }
@@ -305,6 +314,7 @@ where
                 self.q_jump[j] = moved.abs() > self.params.t_jump[j];
             }
             self.q_sample = *q_meas;
+            self.q_kink = self.kinks.push(q_meas, &self.params.t_kink);
         }
         let h = self.params.h;
         let gains = self.params.law_gains();
@@ -346,6 +356,7 @@ where
             self.r_tau = [false; N];
             self.r_q = [false; N];
             self.q_jump = [false; N];
+            self.q_kink = [false; N];
         }
         self.isolation = isolate(&self.r_tau, &self.r_q, self.params.actuator_faults_only);
         self.update_latch()
@@ -357,6 +368,7 @@ where
             &self.r_tau,
             &self.r_q,
             &self.q_jump,
+            &self.q_kink,
             &self.latch_samples,
         )? {
             Change::Detected => Some(Event::Detected {
@@ -401,6 +413,12 @@ impl<const N: usize, R> Diagnoser<N, R> {
     /// Whether q̄_j jumped by more than T_jump,j at the start of the last sample.
     pub fn q_jump(&self) -> &[bool; N] {
         &self.q_jump
+    }
+
+    /// Whether q̄_j kinked by more than T_kink,j M samples before the last one
+    /// ([`super::kink`]).
+    pub fn q_kink(&self) -> &[bool; N] {
+        &self.q_kink
     }
 
     /// The filtered GOS injections ρ̃: column i is observer i, row k its component k; entry
@@ -549,6 +567,7 @@ mod tests {
             t_tau: Vector3::new(3.0, 3.0, 3.0),
             t_q: Vector3::new(1.5, 1.5, 1.5),
             t_jump: Vector3::new(3e-3, 3e-3, 3e-3),
+            t_kink: Vector3::new(1e-4, 1e-4, 1e-4),
             t_settle: 1.0,
             t_confirm: 0.01,
             t_window: 0.3,
@@ -849,8 +868,9 @@ mod tests {
         assert_eq!(sim.fd.latch(), None);
         assert_eq!((*sim.fd.q_hat(), *sim.fd.dtau_hat()), (q_hat, dtau));
         // The fault is still there: the next sample starts a new episode (a detection) and
-        // a new isolation window; its row, actuator 2, is latched again at its end (300
-        // samples: the flag at 3.001, the latch at 3.300).
+        // a new isolation window; its row, actuator 2, unanimous, is latched again once the
+        // episode is older than t_persist (these parameters' 0.1 s: the flag at 3.001, the
+        // latch at 3.101).
         let n = sim.events.len();
         sim.advance(3.4);
         let new = &sim.events[n..];
@@ -859,7 +879,7 @@ mod tests {
             "{new:?}"
         );
         assert!(
-            matches!(new[1], Event::Isolated { code: 2, t, .. } if (t - 3.300).abs() < 1e-9),
+            matches!(new[1], Event::Isolated { code: 2, t, .. } if (t - 3.101).abs() < 1e-9),
             "{new:?}"
         );
         assert_eq!(new.len(), 2);

@@ -28,23 +28,32 @@
 //!    j) is evidence for actuator j: a sensor step would have jumped, and an actuator fault
 //!    whose Δτ̂_j stays below T_τ,j raises only the GOS pattern of sensor j, often flickering
 //!    at the threshold, for as long as it acts (the UIO's injection shows in the GOS observers
-//!    i ≠ j). The price is a sensor drift or ramp (no jump), which reads as actuator j. Any
+//!    i ≠ j). The price is a sensor drift too slow to kink q̄ (no jump, no kink), which reads
+//!    as actuator j. Any
 //!    other pattern (no row, or actuator j with sensor k ≠ j) is no evidence. Jumps on several
 //!    joints give no evidence (simultaneous sensor faults are no row of Table II); under
 //!    `actuator_faults_only` jumps are ignored.
 //!    A jump is itself a detection (it opens an episode like a residual) and, on one joint,
 //!    `t_confirm` of evidence for sensor j at once: a sensor step too small to raise the GOS
-//!    residuals for long is still isolated.
-//! 2. **Isolation window.** The first flag of an episode opens a window of `t_window`; at its
-//!    end the row with the most evidence in it is latched, if it has at least `t_confirm`;
-//!    otherwise, if residuals were raised for `t_confirm` in it, "unknown" (−1) is latched.
-//!    t_fault is the window's first flag.
+//!    residuals for long is still isolated. A kink of q̄_j (the FD's `q_kink`, a slope change
+//!    within one sample, [`super::kink`]: a sensor ramp's start, which makes no jump) marks the
+//!    episode like a jump, but opens none and weighs nothing alone: a noise kink outside a
+//!    fault's episode changes nothing.
+//! 2. **Isolation window.** The first flag of an episode opens a window of `t_window`. Once a
+//!    row has `t_confirm` of evidence in it and no other row has any, it is latched at once
+//!    (if the episode is older than `t_persist` or has a jump or kink: before, sensor evidence
+//!    may still be provisional). With mixed evidence, at the window's end the row with the most
+//!    evidence in it is latched, if it has at least `t_confirm`; otherwise, if residuals were
+//!    raised for `t_confirm` in it, "unknown" (−1) is latched. t_fault is the window's first
+//!    flag.
 //! 3. **Replacement.** A latched row is replaced only by a row that refines it, within the
 //!    episode that latched it (until every residual has been 0 for the filter's settling time),
 //!    when the net evidence (+1 for each sample resolved to the new row, −1 for each resolved to
-//!    the latched one) exceeds `t_replace`: sensor j → actuator j (an actuator fault whose r_τ_j rose late),
-//!    actuator j or several actuators → several actuators containing them (under
-//!    actuator_faults_only), unknown → any row (in any episode). A sensor fault's later
+//!    the latched one) exceeds `t_replace`: sensor j → actuator j (an actuator fault whose r_τ_j
+//!    rose late), unknown → any row (in any episode); actuator j or several actuators → several
+//!    actuators containing them (under actuator_faults_only) needs only `t_confirm`, since there
+//!    every raised r_τ_k is a fault on k and a unanimous latch of the first one must not hide
+//!    the second for t_replace. A sensor fault's later
 //!    patterns, once observer j has followed the faulty sensor or the arm has moved to where the
 //!    gravity error of the wrong q̄_j exceeds T_τj, do not replace it.
 //!
@@ -132,6 +141,22 @@ impl<const N: usize> Evidence<N> {
                 }
             }
             Isolation::None | Isolation::Unknown => {}
+        }
+    }
+
+    /// The one row with evidence, if no other row has any and it has at least `confirm`.
+    fn unanimous(&self, confirm: u64) -> Option<Isolation> {
+        let rows = (0..N)
+            .map(|j| (Isolation::Actuator(j), self.actuator[j]))
+            .chain((0..N).map(|j| (Isolation::Sensor(j), self.sensor[j])))
+            .chain(std::iter::once((
+                Isolation::SeveralActuators(self.several.0),
+                self.several.1,
+            )));
+        let mut with_evidence = rows.filter(|&(_, n)| n > 0);
+        match (with_evidence.next(), with_evidence.next()) {
+            (Some((row, n)), None) if n >= confirm => Some(row),
+            _ => None,
         }
     }
 
@@ -277,15 +302,20 @@ impl<const N: usize> Latcher<N> {
         r_tau: &[bool; N],
         r_q: &[bool; N],
         q_jump: &[bool; N],
+        q_kink: &[bool; N],
         s: &LatchSamples,
     ) -> Option<Change> {
-        let jumps = if s.actuator_faults_only {
-            0
-        } else {
-            (0..N).filter(|&j| q_jump[j]).fold(0u32, |m, j| m | 1 << j)
+        let mask = |m: &[bool; N]| {
+            if s.actuator_faults_only {
+                0
+            } else {
+                (0..N).filter(|&j| m[j]).fold(0u32, |a, j| a | 1 << j)
+            }
         };
+        let jumps = mask(q_jump);
         let (flagged, detected) = self.track_episode(t, r_tau, r_q, jumps != 0, s);
-        self.track_jumps(jumps, s);
+        // A kink marks its joint like a jump, but opens no episode and weighs nothing alone.
+        self.track_jumps(jumps | mask(q_kink), s);
         let row = self.resolve(r_tau, r_q, s);
         // A jump on one joint weighs t_confirm in the window (rule 1).
         let jump_row = jumps
@@ -386,7 +416,12 @@ impl<const N: usize> Latcher<N> {
         if let Some(r) = jump_row {
             w.evidence.add_n(r, s.confirm);
         }
-        if w.samples < s.window {
+        // Unanimous evidence decides at once, unless it may still be provisional (the
+        // sensor-j pattern of an episode younger than t_persist without a jump); mixed
+        // evidence waits for the window's end.
+        let settled = self.episode_jumps != 0 || self.episode_age > s.persist;
+        let unanimous = w.evidence.unanimous(s.confirm).filter(|_| settled);
+        if w.samples < s.window && unanimous.is_none() {
             return None;
         }
         let (start, flagged, best) = (w.start, w.flagged, w.evidence.best());
@@ -424,8 +459,15 @@ impl<const N: usize> Latcher<N> {
             (None, Some(r)) if Self::refines(old, r) => Some((r, 1)),
             (c, _) => c,
         };
+        // Adding an actuator (actuator_faults_only) needs only `confirm`: under that setting
+        // every raised r_τ_k is a fault on k, and an earlier unanimous latch of one actuator
+        // must not hide a second one for t_replace.
+        let needed = |c: Isolation| match c {
+            Isolation::SeveralActuators(_) => s.confirm,
+            _ => s.replace,
+        };
         match self.candidate {
-            Some((c, n)) if n > s.replace => Some(self.set(c, l.t_fault, t)),
+            Some((c, n)) if n > needed(c) => Some(self.set(c, l.t_fault, t)),
             _ => None,
         }
     }
@@ -485,7 +527,14 @@ mod tests {
             for k in 0..n {
                 *t += 1;
                 let jumps = bits(if k == 0 { jump } else { 0 });
-                changes.extend(l.sample(*t as f64 * 1e-3, &bits(rt), &bits(rq), &jumps, s));
+                changes.extend(l.sample(
+                    *t as f64 * 1e-3,
+                    &bits(rt),
+                    &bits(rq),
+                    &jumps,
+                    &[false; N],
+                    s,
+                ));
             }
             codes.push(l.latch().map_or(0, |l| l.isolation.code(N)));
         }
@@ -550,7 +599,7 @@ mod tests {
         // for 30 ms), then the Table I signature of sensor 1 for 150 ms among no-row patterns;
         // later, once observer 1 has followed the faulty q̄_1, "sensor 2" for a second and the
         // ambiguous (e1, e1) with r_τ1 persistent for 300 ms: the episode's jump makes all of it
-        // evidence for sensor 1.
+        // evidence for sensor 1, latched unanimous after t_confirm.
         let (codes, _) = run_jumps(&[
             (0b100, 0b100, 0b001, 30),
             (0b111, 0, 0, 50),
@@ -560,7 +609,7 @@ mod tests {
             (0b001, 0b001, 0, 400),
             (0, 0, 0, 500),
         ]);
-        assert_eq!(codes, [0, 0, 0, 4, 4, 4, 4]);
+        assert_eq!(codes, [4, 4, 4, 4, 4, 4, 4]);
     }
 
     #[test]
@@ -576,8 +625,9 @@ mod tests {
 
     #[test]
     fn no_row_is_unknown_and_a_later_row_replaces_it() {
-        // Two r_τ without actuator_faults_only fit no row: unknown at the window's end.
-        let (codes, _) = run(&[(0b011, 0, 300), (0b001, 0, 200), (0b001, 0, 600)]);
+        // Two r_τ without actuator_faults_only fit no row: unknown at the window's end; then
+        // r_τ1 alone opens a window whose unanimous evidence latches actuator 1.
+        let (codes, _) = run(&[(0b011, 0, 300), (0b001, 0, 9), (0b001, 0, 1)]);
         assert_eq!(codes, [-1, -1, 1]);
         // Actuator 1 and sensor 2 at once: no evidence either.
         let (codes, _) = run(&[(0b001, 0b010, 300)]);
@@ -614,13 +664,14 @@ mod tests {
             &[(0b100, 0b100, 100), (0b101, 0b011, 900)],
         );
         assert_eq!(codes, [0, 7]);
-        // One after the other: actuator 3, then both for longer than t_replace.
+        // One after the other: actuator 3, then both for longer than t_confirm (adding an
+        // actuator needs no t_replace).
         let mut l = Latcher::new();
         let (codes, _) = feed(
             &mut l,
             &s,
             &mut 0,
-            &[(0b100, 0, 1000), (0b101, 0, 700), (0b101, 0, 2)],
+            &[(0b100, 0, 1000), (0b101, 0, 10), (0b101, 0, 1)],
         );
         assert_eq!(codes, [3, 3, 7]);
         assert_eq!(
@@ -641,7 +692,8 @@ mod tests {
         assert_eq!(l.latch().unwrap().isolation, Isolation::Actuator(1));
         l.reset();
         assert_eq!(l.latch(), None);
-        let (codes, changes) = feed(&mut l, &s, &mut t, &[(0b010, 0, 299), (0b010, 0, 1)]);
+        // Unanimous once the new episode is older than t_persist (100 samples here).
+        let (codes, changes) = feed(&mut l, &s, &mut t, &[(0b010, 0, 100), (0b010, 0, 1)]);
         assert_eq!(codes, [0, 2]);
         assert_eq!(changes[0], Change::Detected);
         // r_τ2 had been on all along: the ambiguity rule still sees it persistent.
@@ -679,11 +731,48 @@ mod tests {
     #[test]
     fn a_jump_alone_isolates_a_small_sensor_step() {
         // A step of q̄_1 too small to raise any residual: the jump opens the episode and
-        // weighs t_confirm; sensor 1 at the window's end, t_fault at the jump.
+        // weighs t_confirm, unanimous: sensor 1 at the jump itself (the isolation outranks the
+        // detection of the same sample).
         let (codes, changes) = run_jumps(&[(0, 0, 0, 10), (0, 0, 0b001, 400)]);
         assert_eq!(codes, [0, 4]);
-        assert_eq!(changes[0], Change::Detected);
-        assert!(matches!(changes[1], Change::Isolated(l) if (l.t_fault - 0.011).abs() < 1e-12));
+        assert_eq!(changes.len(), 1);
+        assert!(matches!(changes[0], Change::Isolated(l)
+            if (l.t_fault - 0.011).abs() < 1e-12 && (l.t_isolated - 0.011).abs() < 1e-12));
+    }
+
+    #[test]
+    fn a_kink_marks_its_episode_but_opens_none() {
+        let s = samples();
+        let kink_at = |l: &mut Latcher<N>, t: &mut u64, kink: u8, rt: u8, rq: u8, n: u64| {
+            let mut changes = Vec::new();
+            for k in 0..n {
+                *t += 1;
+                let kinks = bits(if k == 0 { kink } else { 0 });
+                changes.extend(l.sample(
+                    *t as f64 * 1e-3,
+                    &bits(rt),
+                    &bits(rq),
+                    &[false; N],
+                    &kinks,
+                    &s,
+                ));
+            }
+            changes
+        };
+        // A sensor-1 ramp: the slope kinks, then the GOS pattern of sensor 1 with r_τ1 (which
+        // reads as actuator 1 without a jump or kink) for 400 samples: sensor 1.
+        let (mut l, mut t) = (Latcher::new(), 0);
+        kink_at(&mut l, &mut t, 0, 0, 0, 10);
+        kink_at(&mut l, &mut t, 0b001, 0b001, 0b001, 400);
+        assert_eq!(l.latch().unwrap().isolation, Isolation::Sensor(0));
+        // The same pattern without the kink is actuator 1.
+        let (mut l, mut t) = (Latcher::new(), 0);
+        kink_at(&mut l, &mut t, 0, 0b001, 0b001, 410);
+        assert_eq!(l.latch().unwrap().isolation, Isolation::Actuator(0));
+        // A kink with no residual raised: no episode, no detection, nothing latched.
+        let (mut l, mut t) = (Latcher::new(), 0);
+        let changes = kink_at(&mut l, &mut t, 0b010, 0, 0, 400);
+        assert!(changes.is_empty() && l.latch().is_none());
     }
 
     #[test]

@@ -79,12 +79,7 @@ OTHERS = [
     sensor(2, +6.0, 5.5, 8.5),
     sensor(2, -14.6, 5.158, 8.2, noise_seed=3),
     sensor(3, -15.0, 3.3, 6.3),
-]
-
-#: Sensor ramps make no jump of q_meas, so the latch reads their GOS pattern as the actuator of
-#: the same joint (latch rule 1, the price of reading no actuator fault below T_tau as a sensor
-#: fault; src/defaults.rs, t_persist): detected, and latched as actuator j. A known limit.
-SENSOR_RAMPS = [
+    # Ramps make no jump of q_meas; their start is a kink of its slope (q_kink, latch rule 1).
     sensor(1, +7.4, 4.67, 7.7, fault_profile=2, fault_ramp_time=0.49),
     sensor(3, +13.7, 3.21, 6.3, fault_profile=2, fault_ramp_time=0.29),
 ]
@@ -208,14 +203,3 @@ def test_fs_and_ft_indices_in_the_layout_of_tables_iii_to_v(paper_runs):
         for sc in PAPER[3:]:
             table = fs_ft_table(paper_runs[(law, sc.name)], sc, T_SETTLE)
             print(f"  {sc.name}: " + " | ".join("  ".join(f"{c:>17}" for c in row) for row in table))
-
-
-@pytest.mark.parametrize("law", LAWS)
-@pytest.mark.parametrize("scenario", SENSOR_RAMPS, ids=[s.name for s in SENSOR_RAMPS])
-def test_a_sensor_ramp_reads_as_the_actuator_of_its_joint(plant_fmu, fd_fmu, law, scenario):
-    run = simulate(plant_fmu, fd_fmu, scenario.t_end, plant_params=scenario.plant, fd_params={"law": LAWS[law]})
-    o = evaluate(run, scenario, law, T_SETTLE)
-    assert not o.false_alarm, "a residual was raised before the fault"
-    assert o.fault == scenario.joint, f"isolated as {o.fault}: the known limit changed"
-    ramp = scenario.plant["fault_ramp_time"]
-    assert 0.0 <= o.delay < MAX_DELAY + ramp, f"detected after {o.delay * 1e3:.0f} ms"
