@@ -97,7 +97,7 @@ mod tests {
     fn a_ramp_kinks_once_at_its_start_decided_m_samples_late() {
         // 8°/s from sample 100 (0.14 mrad per sample) on a moving joint: d²q̄ holds c Ts at
         // sample 101.
-        let ramp = |t: f64| 0.5 * (3.0 * t).sin() + 0.1396 * (t - 0.1).max(0.0);
+        let ramp = |t: f64| 0.5 * robot::math::sin(3.0 * t) + 0.1396 * (t - 0.1).max(0.0);
         assert_eq!(run(ramp, 300), [101 + M]);
     }
 
@@ -105,12 +105,12 @@ mod tests {
     fn an_acceleration_step_is_no_kink() {
         // 150 rad/s² from between samples 100 and 101 (S = a Ts²/2 = 7.5e-5 rad): a large
         // actuator fault on a light link.
-        let accel = |t: f64| 0.5 * (3.0 * t).sin() + 75.0 * (t - 0.1005).max(0.0).powi(2);
+        let accel = |t: f64| 0.5 * robot::math::sin(3.0 * t) + 75.0 * (t - 0.1005).max(0.0).powi(2);
         assert!(run(accel, 300).is_empty());
     }
 
     #[test]
     fn a_smooth_motion_is_no_kink() {
-        assert!(run(|t| 0.8 * (5.0 * t).sin(), 2000).is_empty());
+        assert!(run(|t| 0.8 * robot::math::sin(5.0 * t), 2000).is_empty());
     }
 }
