@@ -2,10 +2,12 @@
 //!
 //! Model (1) of the paper: τ = B(q) q̈ + C(q, q̇) q̇ + g(q) + F_v q̇ (+ Coulomb friction in the plant),
 //! written n(q, q̇) = C q̇ + g + friction. [`Planar3`] is the 3-link planar arm in a vertical plane
-//! (COMAU SMART3-S2 constrained as in the paper, representative parameters).
+//! (COMAU SMART3-S2 constrained as in the paper, representative parameters); [`SerialChain`] any
+//! serial arm, by CRBA and RNEA, from data or (feature `urdf`) from a URDF.
 
 #![forbid(unsafe_code)]
 
+mod chain;
 #[cfg(feature = "fmi")]
 pub mod fmi;
 pub mod math;
@@ -14,6 +16,9 @@ mod planar3;
 
 use nalgebra::{SMatrix, SVector};
 
+#[cfg(feature = "urdf")]
+pub use chain::{ChainDescription, SideFile, SideJoint};
+pub use chain::{ChainError, ChainJoint, JointKind, SerialChain};
 pub use params::{ParamError, Planar3Params, Requirement};
 pub use planar3::Planar3;
 
