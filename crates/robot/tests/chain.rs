@@ -217,7 +217,7 @@ fn a_link_split_by_a_fixed_joint_has_the_dynamics_of_the_whole_link() {
 fn rnea_crba_and_the_coriolis_forms_agree() {
     let chain = arm4(true);
     let mut rng = SplitMix64(42);
-    for _ in 0..SAMPLES {
+    for _ in 0..300 {
         let q = rng.vector::<4>(-PI, PI);
         let qd = rng.vector::<4>(-3.0, 3.0);
         let qdd = rng.vector::<4>(-5.0, 5.0);

@@ -143,7 +143,9 @@ impl Inertia {
     }
 
     /// Rotational inertia about the centre of mass, I_c = I_O − m (|c|² 1 − c cᵀ), written with
-    /// h so that it stays finite for m → 0: (|h|² 1 − h hᵀ) / m. `None` for m ≤ 0.
+    /// h so that it stays finite for m → 0: (|h|² 1 − h hᵀ) / m. `None` for m ≤ 0. (The URDF
+    /// loader's, to hand merged bodies over as mass, centre and inertia.)
+    #[cfg(any(feature = "urdf", test))]
     pub fn about_com(&self) -> Option<Matrix3<f64>> {
         (self.m > 0.0).then(|| {
             self.i
