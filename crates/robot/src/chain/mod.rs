@@ -116,10 +116,10 @@ impl<const N: usize> SerialChain<N> {
     /// A chain from its joints, root first. `g` is the gravity acceleration along −z of the
     /// root frame, `coulomb_velocity` the smoothing velocity v_c of the Coulomb terms.
     ///
-    /// Checks what makes the model physical: unit-normalizable axes; per body a mass > 0 and a
-    /// positive-definite inertia about the centre of mass (or no inertial at all, which is
-    /// reported as missing); J_m, F_v, F_c ≥ 0, kr > 0, τ_max > 0, v_c > 0, g ≥ 0, all finite
-    /// (τ_max may be +∞).
+    /// Checks what makes the model physical: nonzero axes (normalized here); per body a mass > 0
+    /// and a positive-definite inertia about the centre of mass (a body with neither is
+    /// reported as missing its inertial); J_m, F_v, F_c ≥ 0, kr > 0, τ_max > 0, v_c > 0, g ≥ 0,
+    /// all finite (τ_max may be +∞).
     pub fn new(
         name: impl Into<String>,
         mut joints: [ChainJoint; N],
