@@ -394,6 +394,12 @@ fn malformed_input_is_rejected_by_name() {
         "{typo}"
     );
     assert!(matches!(error_of("<robot", None), ChainError::Urdf(_)));
+    assert_eq!(
+        error_of("<robot name=\"empty\"/>", None),
+        ChainError::NotATree {
+            detail: "the URDF defines no link".into()
+        }
+    );
     // More (or fewer) moving joints than the build supports.
     let d = ChainDescription::from_urdf_str(&good, None).unwrap();
     assert_eq!(d.dof(), 4);

@@ -165,8 +165,16 @@ impl ChainDescription {
             })
         };
         let urdf_text = read(urdf)?;
-        let side_text = side.map(read).transpose()?;
-        Self::from_urdf_str(&urdf_text, side_text.as_deref())
+        let side_file = match side {
+            Some(p) => SideFile::parse(&read(p)?).map_err(|e| match e {
+                ChainError::SideFile(m) => ChainError::SideFile(format!("{}: {m}", p.display())),
+                other => other,
+            })?,
+            None => SideFile::default(),
+        };
+        let robot =
+            urdf_rs::read_from_string(&urdf_text).map_err(|e| ChainError::Urdf(e.to_string()))?;
+        Self::from_robot(&robot, &side_file)
     }
 
     /// From URDF text and optional side-file text.
@@ -233,6 +241,11 @@ impl ChainDescription {
         let roots: Vec<usize> = (0..n_links).filter(|&l| parent[l].is_none()).collect();
         let root = match roots.as_slice() {
             [r] => *r,
+            [] if n_links == 0 => {
+                return Err(ChainError::NotATree {
+                    detail: "the URDF defines no link".into(),
+                });
+            }
             [] => {
                 return Err(ChainError::NotATree {
                     detail: "every link is the child of a joint, so the joints close a loop".into(),
