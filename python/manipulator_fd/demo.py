@@ -38,14 +38,16 @@ def main(argv=None):
             runs[(law, sc.name)] = (sc, run)
             outcomes.append(evaluate(run, sc, law, t_settle))
     print(f"{len(outcomes)} coupled runs in {time.time() - t0:.1f} s\n")
-    head = f"{'scenario':<22} {'law':<15} {'injected':>8} {'isolated':>8} {'detected at [s]':>15} {'delay [ms]':>10} {'false alarm':>11} {'dtau err':>8} {'FS [N.m]':>8}"
+    head = f"{'scenario':<22} {'law':<15} {'injected':>8} {'isolated':>8} {'detected at [s]':>15} {'delay [ms]':>10} {'code [ms]':>9} {'false alarm':>11} {'dtau err':>8} {'FS [N.m]':>8}"
     print(head)
     print("-" * len(head))
     for o in outcomes:
         delay = None if o.delay is None else o.delay * 1e3
+        # When the fault code appeared, after the onset (t_fault is the first flag, earlier).
+        coded = None if o.isolated_at is None or o.delay is None else (o.isolated_at - o.scenario.t_fault) * 1e3
         err = None if o.dtau_error is None else 100 * o.dtau_error
         print(f"{o.scenario.name:<22} {o.law:<15} {o.scenario.code:>8} {o.fault:>8} {fmt(o.detected_at, '15.3f')} "
-              f"{fmt(delay, '10.0f')} {('yes' if o.false_alarm else 'no'):>11} {fmt(err, '7.1f') + ('%' if err is not None else ''):>8} {fmt(o.fs, '8.1f')}")
+              f"{fmt(delay, '10.0f')} {fmt(coded, '9.0f')} {('yes' if o.false_alarm else 'no'):>11} {fmt(err, '7.1f') + ('%' if err is not None else ''):>8} {fmt(o.fs, '8.1f')}")
     ok = sum(o.correct for o in outcomes)
     print(f"\n{ok} of {len(outcomes)} runs isolated correctly with no false alarm\n")
     # Table III layout.

@@ -15,6 +15,8 @@ from manipulator_fd.scenarios import LAWS, PAPER, T_FAULT, actuator, sensor
 T_SETTLE = 1.0  # the FMU's default t_settle
 #: Detection delay bound of the issue; the filter (12) alone takes ~150 ms to reach 63 %.
 MAX_DELAY = 0.3
+#: The fault code of the paper's experiments within this of the onset [s] (issue 13's target).
+MAX_CODE_DELAY = 0.15
 #: Identification tolerance: |dtau_hat - dtau| <= 10 % of |dtau|, mean over the last second.
 MAX_ID_ERROR = 0.10
 
@@ -60,6 +62,9 @@ def test_the_papers_experiments(paper_runs, law, scenario):
     assert not o.false_alarm, "a residual was raised before the fault"
     assert o.fault == scenario.code, f"isolated as {o.fault}, injected {scenario.code}"
     assert 0.0 <= o.delay < MAX_DELAY, f"detected after {o.delay * 1e3:.0f} ms"
+    # The code itself, not only t_fault, within 150 ms of the onset (latch rule 2: a unanimous
+    # pattern latches t_confirm after the first flag).
+    assert o.isolated_at - scenario.t_fault < MAX_CODE_DELAY, f"code after {(o.isolated_at - scenario.t_fault) * 1e3:.0f} ms"
     print(f"{scenario.name} {law}: detected after {o.delay * 1e3:.0f} ms, fault = {o.fault}")
     if scenario.kind == "actuator":
         assert o.dtau_error <= MAX_ID_ERROR, f"identification error {100 * o.dtau_error:.1f} %"
