@@ -1,7 +1,8 @@
 """Issue 13's targets, measured on commissioned drawn plants (never part of ./test).
 
     PYTHONPATH=python .venv/bin/python scripts/commissioned_targets.py [--draws 10] [--first 1]
-           [--fault-free 600] [--dist dist] [--fd FMU] [--laws 1,2] [--json OUT.json]
+           [--fault-free 600] [--no-faults] [--only TEXT] [--dist dist] [--fd FMU] [--laws 1,2]
+           [--json OUT.json]
 
 For each draw (identify.drawn_plant(seed): m, lc, I, Jm, Fv, Fc each off by an independent uniform
 +-20 %): 60 s of trajectory = 2 with the plant's noise, commissioned (both laws, one threshold
@@ -157,7 +158,10 @@ def main(argv=None):
     ap.add_argument("--fd", help="the FD FMU (default: DIST/ManipulatorFD.fmu)")
     ap.add_argument("--fault-free", type=float, default=600.0, help="fault-free run length [s] (0: none)")
     ap.add_argument("--laws", default="1,2")
-    ap.add_argument("--only", help="run only the cases whose name contains this")
+    ap.add_argument("--only", help="run only the faulty cases whose name contains this")
+    ap.add_argument("--no-faults", action="store_true", help="only the fault-free runs")
+    ap.add_argument("--nominal", action="store_true",
+                    help="the 'before': diagnose with the FD's defaults (nominal model and thresholds), no commissioning")
     ap.add_argument("--json", help="write every result row as JSON")
     args = ap.parse_args(argv)
     plant_fmu = os.path.join(args.dist, "ManipulatorPlant.fmu")
@@ -173,6 +177,8 @@ def main(argv=None):
             out, result, _ = com.commission(idf.read_log(path), fd_fmu)
             truth = idf.base_parameters({**idf.DATA_SHEET, **plant})
             base_err = float(np.max(np.abs(result.base - truth) / np.abs(truth)))
+            if args.nominal:
+                out = {f"T_tau[{i}]": com.fd_start(fd_fmu, f"T_tau[{i}]") for i in (1, 2, 3)}
             onset = round(float(np.random.default_rng(1000 + seed).uniform(2.5, 5.5)), 3)
             t_tau = [round(out[f"T_tau[{i}]"], 2) for i in (1, 2, 3)]
             print(f"draw {seed}: base-parameter error max {100 * base_err:.3f} %, T_tau = {t_tau}, onset {onset} s",
@@ -192,7 +198,7 @@ def main(argv=None):
                         print(f"  law {law} fault-free {args.fault_free:g} s {label}: alarm {'YES' if alarm else 'no'}, "
                               f"max|dtau_hat| {np.array2string(com_max, precision=2)} (nominal model "
                               f"{np.array2string(nom_max, precision=2)})", flush=True)
-            for case in cases(onset):
+            for case in [] if args.no_faults else cases(onset):
                 if args.only and args.only not in case.name:
                     continue
                 for law in laws:
