@@ -382,9 +382,20 @@ def physical_set(beta: np.ndarray, std: np.ndarray, sheet: dict, notes: list | N
     r3 = _nonnegative("r3", r3, std[4], notes)
     m3, lc3, i3 = _link(3, s3, k3, l[2], m_sheet[2])
     m2, lc2, i2 = _link(2, s2 - m3 * l[1], k2 - m3 * l[1] ** 2, l[1], m_sheet[1])
+    # K1 and r1 = kr1² Jm1 enter B(q) only as their sum (joint 1 carries the whole arm's inertia
+    # about the same axis): Jm1 of the data sheet splits it, unless that leaves link 1 less than
+    # the smallest K1 consistent with its data-sheet mass; then r1 takes the rest, which
+    # changes nothing in the FD's dynamics.
     jm1 = float(sheet["Jm[1]"])
-    k1 = k1r1 - kr[0] ** 2 * jm1
-    m1, lc1, i1 = _link(1, s1 - (m2 + m3) * l[0], k1 - (m2 + m3) * l[0] ** 2, l[0], m_sheet[0])
+    s1_link = s1 - (m2 + m3) * l[0]
+    k1_link = k1r1 - kr[0] ** 2 * jm1 - (m2 + m3) * l[0] ** 2
+    k1_min = s1_link**2 / ((1 - I_MIN_FRACTION) * m_sheet[0]) if s1_link > 0 else 0.0
+    r1_rest = k1r1 - (m2 + m3) * l[0] ** 2 - k1_min
+    if k1_link < k1_min and r1_rest > 0:
+        notes.append(f"Jm[1] = {r1_rest / kr[0] ** 2:.4g} kg.m2 instead of the data sheet's {jm1:g} (K1 + kr1^2 Jm1 is "
+                     f"identified as a sum; the data sheet's Jm1 left link 1 no consistent K1)")
+        jm1, k1_link = r1_rest / kr[0] ** 2, k1_min
+    m1, lc1, i1 = _link(1, s1_link, k1_link, l[0], m_sheet[0])
     for i, (m, ms) in enumerate(((m1, m_sheet[0]), (m2, m_sheet[1]), (m3, m_sheet[2]))):
         if m != ms:
             notes.append(f"m[{i + 1}] = {m:.4g} kg instead of the data sheet's {ms:g} kg (lc <= l and I > 0 need it)")

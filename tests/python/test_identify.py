@@ -139,6 +139,19 @@ def test_a_first_moment_beyond_the_data_sheet_mass_takes_a_heavier_link():
     assert np.allclose(idf.base_parameters(fd), beta)
 
 
+def test_a_rotor_lighter_than_the_data_sheets_gives_its_share_to_link_1():
+    """drawn_plant(17): Jm1 x 0.8 and a light link 1, so the data sheet's Jm1 would leave
+    K1 = I1 + m1 lc1^2 < 0; K1 + kr1^2 Jm1 is one base parameter, so r1 takes what link 1 cannot
+    hold, with the same base parameters (the same B(q))."""
+    beta = idf.base_parameters({**idf.DATA_SHEET, **idf.drawn_plant(17)})
+    notes = []
+    fd = idf.physical_set(beta, np.zeros(14), idf.DATA_SHEET, notes)
+    assert fd["I[1]"] > 0 and 0 < fd["lc[1]"] <= fd["l[1]"] and fd["Jm[1]"] > 0
+    assert fd["Jm[1]"] < idf.DATA_SHEET["Jm[1]"]
+    assert any("Jm[1]" in n for n in notes)
+    assert np.allclose(idf.base_parameters(fd), beta, rtol=1e-12)
+
+
 def test_no_consistent_set_is_an_error_naming_the_link():
     beta = idf.base_parameters(idf.DATA_SHEET)
     beta[6] = 0.5  # s2 < m3 l2: link 2 would need a negative first moment
