@@ -34,6 +34,9 @@ from .spec import Campaign, CampaignError, expand, load  # noqa: F401
 
 #: The SHA-256 of the FMUs a table was computed with, beside it in the output folder.
 FMUS_FILE = "fmus.json"
+#: Folder in the output folder of the commissioned FD parameters of the campaign's plants
+#: (``task.commissioned``; emptied by a run that does not resume).
+COMMISSION_DIR = "commissioning"
 
 
 @dataclass
@@ -93,6 +96,31 @@ def snapshot_fmus(dist: str, folder: str) -> tuple[str, str, dict]:
     return paths[0], paths[1], digests
 
 
+def _commission_dir(out: str, resume: bool) -> str:
+    folder = os.path.join(out, COMMISSION_DIR)
+    if not resume:
+        shutil.rmtree(folder, ignore_errors=True)
+    os.makedirs(folder, exist_ok=True)
+    return folder
+
+
+def _commission_order(todo: list, folder: str) -> list:
+    """The commissioned scenarios told where the commissionings are kept, and every scenario whose
+    plant an earlier one commissions (its other law) moved to the end: the pool runs the laws of a
+    plant at the same time otherwise, and both processes would commission it."""
+    from .task import CACHE_DIR_KEY, commission_key
+
+    first, later, seen = [], [], set()
+    for sc in todo:
+        if not sc.get("commission"):
+            first.append(sc)
+            continue
+        key = commission_key(sc)
+        (later if key in seen else first).append({**sc, CACHE_DIR_KEY: folder})
+        seen.add(key)
+    return first + later
+
+
 def _run(campaign, out, dist, snapshot, workers, scheduler, resume, retry_errors, progress, make_plots, limits,
          t0) -> Result:
     plant, fd, digests = snapshot_fmus(dist, snapshot)
@@ -112,7 +140,8 @@ def _run(campaign, out, dist, snapshot, workers, scheduler, resume, retry_errors
             rows = {rid: r for rid, r in rows.items() if r["status"] == "ok"}
     with open(fmus_path, "w") as f:
         json.dump(digests, f, indent=1, sort_keys=True)
-    todo = [sc for rid, sc in wanted.items() if rid not in rows]
+    todo = _commission_order([sc for rid, sc in wanted.items() if rid not in rows],
+                             _commission_dir(out, resume))
     executed = []
     appender = table.Appender(table_path, fresh=not resume)
 
@@ -144,5 +173,7 @@ def _run(campaign, out, dist, snapshot, workers, scheduler, resume, retry_errors
     if make_plots:
         from .task import start_values
         s = start_values(fd)
-        paths = report.plots(recs, out, {"T_tau": [s[f"T_tau[{j}]"] for j in (1, 2, 3)]})
+        # Commissioned runs have thresholds of their own: no single T_tau line to draw then.
+        nominal = not any(r.get("commissioned") for r in recs)
+        paths = report.plots(recs, out, {"T_tau": [s[f"T_tau[{j}]"] for j in (1, 2, 3)]} if nominal else None)
     return Result(campaign, rows, executed, table_path, summary_path, paths, seconds)

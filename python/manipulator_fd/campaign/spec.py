@@ -17,10 +17,28 @@ comparisons of the laws). ``plant = {...}`` and ``fd = {...}`` pass raw FMU para
 
 Every random choice of scenario r of grid point g in set s comes from
 ``numpy.random.default_rng([campaign seed, s, g, r])`` in a fixed order (the drawn parameters in
-``PARAMETERS`` order, then the noise seed, then the model-error factors of m, I, Jm, Fv as
-``calibrate.py`` draws them), so the list is identical on every machine. The run id is a hash of
+``PARAMETERS`` order, then the noise seed, then the model-error factors: three per parameter of
+``error_params``, in its order), so the list is identical on every machine. The run id is a hash of
 the scenario's parameters; identical scenarios (e.g. a fault-free run crossed with joints) are
 merged.
+
+The plant's model error: ``model_error = x`` multiplies each of the parameters named by
+``error_params`` on every joint by an independent factor 1 + U(-x, x):
+
+- ``error_params = "default"``: m, I, Jm, Fv (``calibrate.ERROR_PARAMS``, as ``calibrate.py``);
+- ``error_params = "all"``: m, lc, I, Jm, Fv, Fc (``identify.DRAWN``, as ``identify.drawn_plant``).
+
+Commissioning (issue 13): with ``commission = true`` the task first records
+``commission_duration`` seconds (default ``identify.EXCITATION_DURATION``, 60 s) of the same
+drawn plant, fault-free, on its excitation trajectory (``trajectory = 2``) with its noise x
+``noise_scale`` and a noise seed of its own derived from the plant (``task.commission_key``),
+commissions the FD on that log (``commission.commission``, law None: one threshold set for both
+laws) and diagnoses with the commissioned start values, the set's raw ``fd = {...}`` on top. Both
+laws of a scenario share the plant, so its commissioning is done once (``task.commissioned``).
+
+The three keys ``error_params``, ``commission``, ``commission_duration`` enter the run id only
+when they differ from ``NEUTRAL`` (their values in a file that does not use them), so the files
+written before they existed keep their run ids.
 """
 
 from __future__ import annotations
@@ -35,6 +53,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..calibrate import ERROR_PARAMS
+from ..identify import DRAWN, EXCITATION_DURATION
 from ..scenarios import LAWS, PAPER, T_END, T_FAULT
 
 KINDS = ("none", "actuator", "sensor")
@@ -57,11 +76,22 @@ PARAMETERS = {
     "on_time": 0.5,          # [s] on in every period, profile intermittent
     "noise_scale": 1.0,      # x the plant's default measurement noise std
     "noise_seed": 1,         # plant noise seed, or "random"
-    "model_error": 0.0,      # x: m, I, Jm, Fv of the plant each x (1 + U(-x, x)), independent draws
+    "model_error": 0.0,      # x: the error_params of the plant each x (1 + U(-x, x)), independent draws
     "amp_scale": 1.0,        # x the plant's reference amplitudes q_amp
     "freq_scale": 1.0,       # x the plant's reference frequencies q_freq
     "t_end": T_END,          # simulated time [s]
+    # Last, so that files without them draw as before.
+    "error_params": "default",  # which plant parameters model_error draws: a key of ERROR_SETS
+    "commission": False,     # commission the FD on a fault-free excitation log of the plant first
+    "commission_duration": EXCITATION_DURATION,  # [s] of that log
 }
+#: The plant parameters each value of ``error_params`` draws, in their draw order.
+ERROR_SETS = {"default": tuple(ERROR_PARAMS), "all": tuple(DRAWN)}
+#: Every parameter a model error can draw (the factor columns of the table).
+ALL_ERROR_PARAMS = tuple(DRAWN)
+#: Values of the keys added after the first campaigns, in a scenario that does not use them: left
+#: out of the run id (the run ids of older files stay the same).
+NEUTRAL = {"error_params": "default", "commission": False, "commission_duration": None}
 #: Keys of a set that are not scenario parameters.
 SET_KEYS = {"name", "runs", "law", "plant", "fd"}
 #: Drawn times are rounded to the plant's 1 ms sample, drawn sizes to 1e-3 N.m or deg.
@@ -123,10 +153,17 @@ def _check(sc: dict) -> None:
         raise CampaignError(f"profile = {sc['profile']!r}: one of {tuple(PROFILES)}")
     if sc["law"] not in LAWS:
         raise CampaignError(f"law = {sc['law']!r}: one of {tuple(LAWS)}")
+    if sc["error_params"] not in ERROR_SETS:
+        raise CampaignError(f"error_params = {sc['error_params']!r}: one of {tuple(ERROR_SETS)}")
+    if not isinstance(sc["commission"], bool):
+        raise CampaignError(f"commission = {sc['commission']!r}: true or false")
+    d = sc["commission_duration"]
+    if sc["commission"] and not (type(d) in (int, float) and 0 < d < math.inf):
+        raise CampaignError(f"commission_duration = {d!r}: a time in seconds > 0")
 
 
 FLOATS = ("size", "size_rel", "onset", "ramp_time", "period", "on_time", "noise_scale", "model_error",
-          "amp_scale", "freq_scale", "t_end")
+          "amp_scale", "freq_scale", "t_end", "commission_duration")
 
 
 def normalise(sc: dict) -> dict:
@@ -134,6 +171,10 @@ def normalise(sc: dict) -> dict:
     profile do not use, so equal runs are equal."""
     sc = {k: (float(v) if k in FLOATS and v is not None else v) for k, v in sc.items()}
     sc["noise_seed"] = int(sc["noise_seed"])
+    if not sc["model_error"]:
+        sc["error_params"] = NEUTRAL["error_params"]
+    if not sc["commission"]:
+        sc["commission_duration"] = None
     if sc["kind"] == "none":
         for k in ("joint", "size", "size_rel", "sign", "onset", "profile", "ramp_time", "period", "on_time"):
             sc[k] = None
@@ -157,7 +198,7 @@ def normalise(sc: dict) -> dict:
 
 def run_id(sc: dict) -> str:
     """A stable id: the first 12 hex digits of the SHA-256 of the scenario's canonical JSON."""
-    key = {k: v for k, v in sc.items() if k not in ("run_id", "set")}
+    key = {k: v for k, v in sc.items() if k not in ("run_id", "set") and not (k in NEUTRAL and v == NEUTRAL[k])}
     text = json.dumps(key, sort_keys=True, separators=(",", ":"), allow_nan=False)
     return hashlib.sha256(text.encode()).hexdigest()[:12]
 
@@ -205,9 +246,11 @@ def expand(doc: dict) -> Campaign:
                 if sc["noise_seed"] == "random":
                     sc["noise_seed"] = int(rng.integers(1, 2**31 - 1))
                 x = float(sc["model_error"])
-                factors = {p: [float(f) for f in 1 + rng.uniform(-x, x, 3)] for p in ERROR_PARAMS} if x > 0 else {}
                 for law in laws:
                     _check({**sc, "law": law})
+                names = ERROR_SETS[sc["error_params"]]
+                factors = {p: [float(f) for f in 1 + rng.uniform(-x, x, 3)] for p in names} if x > 0 else {}
+                for law in laws:
                     row = normalise({**sc, "law": law})
                     row["factors"] = factors
                     row.update(extra)

@@ -14,19 +14,23 @@ import io
 import json
 import os
 
-from .spec import ERROR_PARAMS
+from .spec import ALL_ERROR_PARAMS
 
 SCENARIO_COLUMNS = [
     "run_id", "set", "law", "kind", "joint", "size", "size_rel", "onset", "profile", "ramp_time",
-    "period", "on_time", "noise_scale", "noise_seed", "model_error",
-    *[f"{p}_factor[{j}]" for p in ERROR_PARAMS for j in (1, 2, 3)],
-    "amp_scale", "freq_scale", "t_end", "plant", "fd",
+    "period", "on_time", "noise_scale", "noise_seed", "model_error", "error_params",
+    *[f"{p}_factor[{j}]" for p in ALL_ERROR_PARAMS for j in (1, 2, 3)],
+    "amp_scale", "freq_scale", "t_end", "commission", "commission_duration", "plant", "fd",
 ]
 RESULT_COLUMNS = [
     "status", "error", "code", "fault", "detected", "correct", "t_detect", "delay", "false_alarm",
     "dtau_error", "fs", "ft", "residual_after",
     *[f"{w}_{r}[{j}]" for w in ("before", "after") for r in ("tau", "q") for j in (1, 2, 3)],
     "before_k", "after_k",
+    # The FD's configuration: commissioned or nominal, its thresholds, the commissioning's noise
+    # seed and the largest relative error of an identified base parameter against the plant's.
+    "commissioned", *[f"T_tau[{j}]" for j in (1, 2, 3)], *[f"T_q[{j}]" for j in (1, 2, 3)],
+    "commission_seed", "ident_err",
 ]
 COLUMNS = SCENARIO_COLUMNS + RESULT_COLUMNS
 #: The file in the output folder.
@@ -50,9 +54,9 @@ def fmt(v) -> str:
 def make_row(sc: dict, result: dict) -> dict[str, str]:
     """The formatted row of a scenario and its result columns."""
     values = {k: v for k, v in sc.items() if k != "factors"}
-    for p in ERROR_PARAMS:
+    for p in ALL_ERROR_PARAMS:
         for j in (1, 2, 3):
-            values[f"{p}_factor[{j}]"] = sc["factors"][p][j - 1] if sc["factors"] else None
+            values[f"{p}_factor[{j}]"] = sc["factors"][p][j - 1] if p in sc["factors"] else None
     values.update(result)
     return {c: fmt(values.get(c)) for c in COLUMNS}
 

@@ -4,19 +4,28 @@ The same function runs in the local process pool and on Dask workers. It never r
 failing run: an exception becomes ``status = "error"`` with its message and the messages the
 FMUs logged with status error or fatal (e.g. "fmi2SetReal: noise_std[1] = 5 is outside its range
 [0, 0.1]").
+
+A scenario with ``commission = true`` is diagnosed by an FD commissioned on its own plant
+(``commissioned``): a fault-free excitation log of the drawn plant, identified and calibrated by
+``commission.commission``. A failing identification is an error row with the IdentificationError's
+message; the nominal model is never used instead.
 """
 
 from __future__ import annotations
 
 import functools
+import hashlib
+import json
 import math
 import os
+import tempfile
 import time
 
 import numpy as np
-from fmpy import read_model_description
+from fmpy import read_model_description, simulate_fmu
 
-from ..calibrate import model_error
+from .. import commission as com
+from .. import identify as ident
 from ..fmu import Fmu, vector
 from ..master import simulate
 from ..metrics import evaluate, residual_maxima, sensor_fs_ft
@@ -28,6 +37,9 @@ from .spec import PROFILES
 CRASH_ENV = "MANIPULATOR_FD_CAMPAIGN_CRASH"
 #: Test hook: a worker that gets this run id sleeps for an hour (a run that does not end).
 HANG_ENV = "MANIPULATOR_FD_CAMPAIGN_HANG"
+#: Key of a scenario dict (set by the caller, not part of the scenario) naming a folder where the
+#: commissioned parameters are kept, so that the processes of a pool commission a plant once.
+CACHE_DIR_KEY = "commission_cache"
 
 
 @functools.lru_cache(maxsize=8)
@@ -53,6 +65,13 @@ def scenario_of(sc: dict) -> Scenario:
     return make(sc["joint"], sc["size"], sc["onset"], sc["t_end"], **extra)
 
 
+def model_error(factors: dict[str, list[float]]) -> dict:
+    """Plant parameters: each drawn parameter's nominal value (the FD's, ``identify.DATA_SHEET``)
+    times its factor."""
+    return {f"{name}[{j}]": ident.DATA_SHEET[f"{name}[{j}]"] * f for name, fs in factors.items()
+            for j, f in enumerate(fs, start=1)}
+
+
 def plant_parameters(sc: dict, base: Scenario, starts: dict) -> dict:
     """Plant parameters: the fault, noise, model error, trajectory, then the set's raw ones."""
     p = dict(base.plant)
@@ -61,10 +80,70 @@ def plant_parameters(sc: dict, base: Scenario, starts: dict) -> dict:
         p[f"noise_std[{j}]"] = sc["noise_scale"] * starts[f"noise_std[{j}]"]
         p[f"q_amp[{j}]"] = sc["amp_scale"] * starts[f"q_amp[{j}]"]
         p[f"q_freq[{j}]"] = sc["freq_scale"] * starts[f"q_freq[{j}]"]
-    if sc["factors"]:
-        p.update(model_error(sc["factors"]))
+    p.update(model_error(sc["factors"]))
     p.update(sc["plant"])
     return p
+
+
+# -- commissioning on the scenario's own plant ----------------------------------------------------
+
+
+def commission_key(sc: dict) -> str:
+    """What the commissioning of a scenario depends on, as canonical JSON: the drawn plant (model
+    error, raw plant parameters), its noise (scale and the scenario's seed) and the log's length.
+    Not the law, the fault or the reference trajectory: both laws of a scenario share it."""
+    key = {k: sc[k] for k in ("factors", "plant", "noise_scale", "noise_seed", "commission_duration")}
+    return json.dumps(key, sort_keys=True, separators=(",", ":"), allow_nan=False)
+
+
+def commission_seed(key: str) -> int:
+    """The noise seed of the commissioning log: from the key, so another draw than the diagnosis
+    run's (a new recording of the same robot), and the same on every machine."""
+    return 1 + int(hashlib.sha256(b"commission " + key.encode()).hexdigest()[:8], 16) % (2**31 - 2)
+
+
+@functools.lru_cache(maxsize=4)
+def _digest(path: str) -> str:
+    with open(path, "rb") as f:
+        return hashlib.sha256(f.read()).hexdigest()
+
+
+@functools.lru_cache(maxsize=64)
+def commissioned(plant_path: str, fd_path: str, key: str, cache_dir: str | None = None) -> dict:
+    """The commissioning of the plant of `key` (``commission_key``): {"fd": FD start values,
+    "seed": the log's noise seed, "ident_err": largest relative error of an identified base
+    parameter against the plant's}, or {"error": the IdentificationError}. Kept in this process
+    and, if `cache_dir` is a folder here, in a file there named by the key and the FMUs' digests
+    (both laws of a plant may run in different processes; a race computes it twice, identically)."""
+    path = None
+    if cache_dir and os.path.isdir(cache_dir):
+        name = hashlib.sha256(f"{key} {_digest(plant_path)} {_digest(fd_path)}".encode()).hexdigest()[:24]
+        path = os.path.join(cache_dir, f"{name}.json")
+        if os.path.exists(path):
+            with open(path) as f:
+                return json.load(f)
+    k = json.loads(key)
+    robot = {**model_error(k["factors"]), **k["plant"]}
+    starts = start_values(plant_path)
+    seed = commission_seed(key)
+    params = {**{f"noise_std[{j}]": k["noise_scale"] * starts[f"noise_std[{j}]"] for j in (1, 2, 3)},
+              "noise_seed": seed, **robot, "trajectory": 2}
+    r = simulate_fmu(plant_path, stop_time=k["commission_duration"], step_size=ident.TS, output_interval=ident.TS,
+                     start_values=params, output=ident.COLUMNS[1:])
+    log = ident.Log(t=r["time"], tau=np.column_stack([r[f"tau[{j}]"] for j in (1, 2, 3)]),
+                    q_meas=np.column_stack([r[f"q_meas[{j}]"] for j in (1, 2, 3)]))
+    try:
+        fd, result, _ = com.commission(ident.check_log(log, "commissioning log"), fd_path, law=None)
+        truth = ident.base_parameters({**ident.DATA_SHEET, **robot})
+        out = {"fd": fd, "seed": seed, "ident_err": float(np.max(np.abs(result.base - truth) / np.abs(truth)))}
+    except ident.IdentificationError as e:
+        out = {"error": f"IdentificationError: {e}", "seed": seed}
+    if path is not None:
+        fd_, tmp = tempfile.mkstemp(dir=cache_dir, suffix=".tmp")
+        with os.fdopen(fd_, "w") as f:
+            json.dump(out, f)
+        os.replace(tmp, path)
+    return out
 
 
 def _fmu_errors(fmus, plant_path, fd_path, plant_params, fd_params) -> list[str]:
@@ -95,6 +174,15 @@ def run_scenario(sc: dict, plant, fd) -> dict:
     base = scenario_of(sc)
     plant_params = plant_parameters(sc, base, start_values(plant_path))
     fd_params = {"law": LAWS[sc["law"]], **sc["fd"]}
+    setup = None
+    if sc.get("commission"):
+        try:
+            setup = commissioned(plant_path, fd_path, commission_key(sc), sc.get(CACHE_DIR_KEY))
+        except Exception as e:  # noqa: BLE001: every failure is a row
+            return {"status": "error", "error": f"commissioning: {type(e).__name__}: {e}"}
+        if "error" in setup:
+            return {"status": "error", "error": setup["error"], "commission_seed": setup["seed"]}
+        fd_params = {**setup["fd"], **fd_params}
     fmus = []
 
     def keep(t, p, f):  # the master's Fmu objects, for their logs if a step fails
@@ -103,16 +191,18 @@ def run_scenario(sc: dict, plant, fd) -> dict:
 
     try:
         run = simulate(plant_path, fd_path, sc["t_end"], plant_params=plant_params, fd_params=fd_params, inputs=keep)
-        return evaluate_run(run, sc, base, fd_path)
+        return evaluate_run(run, sc, base, fd_path, fd_params, setup)
     except Exception as e:  # noqa: BLE001: every failure is a row
         msgs = [f"{type(e).__name__}: {e}"] + _fmu_errors(fmus, plant_path, fd_path, plant_params, fd_params)
         return {"status": "error", "error": " | ".join(msgs)}
 
 
-def evaluate_run(run, sc: dict, base: Scenario, fd_path: str) -> dict:
-    """The result columns of a finished run."""
+def evaluate_run(run, sc: dict, base: Scenario, fd_path: str, fd_params: dict | None = None,
+                 setup: dict | None = None) -> dict:
+    """The result columns of a finished run; `fd_params` the FD's parameters of the run (default
+    the set's raw ones), `setup` its commissioning (``commissioned``) if any."""
     starts = start_values(fd_path)
-    fdp = {**starts, **sc["fd"]}
+    fdp = {**starts, **(sc["fd"] if fd_params is None else fd_params)}
     t_settle = fdp["t_settle"]
     t_tau, t_q = [fdp[v] for v in vector("T_tau")], [fdp[v] for v in vector("T_q")]
     o = evaluate(run, base, sc["law"], t_settle)
@@ -133,4 +223,9 @@ def evaluate_run(run, sc: dict, base: Scenario, fd_path: str) -> dict:
             row[f"{name}_tau[{j}]"] = None if m is None else float(m.tau[j - 1])
             row[f"{name}_q[{j}]"] = None if m is None else float(m.q[j - 1])
         row[f"{name}_k"] = None if m is None else m.k_max
+    row["commissioned"] = setup is not None
+    for j in (1, 2, 3):
+        row[f"T_tau[{j}]"], row[f"T_q[{j}]"] = t_tau[j - 1], t_q[j - 1]
+    row["commission_seed"] = None if setup is None else setup["seed"]
+    row["ident_err"] = None if setup is None else setup["ident_err"]
     return row
