@@ -3,6 +3,7 @@ six faults with both laws, fault-free runs with noise and model error) run local
 dask.distributed LocalCluster, resumed, and runs that fail, never end or find no worker."""
 
 import filecmp
+import hashlib
 import os
 import time
 from pathlib import Path
@@ -10,7 +11,7 @@ from pathlib import Path
 import pytest
 
 from manipulator_fd import campaign
-from manipulator_fd.campaign import report, spec, table
+from manipulator_fd.campaign import report, spec, table, task
 from manipulator_fd.campaign.task import CRASH_ENV, HANG_ENV
 from manipulator_fd.scenarios import LAWS
 
@@ -57,6 +58,69 @@ def test_campaign_file_errors():
     # The time limit is the campaign's, not a scenario parameter: the same runs and run ids.
     timed = spec.expand({"campaign": {"run_timeout": 60}, "set": [{}]})
     assert timed.run_timeout == 60.0 and timed.scenarios == spec.expand({"set": [{}]}).scenarios
+
+
+#: Run count and SHA-256 of the space-joined run ids, in file order, of the campaign files written
+#: before error_params and commission existed: the same files must give the same runs.
+PINNED_IDS = {
+    "default.toml": (1192, "79e86af559c29f4b33a7ba8ad26f38a5443017057dc4a0df8eb1a7e866302147"),
+    "small.toml": (36, "db925db04678d6772c421f263372b794c8368f7bcbe118f0d519f954bf114d5e"),
+}
+
+
+@pytest.mark.parametrize("name", sorted(PINNED_IDS))
+def test_run_ids_of_the_existing_campaign_files_are_unchanged(name):
+    ids = [sc["run_id"] for sc in spec.load(ROOT / "campaigns" / name).scenarios]
+    assert (len(ids), hashlib.sha256(" ".join(ids).encode()).hexdigest()) == PINNED_IDS[name]
+
+
+def test_error_params_all_draws_six_parameters_and_changes_the_ids():
+    base = {"campaign": {"seed": 4}, "set": [{"law": "suboptimal", "kind": "none", "model_error": 0.2, "runs": 3}]}
+    old = spec.expand(base).scenarios
+    explicit = spec.expand({**base, "set": [{**base["set"][0], "error_params": "default"}]}).scenarios
+    assert explicit == old  # the default written out is the same runs, the same ids
+    new = spec.expand({**base, "set": [{**base["set"][0], "error_params": "all"}]}).scenarios
+    assert all(list(sc["factors"]) == ["m", "lc", "I", "Jm", "Fv", "Fc"] for sc in new)
+    assert all(0.8 <= f <= 1.2 for sc in new for fs in sc["factors"].values() for f in fs)
+    assert not {sc["run_id"] for sc in new} & {sc["run_id"] for sc in old}
+    with pytest.raises(spec.CampaignError, match="error_params"):
+        spec.expand({"set": [{"model_error": 0.1, "error_params": "most"}]})
+    with pytest.raises(spec.CampaignError, match="commission"):
+        spec.expand({"set": [{"commission": 1}]})
+
+
+def test_commissioned_campaign(tmp_path, dist, fd_fmu):
+    """commission = true on +-20 % plants (all six parameters), 20 s excitation logs: the rows are
+    commissioned with thresholds of their own, far below the nominal ones, and the commissioned FD
+    isolates an actuator-1 fault of half the paper's size (25 N.m, below the nominal T_tau1) and
+    raises nothing fault-free; a log too short for the identification is an error row saying so."""
+    common = {"law": "suboptimal", "model_error": 0.2, "error_params": "all", "noise_seed": "random",
+              "commission": True, "commission_duration": 20.0, "t_end": 5.0}
+    doc = {"campaign": {"name": "commissioned", "seed": 11},
+           "set": [{**common, "name": "fault", "kind": "actuator", "joint": 1, "size_rel": 0.5, "onset": 3.0},
+                   {**common, "name": "free", "kind": "none"},
+                   {**common, "name": "short", "kind": "none", "commission_duration": 5.0}]}
+    c = spec.expand(doc)
+    t0 = time.monotonic()
+    res = campaign.run(c, str(tmp_path), dist=str(dist), workers=2, progress=False, make_plots=False)
+    assert time.monotonic() - t0 < 60
+    recs = {r["set"]: r for r in report.parse(res.rows)}
+    nominal = task.start_values(str(fd_fmu))
+    for name in ("fault", "free"):
+        r = recs[name]
+        assert r["status"] == "ok" and r["commissioned"], r["error"]
+        assert r["ident_err"] < 0.02
+        for j in (1, 2, 3):
+            assert 0 < r[f"T_tau[{j}]"] < 0.6 * nominal[f"T_tau[{j}]"], (j, r[f"T_tau[{j}]"])
+    fault = recs["fault"]
+    assert nominal["T_tau[1]"] > 25.0 and fault["size"] == -25.0
+    assert fault["detected"] and fault["correct"] and not fault["false_alarm"], fault["fault"]
+    assert 0 <= fault["delay"] < MAX_DELAY
+    assert not recs["free"]["false_alarm"] and not recs["free"]["detected"]
+    short = recs["short"]
+    assert short["status"] == "error" and short["error"].startswith("IdentificationError: commissioning log: too short")
+    assert len(os.listdir(tmp_path / campaign.COMMISSION_DIR)) == 3
+    assert "## Commissioning" in Path(res.summary_path).read_text()
 
 
 def test_default_campaign_expands():

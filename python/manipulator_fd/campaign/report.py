@@ -48,10 +48,11 @@ def parse(rows: dict[str, dict[str, str]]) -> list[dict]:
         d = dict(r)
         for k in ("joint", "code", "fault", "noise_seed"):
             d[k] = None if r[k] == "" else int(r[k])
-        for k in ("detected", "correct", "false_alarm", "residual_after"):
+        for k in ("detected", "correct", "false_alarm", "residual_after", "commissioned", "commission"):
             d[k] = None if r[k] == "" else r[k] == "1"
         for k in ("size", "size_rel", "onset", "t_detect", "delay", "dtau_error", "fs", "ft", "before_k", "after_k",
-                  "model_error", "noise_scale", "amp_scale", "freq_scale", "ramp_time"):
+                  "model_error", "noise_scale", "amp_scale", "freq_scale", "ramp_time", "ident_err",
+                  *[f"T_tau[{j}]" for j in (1, 2, 3)], *[f"T_q[{j}]" for j in (1, 2, 3)]):
             d[k] = _num(r[k])
         out.append(d)
     return out
@@ -93,6 +94,32 @@ def operating_curve(recs) -> tuple[np.ndarray, np.ndarray, dict]:
     return K_SWEEP, curves
 
 
+def _model_error(r) -> str:
+    label = f"±{100 * r['model_error']:g} %"
+    return label + " (m, lc, I, Jm, Fv, Fc)" if r.get("error_params") == "all" and r["model_error"] else label
+
+
+def _commissioning(recs) -> list[str]:
+    """The commissioned runs: how many, the identification error and the thresholds per plant."""
+    asked = [r for r in recs if r.get("commission")]
+    if not asked:
+        return []
+    ok = [r for r in asked if r["status"] == "ok" and r["commissioned"]]
+    plants = {r["commission_seed"]: r for r in ok}.values()
+    lines = ["", "## Commissioning", "",
+             f"{len(asked)} runs asked for commissioning: {len(ok)} ran commissioned, "
+             f"{sum(r['status'] != 'ok' for r in asked)} are error rows (a failed identification among them). "
+             f"{len(plants)} plants commissioned (one log each, both laws)."]
+    if plants:
+        err = np.array([r["ident_err"] for r in plants])
+        lines += [f"Largest relative base-parameter error per plant: median {100 * np.median(err):.3f} %, "
+                  f"max {100 * err.max():.3f} %.", "", "| threshold | min | median | max |", "|---|---|---|---|"]
+        for name in [f"T_tau[{j}]" for j in (1, 2, 3)] + [f"T_q[{j}]" for j in (1, 2, 3)]:
+            v = np.array([r[name] for r in plants])
+            lines.append(f"| {name} | {v.min():.4g} | {np.median(v):.4g} | {v.max():.4g} |")
+    return lines
+
+
 def summary(recs: list[dict], title: str) -> str:
     """The summary as Markdown."""
     ok = [r for r in recs if r["status"] == "ok"]
@@ -110,6 +137,7 @@ def summary(recs: list[dict], title: str) -> str:
             lines.append(f"| {law} | {_pct(sum(r['detected'] for r in big), len(big))} | {_pct(sum(r['correct'] for r in big), len(big))} | "
                          f"{_pct(sum(r['detected'] for r in f), len(f))} | {_pct(sum(r['correct'] for r in f), len(f))} | "
                          f"{_pct(sum(r['false_alarm'] or r['detected'] for r in z), len(z))} |")
+    lines += _commissioning(recs)
     lines += ["", "## Per fault kind, joint and law", "",
               "| kind | joint | law | runs | detected | correctly isolated | alarm before onset | delay p50 / p90 / p99 [ms] |",
               "|---|---|---|---|---|---|---|---|"]
@@ -142,7 +170,7 @@ def summary(recs: list[dict], title: str) -> str:
         for (name, me, ns), g in sorted(groups.items(), key=lambda kv: (kv[0][0] == "all",) + kv[0]):
             if not g:
                 continue
-            cells = ("all", "", "") if name == "all" else (name, f"±{100 * me:g} %", f"{ns:g}")
+            cells = ("all", "", "") if name == "all" else (name, _model_error(g[0]), f"{ns:g}")
             lines.append(f"| {law} | {' | '.join(cells)} | {len(g)} | {_pct(sum(r['false_alarm'] for r in g), len(g))} | "
                          f"{_pct(sum(r['detected'] for r in g), len(g))} |")
     lines += ["", "## Delays t_fault − onset by profile [ms] (runs without an alarm before the onset)", "",
