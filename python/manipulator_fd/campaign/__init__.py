@@ -104,21 +104,35 @@ def _commission_dir(out: str, resume: bool) -> str:
     return folder
 
 
-def _commission_order(todo: list, folder: str) -> list:
+def _commission_order(todo: list, folder: str, lag: int) -> list:
     """The commissioned scenarios told where the commissionings are kept, and every scenario whose
-    plant an earlier one commissions (its other law) moved to the end: the pool runs the laws of a
-    plant at the same time otherwise, and both processes would commission it."""
+    plant an earlier one commissions (its other law) queued `lag` first runs later (`lag` = the
+    processes): the pool would run the laws of a plant at the same time otherwise, and both would
+    commission it; not at the end, so that a campaign cut short has both laws of most plants."""
     from .task import CACHE_DIR_KEY, commission_key
 
-    first, later, seen = [], [], set()
+    firsts, followers, index = [], [], {}
     for sc in todo:
         if not sc.get("commission"):
-            first.append(sc)
+            firsts.append(sc)
+            followers.append([])
             continue
+        sc = {**sc, CACHE_DIR_KEY: folder}
         key = commission_key(sc)
-        (later if key in seen else first).append({**sc, CACHE_DIR_KEY: folder})
-        seen.add(key)
-    return first + later
+        if key in index:
+            followers[index[key]].append(sc)
+        else:
+            index[key] = len(firsts)
+            firsts.append(sc)
+            followers.append([])
+    out = []
+    for i, sc in enumerate(firsts):
+        out.append(sc)
+        if i >= lag:
+            out += followers[i - lag]
+    for f in followers[max(len(firsts) - lag, 0):]:
+        out += f
+    return out
 
 
 def _run(campaign, out, dist, snapshot, workers, scheduler, resume, retry_errors, progress, make_plots, limits,
@@ -140,8 +154,8 @@ def _run(campaign, out, dist, snapshot, workers, scheduler, resume, retry_errors
             rows = {rid: r for rid, r in rows.items() if r["status"] == "ok"}
     with open(fmus_path, "w") as f:
         json.dump(digests, f, indent=1, sort_keys=True)
-    todo = _commission_order([sc for rid, sc in wanted.items() if rid not in rows],
-                             _commission_dir(out, resume))
+    todo = _commission_order([sc for rid, sc in wanted.items() if rid not in rows], _commission_dir(out, resume),
+                             max(workers or os.cpu_count() or 1, 1))
     executed = []
     appender = table.Appender(table_path, fresh=not resume)
 
