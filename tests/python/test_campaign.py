@@ -101,9 +101,9 @@ def test_commissioned_campaign(tmp_path, dist, fd_fmu):
                    {**common, "name": "free", "kind": "none"},
                    {**common, "name": "short", "kind": "none", "commission_duration": 5.0}]}
     c = spec.expand(doc)
-    t0 = time.monotonic()
-    res = campaign.run(c, str(tmp_path), dist=str(dist), workers=2, progress=False, make_plots=False)
-    assert time.monotonic() - t0 < 60
+    # About 10 s of CPU in all (a 20 s log recorded and replayed twice per plant); the limit only
+    # bounds a run on a crowded machine.
+    res = campaign.run(c, str(tmp_path), dist=str(dist), workers=2, progress=False, make_plots=False, run_timeout=300)
     recs = {r["set"]: r for r in report.parse(res.rows)}
     nominal = task.start_values(str(fd_fmu))
     for name in ("fault", "free"):
