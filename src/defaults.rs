@@ -275,6 +275,12 @@ pub const KD: f64 = 7.0;
 /// and 4 before the jump rule; the price is the 1 s sensor ramps of 8° on joints 1 and 2, which
 /// make no jump and read as actuators (4 of 12 ramp runs; 2 with 0.1 s). Correct final codes
 /// 48 / 48 of 57 either way; the rest are faults below the thresholds, never detected.
+/// (Measured before the kink test of q̄, [`T_KINK`], which now isolates those ramps as sensors.)
+///
+/// **Unanimous latch**: a row with t_confirm of evidence and no other row with any latches at
+/// once, not at the end of t_window (latch rule 2); t_window only bounds the wait when the
+/// evidence is mixed. The paper's actuator faults get their code 28–139 ms after the onset
+/// instead of ~400 ms (`./run`), with the same codes.
 ///
 /// **GOS local feedback (18), Kp = 12 s⁻², Kd = 7 s⁻¹**, chosen on evidence. Component i of
 /// observer i runs on the model with ρ_i = Kp e_i + Kd ė_i; linearised,
@@ -326,6 +332,7 @@ pub fn params() -> FdParams<N> {
         t_window: 0.3,
         t_persist: 0.0,
         t_replace: 0.7,
+        t_kink_memory: 1.0,
         actuator_faults_only: false,
     }
 }

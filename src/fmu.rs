@@ -564,6 +564,15 @@ pub fn table<M: Embeds<ManipulatorFd>>() -> Vec<Variable<M>> {
     .parameter(|m, _, x| m.embedded_mut().params.t_replace = x)
     .unit("s")
     .range(0.0, 100.0);
+    t.real(
+        "t_kink_memory",
+        Shape::Scalar,
+        "A kink of q_meas[j] (q_kink) makes the residuals of an episode whose first flag comes up to this long after it evidence for sensor j: a light link's sensor ramp raises them only once its offset has grown",
+        |m, _| m.embedded().params.t_kink_memory,
+    )
+    .parameter(|m, _, x| m.embedded_mut().params.t_kink_memory = x)
+    .unit("s")
+    .range(0.0, 100.0);
     t.boolean(
         "actuator_faults_only",
         Shape::Scalar,

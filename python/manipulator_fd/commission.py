@@ -10,7 +10,9 @@
    needs no plant. The thresholds are ``margin`` × the largest fault-free residual after t_settle
    (``calibrate.residual_maxima``: |Δτ̂_j| for T_tau, |ρ_k^(i)|, k ≠ i, for T_q), as the defaults
    are calibrated (docs/calibration.md).
-3. ``--out``: one JSON object of FD start values, the identified model and T_tau[1..3], T_q[1..3].
+3. ``--out``: one JSON object of FD start values, the identified model and T_tau[1..3], T_q[1..3],
+   and T_kink[1..3] = 1.5 × the largest kink statistic of q̄ in the log (src/fd/kink.rs: the
+   sensor noise sets how small a ramp's kink can be told from it).
    With ``--law``, the thresholds of that law and ``law`` itself; without, the larger of the two
    laws' thresholds, one file that serves both (as the FMU's defaults do).
 
@@ -36,6 +38,32 @@ from .scenarios import LAWS
 
 #: Default margin on the fault-free residual maxima (the one of the FMU's defaults).
 MARGIN = 1.25
+#: T_kink = KINK_MARGIN x the log's largest kink statistic: 1.5 x its maximum over 60 s (about
+#: 5 standard deviations of the noise) puts a noise kink beyond 7 sigma.
+KINK_MARGIN = 1.5
+#: The kink test's half window M (src/fd/kink.rs) and the smallest T_kink set [rad] (a log
+#: without noise would otherwise make the test flag the arm's own jerk).
+KINK_M = 5
+KINK_FLOOR = 1e-5
+
+
+def kink_statistic(q_meas: np.ndarray, m: int = KINK_M) -> np.ndarray:
+    """S_j(k) of src/fd/kink.rs for every sample k with m samples (and 2 more) before it and m
+    after: min(|d2(k) - mean d2(k+1..k+m)|, |d2(k) - mean d2(k-m..k-1)|), shape (n, 3)."""
+    q = np.asarray(q_meas, float)
+    slope = np.diff(q, axis=0)            # slope[i] = q[i+1] - q[i]
+    d2 = np.diff(slope, axis=0)           # d2[i] = q[i+2] - 2 q[i+1] + q[i]
+    k = np.arange(m + 1, len(d2) - m)     # d2 index of the centre
+    after = (slope[k + 1 + m] - slope[k + 1]) / m
+    before = (slope[k] - slope[k - m]) / m
+    return np.minimum(np.abs(d2[k] - after), np.abs(d2[k] - before))
+
+
+def kink_thresholds(log: ident.Log, margin: float = KINK_MARGIN) -> dict:
+    """{"T_kink[j]": margin x the largest kink statistic of q_meas_j after t_settle's worth
+    of samples, at least KINK_FLOOR}."""
+    s = kink_statistic(log.q_meas)[1000:]
+    return {f"T_kink[{j + 1}]": float(max(margin * s[:, j].max(), KINK_FLOOR)) for j in range(3)}
 #: Default length of the recorded excitation [s].
 DURATION = ident.EXCITATION_DURATION
 
@@ -70,7 +98,7 @@ def commission(log: ident.Log, fd_fmu: str, law: int | None = None, margin: floa
         print(result.summary())
     laws = [name for name, code in LAWS.items() if law is None or code == law]
     maxima, limits = thresholds(fd_fmu, log, result.fd_params, laws, margin)
-    out = {**result.fd_params, **limits}
+    out = {**result.fd_params, **limits, **kink_thresholds(log)}
     if law is not None:
         out["law"] = int(law)
     if verbose:

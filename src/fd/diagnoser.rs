@@ -98,6 +98,7 @@ fn latch_samples<const N: usize>(p: &FdParams<N>) -> LatchSamples {
         window: samples_in(p.t_window),
         persist: samples_in(p.t_persist),
         replace: samples_in(p.t_replace),
+        kink_memory: samples_in(p.t_kink_memory),
         quiet: p.filter().settling_samples(QUIET_TOLERANCE),
         actuator_faults_only: p.actuator_faults_only,
     }
@@ -573,6 +574,7 @@ mod tests {
             t_window: 0.3,
             t_persist: 0.1,
             t_replace: 0.7,
+            t_kink_memory: 1.0,
             actuator_faults_only: false,
         }
     }

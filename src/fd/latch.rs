@@ -90,6 +90,8 @@ pub struct LatchSamples {
     pub persist: u64,
     /// Net evidence a refining row needs to replace the latched one.
     pub replace: u64,
+    /// A kink marks an episode whose first flag comes up to this many samples after it.
+    pub kink_memory: u64,
     /// An episode ends after this many samples with every residual at 0.
     pub quiet: u64,
     /// The r_q are ignored; several r_τ are several actuator faults.
@@ -202,6 +204,9 @@ pub struct Latcher<const N: usize> {
     /// Samples since q̄_j last jumped (u64::MAX: never).
     #[serde(with = "serde_array")]
     jump_age: [u64; N],
+    /// Samples since q̄_j last kinked (u64::MAX: never).
+    #[serde(with = "serde_array")]
+    kink_age: [u64; N],
     /// Joints (bit j) whose q̄ jumped in the current episode or within a window before it.
     episode_jumps: u32,
     /// First flag of the current episode.
@@ -229,6 +234,7 @@ impl<const N: usize> Latcher<N> {
             tau_on: [0; N],
             episode_age: 0,
             jump_age: [u64::MAX; N],
+            kink_age: [u64::MAX; N],
             episode_jumps: 0,
             episode_start: None,
             clear: 0,
@@ -315,7 +321,7 @@ impl<const N: usize> Latcher<N> {
         let jumps = mask(q_jump);
         let (flagged, detected) = self.track_episode(t, r_tau, r_q, jumps != 0, s);
         // A kink marks its joint like a jump, but opens no episode and weighs nothing alone.
-        self.track_jumps(jumps | mask(q_kink), s);
+        self.track_jumps(jumps, mask(q_kink), s);
         let row = self.resolve(r_tau, r_q, s);
         // A jump on one joint weighs t_confirm in the window (rule 1).
         let jump_row = jumps
@@ -366,21 +372,26 @@ impl<const N: usize> Latcher<N> {
         (flagged, detected)
     }
 
-    /// The jumps of q̄ that belong to the current episode (rule 1): those of this sample and
-    /// of the `window` samples before the episode's first flag, while it lasts.
-    fn track_jumps(&mut self, jumps: u32, s: &LatchSamples) {
-        for (j, age) in self.jump_age.iter_mut().enumerate() {
-            *age = if jumps & (1 << j) != 0 {
-                0
-            } else {
-                age.saturating_add(1)
-            };
-        }
+    /// The jumps and kinks of q̄ that belong to the current episode (rule 1): those of this
+    /// sample and of the `window` (jumps) or `kink_memory` (kinks) samples before the episode's
+    /// first flag, while it lasts.
+    fn track_jumps(&mut self, jumps: u32, kinks: u32, s: &LatchSamples) {
+        let age_on = |ages: &mut [u64; N], mask: u32| {
+            for (j, age) in ages.iter_mut().enumerate() {
+                *age = if mask & (1 << j) != 0 {
+                    0
+                } else {
+                    age.saturating_add(1)
+                };
+            }
+        };
+        age_on(&mut self.jump_age, jumps);
+        age_on(&mut self.kink_age, kinks);
         if self.episode_start.is_none() {
             self.episode_jumps = 0;
         } else {
-            for (j, &age) in self.jump_age.iter().enumerate() {
-                if age <= s.window {
+            for j in 0..N {
+                if self.jump_age[j] <= s.window || self.kink_age[j] <= s.kink_memory {
                     self.episode_jumps |= 1 << j;
                 }
             }
@@ -496,6 +507,7 @@ mod tests {
             window: 300,
             persist: 100,
             replace: 700,
+            kink_memory: 1000,
             quiet: 470,
             actuator_faults_only: false,
         }
@@ -773,6 +785,14 @@ mod tests {
         let (mut l, mut t) = (Latcher::new(), 0);
         let changes = kink_at(&mut l, &mut t, 0b010, 0, 0, 400);
         assert!(changes.is_empty() && l.latch().is_none());
+        // ... but residuals that rise within kink_memory of it (a light link's ramp) are sensor
+        // 2; beyond it, actuator 2.
+        kink_at(&mut l, &mut t, 0, 0b010, 0b010, 400);
+        assert_eq!(l.latch().unwrap().isolation, Isolation::Sensor(1));
+        let (mut l, mut t) = (Latcher::new(), 0);
+        kink_at(&mut l, &mut t, 0b010, 0, 0, 1001);
+        kink_at(&mut l, &mut t, 0, 0b010, 0b010, 400);
+        assert_eq!(l.latch().unwrap().isolation, Isolation::Actuator(1));
     }
 
     #[test]

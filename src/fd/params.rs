@@ -83,6 +83,10 @@ pub struct FdParams<const N: usize> {
     /// Net evidence a refining row (sensor j → actuator j, actuator → several actuators,
     /// unknown → any row) needs to replace the latched one \[s\].
     pub t_replace: f64,
+    /// A kink of q̄_j marks an episode whose first flag comes up to this long after it
+    /// \[s\]: a ramp of a light link's sensor raises its residuals only once the offset has
+    /// grown, long after the ramp's start ([`super::latch`], rule 1).
+    pub t_kink_memory: f64,
     /// Faults occur on actuators only: the r_q are ignored and several r_τ at once mean several
     /// simultaneous actuator faults (Section VII).
     pub actuator_faults_only: bool,
@@ -224,6 +228,7 @@ impl<const N: usize> FdParams<N> {
         positive("t_window", None, self.t_window)?;
         non_negative("t_persist", None, self.t_persist)?;
         non_negative("t_replace", None, self.t_replace)?;
+        non_negative("t_kink_memory", None, self.t_kink_memory)?;
         Ok(())
     }
 
