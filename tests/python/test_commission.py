@@ -21,7 +21,7 @@ from manipulator_fd.master import replay, simulate
 
 ROOT = Path(__file__).resolve().parents[2]
 T_SETTLE = 1.0
-THRESHOLDS = [f"T_tau[{i}]" for i in (1, 2, 3)] + [f"T_q[{i}]" for i in (1, 2, 3)]
+THRESHOLDS = [f"T_{x}[{i}]" for x in ("tau", "q", "kink") for i in (1, 2, 3)]
 #: The FMU's default thresholds, calibrated for the nominal model with +-10 % errors.
 DEFAULT_T_TAU = [41.93, 14.21, 1.06]
 
@@ -44,7 +44,7 @@ def commissioned(excitation_log, fd_fmu):
 
 
 @pytest.mark.timeout(120)
-def test_the_output_is_the_identified_model_and_margin_times_the_replayed_maxima(commissioned):
+def test_the_output_is_the_identified_model_and_margin_times_the_replayed_maxima(commissioned, excitation_log):
     out, result, maxima = commissioned
     assert set(out) == set(idf.MODEL_NAMES) | set(THRESHOLDS)
     assert {k: out[k] for k in idf.MODEL_NAMES} == result.fd_params
@@ -53,6 +53,10 @@ def test_the_output_is_the_identified_model_and_margin_times_the_replayed_maxima
     assert [out[f"T_tau[{i}]"] for i in (1, 2, 3)] == pytest.approx(com.MARGIN * tau, rel=1e-12)
     assert [out[f"T_q[{i}]"] for i in (1, 2, 3)] == pytest.approx(com.MARGIN * rho, rel=1e-12)
     assert set(maxima) == {"super_twisting", "suboptimal"}
+    # T_kink from the log's noise: 1.5 x the largest kink statistic, a few times the noise std.
+    s = com.kink_statistic(idf.read_log(excitation_log).q_meas)[1000:].max(axis=0)
+    assert np.all((1e-6 < s) & (s < 1e-4))
+    assert [out[f"T_kink[{i}]"] for i in (1, 2, 3)] == pytest.approx(com.KINK_MARGIN * s, rel=1e-12)
     # The identified model takes the model error out of the floor: T_tau well below the defaults
     # (measured 13.7, 4.3, 0.50 N.m).
     assert np.all(np.array([out[f"T_tau[{i}]"] for i in (1, 2, 3)]) < 0.6 * np.array(DEFAULT_T_TAU))
@@ -84,6 +88,9 @@ FAULTS = {
     "actuator 2 +8 N.m": ({"fault_kind": 1, "fault_joint": 2, "fault_value": 8.0, "fault_time": T_FAULT}, 2),
     "actuator 2 -8 N.m": ({"fault_kind": 1, "fault_joint": 2, "fault_value": -8.0, "fault_time": T_FAULT}, 2),
     "sensor 1 +3 deg": ({"fault_kind": 2, "fault_joint": 1, "fault_value": math.radians(3), "fault_time": T_FAULT}, 4),
+    # A ramp makes no jump: isolated by the kink of its start (T_kink from the log's noise).
+    "sensor 3 +11 deg ramp 1 s": ({"fault_kind": 2, "fault_joint": 3, "fault_value": math.radians(11), "fault_time": T_FAULT,
+                                   "fault_profile": 2, "fault_ramp_time": 1.0}, 6),
 }
 
 
@@ -105,8 +112,11 @@ def test_the_commissioned_fd_detects_a_small_fault_without_false_alarm(fault_run
     assert not run["fault"][before].any()
     latched = np.nonzero(run["fault"] != 0)[0]
     assert latched.size and run["fault"][-1] != 0, "not detected"
-    assert T_FAULT <= run["t_fault"][-1] < T_FAULT + 0.3
-    assert run.t[latched[0]] < T_FAULT + 0.6
+    # A ramp of the light link 3 raises residuals only once its offset has grown (measured here:
+    # 1.41-1.51 s after its start).
+    late = 0.0 if "ramp" not in name else 0.3 + FAULTS[name][0]["fault_ramp_time"]
+    assert T_FAULT <= run["t_fault"][-1] < T_FAULT + 0.3 + late
+    assert run.t[latched[0]] < T_FAULT + 0.6 + late
 
 
 @pytest.mark.timeout(120)
