@@ -63,7 +63,7 @@
 //! the window keeps the evidence of the first few hundred ms, before (18) has pulled observer j
 //! onto the faulty sensor. A weaker loop (Kp = 4) would keep observer 1 quiet longer but drifts
 //! (see [`params`]).
-use crate::fd::{DiffOrder, FdParams, FilterCoefficients, Law};
+use crate::fd::{DiffOrder, FdParams, FilterCoefficients, Law, ThresholdMode};
 use robot::{Planar3Params, Vector};
 
 /// Number of joints of the FMU (the paper's SMART3-S2 constrained to a vertical plane).
@@ -235,6 +235,10 @@ pub const T_TAU: [f64; N] = [41.93, 14.21, 1.06];
 /// the super-twisting one.
 pub const T_Q: [f64; N] = [0.786, 1.653, 5.033];
 
+/// Velocity width v_rev of the reversal allowance of threshold mode 2 \[rad/s\]: the fault-free
+/// |Δτ̂| peaks of the commissioned FD sit at |q̇_j| ≈ 0.02–0.1 rad/s (docs/calibration.md).
+pub const V_REV: f64 = 0.05;
+
 /// Jump thresholds T_jump,j of q̄ over one sample \[rad\] (0.17°). Measured on the default arm
 /// (both laws, 1 s to the end of 5 s runs): fault-free |q̄_k − q̄_{k−1} − χ̂2 Ts| ≤ 1.2e-4 rad
 /// (the resolvers' quantisation and the noise); with actuator faults up to 80 N·m on joint 1,
@@ -308,6 +312,11 @@ pub fn params() -> FdParams<N> {
         filter_a: filter.a,
         filter_b: filter.b,
         t_tau: Vector::<N>::from(T_TAU),
+        threshold_mode: ThresholdMode::Fixed,
+        c_g: Vector::<N>::zeros(),
+        c_b: Vector::<N>::zeros(),
+        t_rev: Vector::<N>::zeros(),
+        v_rev: V_REV,
         t_q: Vector::<N>::from(T_Q),
         t_jump: Vector::<N>::from(T_JUMP),
         t_settle: 1.0,

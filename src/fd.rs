@@ -67,6 +67,7 @@ pub use isolation::{Isolation, fitting_rows, isolate};
 pub use latch::Latch;
 pub use laws::{Law, LawGains};
 pub use params::{FdParamError, FdParams};
+pub use residuals::{LoadCoefficients, ThresholdMode};
 
 use robot::Vector;
 

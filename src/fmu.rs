@@ -8,7 +8,7 @@
 
 use crate::defaults::{self, N};
 use crate::fd::differentiator::DiffOrder;
-use crate::fd::{Diagnoser, Event, FdParams, Isolation, Law};
+use crate::fd::{Diagnoser, Event, FdParams, Isolation, Law, ThresholdMode};
 use fmi2::{
     Category, DefaultExperiment, Embeds, InstanceContext, Logger, Model, ModelError, ModelInfo,
     Shape, Table, Variable,
@@ -320,6 +320,20 @@ pub fn table<M: Embeds<ManipulatorFd>>() -> Vec<Variable<M>> {
     )
     .output()
     .unit("s");
+    t.real("T_tau_eff", v3, "", |m, i| {
+        let fd = m.embedded();
+        fd.diag
+            .as_ref()
+            .map_or(fd.params.t_tau[i], |d| d.t_tau_eff()[i])
+    })
+    .output()
+    .unit("N.m")
+    .describe(|i| {
+        format!(
+            "Threshold r_tau[{}] compares |dtau_hat| with: T_tau, plus with threshold_mode = 2 the filtered model-error bound c_g |g(q_meas)| + c_b |B(q_meas) v'| + T_rev exp(-|v|/v_rev)",
+            i + 1
+        )
+    });
     t.real("q_hat", v3, "", |m, i| m.embedded().out(|d| d.q_hat()[i]))
         .output()
         .unit("rad")
@@ -469,6 +483,61 @@ pub fn table<M: Embeds<ManipulatorFd>>() -> Vec<Variable<M>> {
                 i + 1
             )
         });
+    t.integer(
+        "threshold_mode",
+        Shape::Scalar,
+        "Actuator thresholds: 1 = fixed T_tau (13); 2 = T_tau plus the model-error bound c_g |g_j(q_meas)| + c_b |(B(q_meas) v')_j| + T_rev exp(-|v_j|/v_rev), filtered by (12) like dtau_hat (output T_tau_eff; v, v' the differentiator's velocity and acceleration)",
+        |m, _| i32::from(m.embedded().params.threshold_mode),
+    )
+    .parameter(|m, _, x| {
+        m.embedded_mut().params.threshold_mode = ThresholdMode::try_from(x).unwrap_or_default()
+    })
+    .int_range(1, 2);
+    t.real("c_g", v3, "", |m, i| m.embedded().params.c_g[i])
+        .tunable(|m, i, x| {
+            m.embedded_mut().params.c_g[i] = x;
+            m.embedded_mut().retune();
+        })
+        .range(0.0, 10.0)
+        .describe(|i| {
+            format!(
+                "Relative uncertainty of the gravity torque of joint {} in its threshold (threshold_mode = 2)",
+                i + 1
+            )
+        });
+    // A parameter, not tunable: its rule with diff_order is checked at initialization.
+    t.real("c_b", v3, "", |m, i| m.embedded().params.c_b[i])
+        .parameter(|m, i, x| m.embedded_mut().params.c_b[i] = x)
+        .range(0.0, 10.0)
+        .describe(|i| {
+            format!(
+                "Relative uncertainty of the inertial torque (B v')_{} in the threshold of joint {} (threshold_mode = 2; 0 with diff_order = 1)",
+                i + 1,
+                i + 1
+            )
+        });
+    t.real("T_rev", v3, "", |m, i| m.embedded().params.t_rev[i])
+        .tunable(|m, i, x| {
+            m.embedded_mut().params.t_rev[i] = x;
+            m.embedded_mut().retune();
+        })
+        .unit("N.m")
+        .range(0.0, 1e6)
+        .describe(|i| {
+            format!(
+                "Threshold allowance of joint {} at a velocity reversal, weighted by exp(-|v|/v_rev) (threshold_mode = 2): the Coulomb term of the model switches on the observer's velocity there",
+                i + 1
+            )
+        });
+    t.real(
+        "v_rev",
+        Shape::Scalar,
+        "Velocity width of the reversal allowance T_rev (threshold_mode = 2)",
+        |m, _| m.embedded().params.v_rev,
+    )
+    .parameter(|m, _, x| m.embedded_mut().params.v_rev = x)
+    .unit("rad/s")
+    .range(1e-6, 1e3);
     t.real("T_q", v3, "", |m, i| m.embedded().params.t_q[i])
         .tunable(|m, i, x| {
             m.embedded_mut().params.t_q[i] = x;

@@ -26,7 +26,7 @@ use super::gos::GosBank;
 use super::isolation::{Isolation, isolate};
 use super::latch::{Change, Latch, LatchSamples, Latcher};
 use super::params::{FdParamError, FdParams};
-use super::residuals::{actuator_residuals, sensor_residuals};
+use super::residuals::{ThresholdMode, actuator_residuals, configuration_load, sensor_residuals};
 use super::serde_array;
 use super::uio::Uio;
 
@@ -64,6 +64,8 @@ pub enum Event<const N: usize> {
 struct SampleAccumulator<const N: usize> {
     b_z2: Vector<N>,
     rho: Matrix<N>,
+    /// The model-error bound of the thresholds (threshold mode 2; 0 otherwise).
+    load: Vector<N>,
     steps: u32,
 }
 
@@ -72,14 +74,15 @@ impl<const N: usize> SampleAccumulator<N> {
         Self {
             b_z2: Vector::zeros(),
             rho: Matrix::zeros(),
+            load: Vector::zeros(),
             steps: 0,
         }
     }
 
     /// The means over the sample; restarts the sums.
-    fn take_means(&mut self) -> (Vector<N>, Matrix<N>) {
+    fn take_means(&mut self) -> (Vector<N>, Matrix<N>, Vector<N>) {
         let m = f64::from(self.steps.max(1));
-        let means = (self.b_z2 / m, self.rho / m);
+        let means = (self.b_z2 / m, self.rho / m, self.load / m);
         *self = Self::new();
         means
     }
@@ -138,6 +141,10 @@ pub struct Diagnoser<const N: usize, R> {
     dtau_filter: VectorFilter<N>,
     /// F * ρ^(i), column i = observer i.
     rho_filter: MatrixFilter<N>,
+    /// F * the model-error bound of the thresholds (threshold mode 2).
+    load_filter: VectorFilter<N>,
+    /// The thresholds r_τ is compared with: T_τ, plus the filtered bound in mode 2.
+    t_tau_eff: Vector<N>,
     /// B(q̄) z2 of the last step.
     b_z2: Vector<N>,
     /// v̂ of the last step.
@@ -189,6 +196,8 @@ where
             acc: SampleAccumulator::new(),
             dtau_filter: VectorFilter::new(filter),
             rho_filter: MatrixFilter::new(filter),
+            load_filter: VectorFilter::new(filter),
+            t_tau_eff: params.t_tau,
             b_z2: Vector::zeros(),
             v_hat: Vector::zeros(),
             r_tau: [false; N],
@@ -218,6 +227,8 @@ where
         self.acc = SampleAccumulator::new();
         self.dtau_filter = VectorFilter::new(p.filter());
         self.rho_filter = MatrixFilter::new(p.filter());
+        self.load_filter = VectorFilter::new(p.filter());
+        self.t_tau_eff = p.t_tau;
         self.b_z2 = Vector::zeros();
         self.v_hat = Vector::zeros();
         self.r_tau = [false; N];
@@ -261,6 +272,7 @@ where
         self.differentiator.set_bound(params.diff_l);
         self.dtau_filter.set_coefficients(params.filter());
         self.rho_filter.set_coefficients(params.filter());
+        self.load_filter.set_coefficients(params.filter());
         self.settle_samples = samples_in(params.t_settle);
         self.latch_samples = latch_samples(&params);
         self.params = params;
@@ -324,6 +336,16 @@ where
         self.gos.step(&self.model, inputs, &gains, &local, h);
         self.acc.b_z2 += self.b_z2;
         self.acc.rho += self.gos.rho();
+        if self.params.threshold_mode == ThresholdMode::Configuration {
+            let gravity = self.model.gravity(q_meas);
+            let inertial = b * self.differentiator.acceleration();
+            self.acc.load += configuration_load(
+                &gravity,
+                &inertial,
+                &self.v_hat,
+                &self.params.load_coefficients(),
+            );
+        }
         self.acc.steps += 1;
         self.t = t + h;
         if self.acc.steps >= self.substeps {
@@ -335,12 +357,16 @@ where
     }
 
     fn complete_sample(&mut self) -> Option<Event<N>> {
-        let (b_z2, rho) = self.acc.take_means();
+        let (b_z2, rho, load) = self.acc.take_means();
         let dtau_hat = self.dtau_filter.step(&b_z2);
         let rho_filtered = self.rho_filter.step(&rho);
+        self.t_tau_eff = match self.params.threshold_mode {
+            ThresholdMode::Fixed => self.params.t_tau,
+            ThresholdMode::Configuration => self.params.t_tau + self.load_filter.step(&load),
+        };
         self.samples += 1;
         if self.samples >= self.settle_samples {
-            self.r_tau = actuator_residuals(&dtau_hat, &self.params.t_tau);
+            self.r_tau = actuator_residuals(&dtau_hat, &self.t_tau_eff);
             self.r_q = sensor_residuals(&rho_filtered, &self.params.t_q);
         } else {
             self.r_tau = [false; N];
@@ -386,6 +412,12 @@ impl<const N: usize, R> Diagnoser<N, R> {
     /// Δτ̂ (14), the filtered B(q̄) z2 \[N m\].
     pub fn dtau_hat(&self) -> &Vector<N> {
         self.dtau_filter.output()
+    }
+
+    /// The thresholds of the last sample's r_τ: T_τ, plus the filtered model-error bound in
+    /// threshold mode 2 \[N m\].
+    pub fn t_tau_eff(&self) -> &Vector<N> {
+        &self.t_tau_eff
     }
 
     /// The actuator residuals r_τ (13).
@@ -491,7 +523,7 @@ mod tests {
     use crate::fd::differentiator::DiffOrder;
     use crate::fd::filter::FilterCoefficients;
     use crate::fd::laws::Law;
-    use crate::fd::residuals::{Activity, observer_activity};
+    use crate::fd::residuals::{Activity, ThresholdMode, observer_activity};
     use crate::fd::test_models::{Coupled3, DoubleIntegrator, rk4_step};
     use nalgebra::Vector3;
     use robot::math;
@@ -547,6 +579,11 @@ mod tests {
             filter_a: FilterCoefficients::default().a,
             filter_b: FilterCoefficients::default().b,
             t_tau: Vector3::new(3.0, 3.0, 3.0),
+            threshold_mode: ThresholdMode::Fixed,
+            c_g: Vector3::zeros(),
+            c_b: Vector3::zeros(),
+            t_rev: Vector3::zeros(),
+            v_rev: 0.05,
             t_q: Vector3::new(1.5, 1.5, 1.5),
             t_jump: Vector3::new(3e-3, 3e-3, 3e-3),
             t_settle: 1.0,
@@ -926,6 +963,48 @@ mod tests {
             }
             assert_eq!(a.fault_code(), 2);
         }
+    }
+
+    #[test]
+    fn configuration_thresholds_follow_the_gravity_torque() {
+        // The arm moves on τ alone (no fault); the threshold is T_τ + F * (c_g |g(q̄)|), and q̄
+        // is held over each sample, so its per-sample mean is |g| at the sample's q̄.
+        let plant = Coupled3::default();
+        let c_g = Vector3::new(0.5, 1.0, 2.0);
+        let make = |mode| {
+            let mut p = test_params(Law::Suboptimal, 2.5e-4);
+            p.threshold_mode = mode;
+            p.c_g = c_g;
+            p.t_settle = 0.1;
+            p
+        };
+        let (mut q, mut qd) = (Vector3::new(0.1, -0.2, 0.3), Vector3::new(0.5, -0.3, 0.2));
+        let mut fixed = Diagnoser::new(plant.clone(), make(ThresholdMode::Fixed), &q, 0.0).unwrap();
+        let p = make(ThresholdMode::Configuration);
+        let t_tau = p.t_tau;
+        let mut conf = Diagnoser::new(plant.clone(), p, &q, 0.0).unwrap();
+        let mut reference = VectorFilter::<3>::new(FilterCoefficients::default());
+        let mut largest: f64 = 0.0;
+        for k in 0..2000 {
+            let t = k as f64 * TS;
+            let tau = tau_nominal(t);
+            for s in 0..4 {
+                fixed.step(t + s as f64 * 2.5e-4, &tau, &q);
+                conf.step(t + s as f64 * 2.5e-4, &tau, &q);
+            }
+            let expected = t_tau + reference.step(&plant.gravity(&q).abs().component_mul(&c_g));
+            let got = conf.t_tau_eff();
+            assert!(
+                (got - expected).amax() <= 1e-12,
+                "t = {t}: {got:?} vs {expected:?}"
+            );
+            largest = largest.max((got - t_tau).amax());
+            // Mode 1 is T_τ itself, and the mode changes nothing else.
+            assert_eq!(fixed.t_tau_eff(), &t_tau);
+            assert_eq!(fixed.dtau_hat(), conf.dtau_hat());
+            (q, qd) = rk4_step(&plant, &q, &qd, t, TS, 4, |_| tau);
+        }
+        assert!(largest > 1.0, "the bound moved the threshold: {largest}");
     }
 
     #[test]

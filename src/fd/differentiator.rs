@@ -114,6 +114,11 @@ impl<const N: usize> Differentiator<N> {
         };
     }
 
+    /// z2, the estimate of q̄̈ after the last step (0 for the first order).
+    pub fn acceleration(&self) -> &Vector<N> {
+        &self.z2
+    }
+
     /// One explicit Euler step of length `h` on the sample `q_bar` = q̄(t_k).
     ///
     /// Returns the velocity estimate v̂(t_k) = z1(t_k), the state before the update (z1 at t_k is

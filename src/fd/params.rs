@@ -11,6 +11,7 @@ use super::differentiator::DiffOrder;
 use super::filter::{FilterCoefficients, TS};
 use super::gos::LocalFeedback;
 use super::laws::{Law, LawGains};
+use super::residuals::{LoadCoefficients, ThresholdMode};
 
 /// Parameters of the FD block. Vectors are per joint (index j = the paper's joint j + 1).
 ///
@@ -54,6 +55,20 @@ pub struct FdParams<const N: usize> {
     pub filter_b: f64,
     /// Actuator thresholds T_τ,j of (13), (21) \[N m\].
     pub t_tau: Vector<N>,
+    /// How the actuator thresholds are set: fixed T_τ, or T_τ plus the filtered model-error
+    /// bound of [`super::residuals::configuration_load`] (output `T_tau_eff`).
+    pub threshold_mode: ThresholdMode,
+    /// c_g,j ≥ 0, relative uncertainty of the gravity torque ĝ_j(q̄) in the threshold \[1\]
+    /// (threshold mode 2).
+    pub c_g: Vector<N>,
+    /// c_b,j ≥ 0, relative uncertainty of the inertial torque (B̂(q̄) v̇)_j in the threshold, v̇
+    /// the second-order differentiator's acceleration \[1\] (threshold mode 2).
+    pub c_b: Vector<N>,
+    /// T_rev,j ≥ 0, threshold allowance at a velocity reversal of joint j, weighted by
+    /// exp(−|v̂_j| / v_rev) \[N m\] (threshold mode 2).
+    pub t_rev: Vector<N>,
+    /// v_rev > 0, the velocity width of the reversal allowance \[rad/s\].
+    pub v_rev: f64,
     /// Sensor (GOS) thresholds T_q,k of (19)-(20) \[rad/s²\].
     pub t_q: Vector<N>,
     /// Jump thresholds of q̄ \[rad\]: |q̄_j(k) − q̄_j(k−1) − χ̂2_j Ts| above T_jump,j over one
@@ -172,7 +187,19 @@ impl<const N: usize> FdParams<N> {
             positive("t_tau", Some(j), self.t_tau[j])?;
             positive("t_q", Some(j), self.t_q[j])?;
             positive("t_jump", Some(j), self.t_jump[j])?;
+            non_negative("c_g", Some(j), self.c_g[j])?;
+            non_negative("c_b", Some(j), self.c_b[j])?;
+            non_negative("t_rev", Some(j), self.t_rev[j])?;
+            // The first-order differentiator estimates no acceleration (its z2 stays 0).
+            check(
+                self.c_b[j] == 0.0 || self.diff_order == DiffOrder::Second,
+                "c_b",
+                Some(j),
+                self.c_b[j],
+                "must be 0 with diff_order = 1 (no acceleration estimate)",
+            )?;
         }
+        positive("v_rev", None, self.v_rev)?;
         check(
             self.alpha_star.is_finite() && self.alpha_star > 0.0 && self.alpha_star < 3.0,
             "alpha_star",
@@ -243,6 +270,16 @@ impl<const N: usize> FdParams<N> {
         }
     }
 
+    /// The coefficients of the configuration-dependent thresholds.
+    pub fn load_coefficients(&self) -> LoadCoefficients<'_, N> {
+        LoadCoefficients {
+            c_g: &self.c_g,
+            c_b: &self.c_b,
+            t_rev: &self.t_rev,
+            v_rev: self.v_rev,
+        }
+    }
+
     /// The GOS local feedback (18).
     pub fn local_feedback(&self) -> LocalFeedback {
         LocalFeedback {
@@ -299,7 +336,18 @@ mod tests {
         );
 
         type Spoil = fn(&mut FdParams<3>);
-        let cases: [(Spoil, &str); 17] = [
+        let cases: [(Spoil, &str); 22] = [
+            (|p| p.c_g[0] = -0.1, "c_g"),
+            (|p| p.c_b[2] = f64::NAN, "c_b"),
+            (|p| p.t_rev[1] = f64::INFINITY, "t_rev"),
+            (|p| p.v_rev = 0.0, "v_rev"),
+            (
+                |p| {
+                    p.diff_order = DiffOrder::First;
+                    p.c_b[1] = 0.1;
+                },
+                "c_b",
+            ),
             (|p| p.lambda[0] = 0.0, "lambda"),
             (|p| p.u_m[1] = f64::NAN, "u_m"),
             (|p| p.t_tau[1] = 0.0, "t_tau"),

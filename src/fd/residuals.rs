@@ -6,6 +6,72 @@
 use robot::{Matrix, Vector};
 use serde::{Deserialize, Serialize};
 
+/// How the actuator thresholds of (13) are set. As an integer parameter: 1 or 2
+/// ([`TryFrom<i32>`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum ThresholdMode {
+    /// T_τ,j fixed (the paper's (13)).
+    #[default]
+    Fixed,
+    /// T_τ,j plus a bound of the model error that follows the configuration
+    /// ([`configuration_load`]), filtered by (12) like Δτ̂.
+    Configuration,
+}
+
+impl TryFrom<i32> for ThresholdMode {
+    type Error = i32;
+    fn try_from(v: i32) -> Result<Self, i32> {
+        match v {
+            1 => Ok(ThresholdMode::Fixed),
+            2 => Ok(ThresholdMode::Configuration),
+            other => Err(other),
+        }
+    }
+}
+
+impl From<ThresholdMode> for i32 {
+    fn from(m: ThresholdMode) -> i32 {
+        match m {
+            ThresholdMode::Fixed => 1,
+            ThresholdMode::Configuration => 2,
+        }
+    }
+}
+
+/// The coefficients of the configuration-dependent part of the thresholds, per joint.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LoadCoefficients<'a, const N: usize> {
+    /// c_g,j: relative uncertainty of the gravity torque ĝ_j \[1\].
+    pub c_g: &'a Vector<N>,
+    /// c_b,j: relative uncertainty of the inertial torque (B̂ v̇)_j \[1\].
+    pub c_b: &'a Vector<N>,
+    /// T_rev,j: allowance at a velocity reversal of joint j \[N m\].
+    pub t_rev: &'a Vector<N>,
+    /// v_rev: velocity width of the reversal allowance \[rad/s\].
+    pub v_rev: f64,
+}
+
+/// The model-error bound that the threshold of joint j follows before the filter (12):
+/// c_g,j |ĝ_j(q̄)| + c_b,j |(B̂(q̄) v̇)_j| + T_rev,j exp(−|v̂_j| / v_rev).
+///
+/// Δτ̂ = F * (Δτ − η) with η the model error; F (12) has a non-negative impulse response, so
+/// |F * η| ≤ F * |η|: a bound of |η| sample by sample, filtered like Δτ̂, bounds the fault-free
+/// |Δτ̂|. The gravity and inertia errors of a mis-modelled arm scale with ĝ and B̂ v̇; at a
+/// velocity reversal the Coulomb term of n̂(q̄, χ̂2) switches on the observer's velocity, not the
+/// arm's (measured in docs/calibration.md).
+pub fn configuration_load<const N: usize>(
+    gravity: &Vector<N>,
+    inertial: &Vector<N>,
+    v_hat: &Vector<N>,
+    c: &LoadCoefficients<'_, N>,
+) -> Vector<N> {
+    Vector::<N>::from_fn(|j, _| {
+        c.c_g[j] * gravity[j].abs()
+            + c.c_b[j] * inertial[j].abs()
+            + c.t_rev[j] * (-v_hat[j].abs() / c.v_rev).exp()
+    })
+}
+
 /// Actuator residuals (13): r_τ,i = |Δτ̂_i| > T_τ,i.
 pub fn actuator_residuals<const N: usize>(dtau_hat: &Vector<N>, t_tau: &Vector<N>) -> [bool; N] {
     std::array::from_fn(|i| dtau_hat[i].abs() > t_tau[i])
@@ -62,6 +128,49 @@ pub fn sensor_residuals<const N: usize>(rho_filtered: &Matrix<N>, t_q: &Vector<N
 mod tests {
     use super::*;
     use nalgebra::{Matrix3, Vector3};
+
+    #[test]
+    fn the_configuration_load_follows_gravity_inertia_and_reversals() {
+        let (c_g, c_b, t_rev) = (
+            Vector3::new(0.1, 0.2, 0.0),
+            Vector3::new(0.0, 0.5, 0.1),
+            Vector3::new(4.0, 0.0, 1.0),
+        );
+        let c = LoadCoefficients {
+            c_g: &c_g,
+            c_b: &c_b,
+            t_rev: &t_rev,
+            v_rev: 0.05,
+        };
+        let load = configuration_load(
+            &Vector3::new(-200.0, 30.0, 2.0),
+            &Vector3::new(7.0, -4.0, 3.0),
+            &Vector3::new(0.0, 1.0, 0.05),
+            &c,
+        );
+        // 0.1·200 + 4·e⁰; 0.2·30 + 0.5·4; 0.1·3 + 1·e⁻¹.
+        let expected = Vector3::new(24.0, 8.0, 0.3 + (-1.0f64).exp());
+        assert!((load - expected).amax() < 1e-12, "{load:?}");
+        // Only magnitudes count: the sign of g, B v̇, v̂ does not.
+        let flipped = configuration_load(
+            &Vector3::new(200.0, -30.0, -2.0),
+            &Vector3::new(-7.0, 4.0, -3.0),
+            &Vector3::new(0.0, -1.0, -0.05),
+            &c,
+        );
+        assert_eq!(load, flipped);
+        // Far from a reversal and without load, the fixed threshold is all that is left.
+        let zero = configuration_load(
+            &Vector3::zeros(),
+            &Vector3::zeros(),
+            &Vector3::new(10.0, 10.0, 10.0),
+            &c,
+        );
+        assert!(zero.amax() < 1e-80, "{zero:?}");
+        assert_eq!(ThresholdMode::try_from(2), Ok(ThresholdMode::Configuration));
+        assert_eq!(ThresholdMode::try_from(0), Err(0));
+        assert_eq!(i32::from(ThresholdMode::Fixed), 1);
+    }
 
     #[test]
     fn actuator_residual_is_strict() {
