@@ -3,7 +3,7 @@
 
 #![forbid(unsafe_code)]
 
-use robot::{Matrix, Vector};
+use robot::{Matrix, Vector, math};
 use serde::{Deserialize, Serialize};
 
 /// How the actuator thresholds of (13) are set. As an integer parameter: 1 or 2
@@ -68,7 +68,7 @@ pub fn configuration_load<const N: usize>(
     Vector::<N>::from_fn(|j, _| {
         c.c_g[j] * gravity[j].abs()
             + c.c_b[j] * inertial[j].abs()
-            + c.t_rev[j] * (-v_hat[j].abs() / c.v_rev).exp()
+            + c.t_rev[j] * math::exp(-v_hat[j].abs() / c.v_rev)
     })
 }
 
@@ -149,7 +149,7 @@ mod tests {
             &c,
         );
         // 0.1·200 + 4·e⁰; 0.2·30 + 0.5·4; 0.1·3 + 1·e⁻¹.
-        let expected = Vector3::new(24.0, 8.0, 0.3 + (-1.0f64).exp());
+        let expected = Vector3::new(24.0, 8.0, 0.3 + math::exp(-1.0));
         assert!((load - expected).amax() < 1e-12, "{load:?}");
         // Only magnitudes count: the sign of g, B v̇, v̂ does not.
         let flipped = configuration_load(
