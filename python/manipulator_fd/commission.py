@@ -14,6 +14,13 @@
    With ``--law``, the thresholds of that law and ``law`` itself; without, the larger of the two
    laws' thresholds, one file that serves both (as the FMU's defaults do).
 
+``--threshold-mode 2``: thresholds that follow the configuration (the FD's ``threshold_mode`` 2,
+T_tau_eff = T_tau + F*(c_g |g(q_bar)| + c_b |B(q_bar) v'| + T_rev exp(-|v|/v_rev))). The replay
+records the filtered features (the FD's own T_tau_eff with one unit coefficient at a time) and
+``configuration_fit`` finds per joint the T_tau, c_g, c_b, T_rev >= 0 of the smallest mean
+threshold that bounds margin x |dtau_hat| at every sample after t_settle, of every law fitted (a
+linear programme, SciPy's HiGHS). The output then also holds threshold_mode, c_g, c_b, T_rev.
+
 With ``--plant``, LOG.csv is first recorded: the plant alone (FMPy) on its excitation trajectory
 (``trajectory = 2``) for ``--duration`` seconds with the parameters of ``--plant-params`` (a JSON
 object of plant start values: the robot to commission) and its sensor noise × ``--noise-scale``.
@@ -45,31 +52,81 @@ def fd_start(fd_fmu: str, name: str) -> float:
     return float(next(v.start for v in md.modelVariables if v.name == name))
 
 
-def thresholds(fd_fmu: str, log: ident.Log, fd_params: dict, laws, margin: float = MARGIN):
+#: The coefficients of threshold mode 2 besides T_tau, in the order of `configuration_fit`.
+LOAD_COEFFICIENTS = ("c_g", "c_b", "T_rev")
+#: T_tau of the feature replays: the smallest the FD accepts is > 0; subtracted again [N.m].
+_T_PROBE = 1e-6
+
+
+def _unit(name: str) -> dict:
+    """FD start values that make T_tau_eff - T_tau the filtered feature of coefficient `name`."""
+    return {"threshold_mode": 2, **{f"T_tau[{i}]": _T_PROBE for i in (1, 2, 3)},
+            **{f"{c}[{i}]": float(c == name) for c in LOAD_COEFFICIENTS for i in (1, 2, 3)}}
+
+
+def configuration_fit(dtau: np.ndarray, features: np.ndarray, margin: float = MARGIN) -> np.ndarray:
+    """Per joint j, (T_tau, c_g, c_b, T_rev) >= 0 minimising the mean of T_tau + features[:, j] @ c
+    over the samples subject to T_tau + features[:, j] @ c >= margin |dtau[:, j]| at every sample.
+
+    `dtau` (n, 3); `features` (n, 3, 3): the filtered |g|, |B v'|, exp(-|v|/v_rev) per sample and
+    joint. Returns (3, 4). T_tau is kept >= 1e-3 of the fixed threshold (the FD needs T_tau > 0)."""
+    from scipy.optimize import linprog
+
+    out = np.zeros((3, 1 + features.shape[2]))
+    for j in range(3):
+        a = np.column_stack([np.ones(len(dtau)), features[:, j, :]])
+        need = margin * np.abs(dtau[:, j])
+        floor = 1e-3 * need.max()
+        res = linprog(a.mean(axis=0), A_ub=-a, b_ub=-need, bounds=[(floor, None)] + [(0, None)] * features.shape[2],
+                      method="highs")
+        if not res.success:
+            raise RuntimeError(f"threshold fit of joint {j + 1}: {res.message}")
+        out[j] = res.x
+    return out
+
+
+def thresholds(fd_fmu: str, log: ident.Log, fd_params: dict, laws, margin: float = MARGIN, mode: int = 1):
     """{law name: (max |dtau_hat|, max |rho|)} of the FD with `fd_params` replaying `log`, and the
-    thresholds margin × their maxima over `laws` ({"T_tau[1]": ..., "T_q[3]": ...})."""
+    thresholds margin × their maxima over `laws` ({"T_tau[1]": ..., "T_q[3]": ...}); with `mode`
+    2, T_tau and the coefficients of threshold mode 2 from `configuration_fit` over `laws`."""
     t_settle = float(fd_params.get("t_settle", fd_start(fd_fmu, "t_settle")))
-    maxima = {}
+    maxima, dtau, feats = {}, [], []
     for law in laws:
-        run = replay(fd_fmu, log.tau, log.q_meas, {**fd_params, "law": LAWS[law]})
+        first = _unit(LOAD_COEFFICIENTS[0]) if mode == 2 else {}
+        run = replay(fd_fmu, log.tau, log.q_meas, {**fd_params, **first, "law": LAWS[law]})
         maxima[law] = residual_maxima(run, t_settle)
+        if mode == 2:
+            after = run.t > t_settle
+            f = [run.stack("T_tau_eff")[after] - _T_PROBE]
+            for name in LOAD_COEFFICIENTS[1:]:
+                again = replay(fd_fmu, log.tau, log.q_meas, {**fd_params, **_unit(name), "law": LAWS[law]})
+                f.append(again.stack("T_tau_eff")[after] - _T_PROBE)
+            dtau.append(run.stack("dtau_hat")[after])
+            feats.append(np.stack(f, axis=2))
     tau = np.max([m[0] for m in maxima.values()], axis=0)
     rho = np.max([m[1] for m in maxima.values()], axis=0)
     out = {f"T_tau[{i + 1}]": float(margin * tau[i]) for i in range(3)}
     out.update({f"T_q[{i + 1}]": float(margin * rho[i]) for i in range(3)})
+    if mode == 2:
+        fit = configuration_fit(np.vstack(dtau), np.vstack(feats), margin)
+        out["threshold_mode"] = 2
+        for i in range(3):
+            out[f"T_tau[{i + 1}]"] = float(fit[i, 0])
+            for k, name in enumerate(LOAD_COEFFICIENTS):
+                out[f"{name}[{i + 1}]"] = float(fit[i, 1 + k])
     return maxima, out
 
 
 def commission(log: ident.Log, fd_fmu: str, law: int | None = None, margin: float = MARGIN,
-               data_sheet: dict | None = None, verbose: bool = False):
+               data_sheet: dict | None = None, verbose: bool = False, mode: int = 1):
     """(FD start values: the identified model and the thresholds, the Identification, the residual
     maxima per law). `law` 1 or 2: its thresholds and ``law`` in the output; None: both laws'
-    larger."""
+    larger. `mode` 2: the thresholds of threshold mode 2 (`thresholds`)."""
     result = ident.identify(log, data_sheet)
     if verbose:
         print(result.summary())
     laws = [name for name, code in LAWS.items() if law is None or code == law]
-    maxima, limits = thresholds(fd_fmu, log, result.fd_params, laws, margin)
+    maxima, limits = thresholds(fd_fmu, log, result.fd_params, laws, margin, mode)
     out = {**result.fd_params, **limits}
     if law is not None:
         out["law"] = int(law)
@@ -81,6 +138,9 @@ def commission(log: ident.Log, fd_fmu: str, law: int | None = None, margin: floa
         print(f"x {margin}: T_tau = {fmt([limits[f'T_tau[{i}]'] for i in (1, 2, 3)], 3)} N.m   "
               f"T_q = {fmt([limits[f'T_q[{i}]'] for i in (1, 2, 3)], 4)} rad/s2"
               + ("" if law is not None else "   (the larger of the two laws)"))
+        if mode == 2:
+            for name in LOAD_COEFFICIENTS:
+                print(f"threshold mode 2: {name} = {fmt([limits[f'{name}[{i}]'] for i in (1, 2, 3)], 4)}")
     return out, result, maxima
 
 
@@ -91,6 +151,8 @@ def main(argv=None):
     ap.add_argument("--out", required=True, help="the FD start values (JSON): identified model and thresholds")
     ap.add_argument("--law", type=int, choices=(1, 2), help="1 super-twisting, 2 suboptimal (default: thresholds for both)")
     ap.add_argument("--margin", type=float, default=MARGIN, help=f"threshold = margin x fault-free maximum (default {MARGIN})")
+    ap.add_argument("--threshold-mode", type=int, choices=(1, 2), default=1,
+                    help="1 fixed T_tau (default), 2 thresholds that follow the configuration (fitted)")
     ap.add_argument("--fd", default=os.path.join("dist", "ManipulatorFD.fmu"), help="the FD FMU to calibrate")
     ap.add_argument("--data-sheet", metavar="JSON", help="FD parameters known from the data sheet (see identify)")
     ap.add_argument("--report", metavar="DIR", help="the identification's report (torque_fit.png, identification.txt)")
@@ -106,7 +168,8 @@ def main(argv=None):
             print(f"recorded {args.duration:g} s of trajectory = 2 to {args.log}")
         log = ident.read_log(args.log)
         sheet = ident.load_json(args.data_sheet) if args.data_sheet else None
-        out, result, _ = commission(log, args.fd, args.law, args.margin, sheet, verbose=True)
+        out, result, _ = commission(log, args.fd, args.law, args.margin, sheet, verbose=True,
+                                    mode=args.threshold_mode)
     except ident.IdentificationError as e:
         print(f"commission: {e}", file=sys.stderr)
         return 2

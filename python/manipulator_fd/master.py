@@ -16,7 +16,8 @@ from .fmu import Fmu, vector
 
 COUPLING = vector("tau") + vector("q_meas")
 PLANT_RECORD = vector("tau") + vector("q_meas") + vector("q") + vector("qd") + vector("dtau_applied") + vector("dq_applied")
-FD_REAL_RECORD = vector("dtau_hat") + [f"rho[{i},{j}]" for i in range(1, 4) for j in range(1, 4)] + vector("q_hat") + vector("qd_hat") + ["t_fault"]
+FD_REAL_RECORD = (vector("dtau_hat") + [f"rho[{i},{j}]" for i in range(1, 4) for j in range(1, 4)] + vector("q_hat")
+                  + vector("qd_hat") + ["t_fault"] + vector("T_tau_eff"))
 FD_BOOL_RECORD = vector("r_tau") + vector("r_q")
 FD_INT_RECORD = ["fault"]
 

@@ -28,7 +28,11 @@ Discrete-time choices (src/fmu_doc.md's / DESIGN's documented discretisation):
 * the filter (12) is y[k] = b x[k] + a (y[k-1] + ... + y[k-5]) at Ts = 1 ms, fed with the mean
   over the sample's steps of B(q_bar) z2 (for (14)) and of rho^(i) (for (19)-(20));
 * residuals are 0 until t_settle (the first ceil(t_settle / Ts) - 1 samples), then
-  r_tau,i = |dtau_hat_i| > T_tau,i and r_q,i = Table I's column i with (19)-(20).
+  r_tau,i = |dtau_hat_i| > T_tau_eff,i and r_q,i = Table I's column i with (19)-(20);
+* T_tau_eff = T_tau (threshold_mode 1) or T_tau + F*(c_g |g(q_bar)| + c_b |B(q_bar) a_hat| +
+  T_rev exp(-|v_hat| / v_rev)) (threshold_mode 2), the bound's mean over the sample's steps
+  filtered by (12) like dtau_hat, with a_hat the differentiator's z2 after the step and v_hat the
+  velocity the step used.
 
 The GOS observers use the model at their own estimate (15), their own component i with the
 local PD (18), rho_i^(i) = Kp e_i + Kd e_dot_i, and the chosen law on the others (16)/(17):
@@ -83,11 +87,17 @@ class Params:
     T_tau: np.ndarray
     T_q: np.ndarray
     t_settle: float
+    threshold_mode: int
+    c_g: np.ndarray
+    c_b: np.ndarray
+    T_rev: np.ndarray
+    v_rev: float
 
-    VECTORS = ("l", "lc", "m", "I", "Jm", "kr", "Fv", "Fc", "lambda", "alpha", "U_M", "z_max", "T_tau", "T_q")
+    VECTORS = ("l", "lc", "m", "I", "Jm", "kr", "Fv", "Fc", "lambda", "alpha", "U_M", "z_max", "T_tau", "T_q", "c_g", "c_b",
+               "T_rev")
     SCALARS = ("internal_step", "coulomb_velocity", "g", "alpha_star", "beta", "Kp", "Kd", "diff_L",
-               "filter_a", "filter_b", "t_settle")
-    INTEGERS = ("law", "diff_order")
+               "filter_a", "filter_b", "t_settle", "v_rev")
+    INTEGERS = ("law", "diff_order", "threshold_mode")
 
     @classmethod
     def from_values(cls, values: dict) -> "Params":
@@ -269,6 +279,9 @@ class NumpyFD:
         self.direction = np.zeros((N + 1, N))
         self.filter_dtau = FilterBank(p.filter_a, p.filter_b, (N,))
         self.filter_rho = FilterBank(p.filter_a, p.filter_b, (N, N))  # [i, k]: observer i, component k
+        self.filter_load = FilterBank(p.filter_a, p.filter_b, (N,))
+        self.sum_load = np.zeros(N)
+        self.t_tau_eff = np.array(p.T_tau, dtype=float)
         self.sum_bz2 = np.zeros(N)
         self.sum_rho = np.zeros((N, N))
         self.steps_in_sample = 0
@@ -325,6 +338,11 @@ class NumpyFD:
         self.chi2 = self.chi2 + h * (f_hat + z2)
         self.sum_bz2 += B[0] @ z2[0]
         self.sum_rho += z2[1:]
+        if p.threshold_mode == 2:
+            g = self.arm.gravity(q_eval)[0]
+            inertial = B[0] @ self.diff.z2
+            self.sum_load += (p.c_g * np.abs(g) + p.c_b * np.abs(inertial)
+                              + p.T_rev * np.exp(-np.abs(v_hat) / p.v_rev))
         self.steps_in_sample += 1
         if self.steps_in_sample == self.m:
             self._complete_sample()
@@ -335,10 +353,13 @@ class NumpyFD:
         rho = self.filter_rho.step(self.sum_rho / self.m)
         self.sum_bz2 = np.zeros(N)
         self.sum_rho = np.zeros((N, N))
+        if p.threshold_mode == 2:
+            self.t_tau_eff = p.T_tau + self.filter_load.step(self.sum_load / self.m)
+        self.sum_load = np.zeros(N)
         self.steps_in_sample = 0
         self.samples += 1
         if self.samples >= self.settle_samples:
-            self.r_tau = np.abs(dtau) > p.T_tau
+            self.r_tau = np.abs(dtau) > self.t_tau_eff
             mag = np.abs(rho)  # [i, k]
             off = ~np.eye(N, dtype=bool)
             active = np.any((mag > p.T_q) & off, axis=1)  # (19)
@@ -380,6 +401,7 @@ class NumpyFD:
             out[f"qd_hat[{i + 1}]"] = self.qd_hat[i]
             out[f"r_tau[{i + 1}]"] = bool(self.r_tau[i])
             out[f"r_q[{i + 1}]"] = bool(self.r_q[i])
+            out[f"T_tau_eff[{i + 1}]"] = self.t_tau_eff[i]
             for k in range(N):
                 out[f"rho[{i + 1},{k + 1}]"] = self.rho_filtered[i, k]
         return out

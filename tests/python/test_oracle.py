@@ -15,7 +15,8 @@ comparison of a float with its threshold, so it can flip with the last bits; the
 where that may happen). Measured: at most a few 1e-14 relative (last-bit differences of the
 model evaluation and of the Cholesky vs LU solve, which the sliding-mode laws do not amplify on
 this run); no flag differs. Not compared: `fault` and `t_fault` (the latch logic is not part of
-the oracle).
+the oracle). Both threshold modes: fixed T_tau, and threshold_mode 2 with coefficients that make
+T_tau_eff (compared like the other reals) move with the configuration.
 
 The FMU replay is also checked bit-identical to the master's own 1 ms recording of the FD
 outputs: the FMU gives the same results however the importer cuts time.
@@ -34,10 +35,16 @@ from numpy_fd import TS, NumpyFD, Params
 T_END = 6.0
 REL = 1e-9
 REALS = vector("dtau_hat") + [f"rho[{i},{j}]" for i in range(1, 4) for j in range(1, 4)] \
-    + vector("q_hat") + vector("qd_hat")
+    + vector("q_hat") + vector("qd_hat") + vector("T_tau_eff")
 BOOLS = vector("r_tau") + vector("r_q")
 PLANT = {"fault_kind": 1, "fault_joint": 2, "fault_value": -20.0, "fault_time": 3.0}
 SENSOR_3 = (4.5, np.deg2rad(11.0))
+#: Threshold mode 2: a few N.m of configuration-dependent threshold on joints 1 and 2 (the faults
+#: still raise r_tau), every term of the bound non-zero.
+CONFIGURATION = {"threshold_mode": 2, **{f"c_g[{i}]": c for i, c in zip((1, 2, 3), (0.02, 0.03, 0.05))},
+                 **{f"c_b[{i}]": c for i, c in zip((1, 2, 3), (0.05, 0.05, 0.1))},
+                 **{f"T_rev[{i}]": c for i, c in zip((1, 2, 3), (2.0, 1.0, 0.1))}}
+MODES = {"fixed": {}, "configuration": CONFIGURATION}
 
 
 def sensor_fault(t, plant, fd):
@@ -47,22 +54,24 @@ def sensor_fault(t, plant, fd):
 
 
 def numpy_reals(fd: NumpyFD) -> np.ndarray:
-    return np.concatenate([fd.dtau_hat, fd.rho_filtered.ravel(), fd.q_hat, fd.qd_hat])
+    return np.concatenate([fd.dtau_hat, fd.rho_filtered.ravel(), fd.q_hat, fd.qd_hat, fd.t_tau_eff])
 
 
 def numpy_bools(fd: NumpyFD) -> np.ndarray:
     return np.concatenate([fd.r_tau, fd.r_q])
 
 
+@pytest.mark.parametrize("mode", list(MODES))
 @pytest.mark.parametrize("law", [1, 2], ids=["super_twisting", "suboptimal"])
-def test_fmu_matches_numpy(plant_fmu, fd_fmu, law):
-    run = simulate(plant_fmu, fd_fmu, t_end=T_END, plant_params=PLANT, fd_params={"law": law},
+def test_fmu_matches_numpy(plant_fmu, fd_fmu, law, mode):
+    fd_params = {"law": law, **MODES[mode]}
+    run = simulate(plant_fmu, fd_fmu, t_end=T_END, plant_params=PLANT, fd_params=fd_params,
                    inputs=sensor_fault)
     tau, q_meas = run.stack("tau"), run.stack("q_meas")
     n = len(run.t) - 1
 
     md = read_model_description(fd_fmu)
-    params = Params.from_model_description(md, {"law": law})
+    params = Params.from_model_description(md, fd_params)
     h, m = params.internal_step, int(round(TS / params.internal_step))
     assert m * h == pytest.approx(TS)
 
@@ -80,7 +89,7 @@ def test_fmu_matches_numpy(plant_fmu, fd_fmu, law):
         s.instantiate(callbacks=fmu._callbacks, loggingOn=False)
         s.setupExperiment(startTime=0.0, stopTime=T_END)
         s.enterInitializationMode()
-        fmu.set_many({"law": law})
+        fmu.set_many(fd_params)
         s.setReal(vr_in, list(np.concatenate([tau[0], q_meas[0]])))
         s.exitInitializationMode()
         t = 0.0
@@ -110,7 +119,7 @@ def test_fmu_matches_numpy(plant_fmu, fd_fmu, law):
     worst = np.argmax(rel.max(axis=0))
     print(f"\nlaw {law}: {n} samples, {n * m} internal steps; worst relative error "
           f"{rel.max():.2e} on {REALS[worst]}, "
-          + ", ".join(f"{REALS[c]} {rel[:, c].max():.1e}" for c in (0, 1, 3, 12, 15)))
+          + ", ".join(f"{REALS[c]} {rel[:, c].max():.1e}" for c in (0, 1, 3, 12, 15, 18)))
     for c, name in enumerate(REALS):
         assert err[:, c].max() <= REL * scale[c], (
             f"{name}: max |fmu - numpy| = {err[:, c].max():.3e} > {REL} x {scale[c]:.3e} "
@@ -121,7 +130,8 @@ def test_fmu_matches_numpy(plant_fmu, fd_fmu, law):
     if flips.any():
         dtau = exp_r[:, 0:3]
         rho = exp_r[:, 3:12].reshape(-1, 3, 3)  # [step, observer i, component k]
-        near_tau = np.abs(np.abs(dtau) - params.T_tau) <= REL * scale[0:3]
+        t_tau_eff = exp_r[:, 18:21]
+        near_tau = np.abs(np.abs(dtau) - t_tau_eff) <= REL * np.maximum(scale[0:3], scale[18:21])
         near_q = np.any(np.abs(np.abs(rho) - params.T_q[None, None, :])
                         <= REL * scale[3:12].reshape(3, 3)[None], axis=(1, 2))
         near = np.concatenate([near_tau, np.repeat(near_q[:, None], 3, axis=1)], axis=1)
@@ -129,3 +139,7 @@ def test_fmu_matches_numpy(plant_fmu, fd_fmu, law):
             f"flags differ away from the thresholds at steps {np.nonzero((flips & ~near).any(axis=1))[0][:10]}"
     # The run must exercise the flags: both faults raise residuals.
     assert exp_b[:, :3].any() and exp_b[:, 3:].any(), "the run raised no residual"
+    if mode == "configuration":
+        # The threshold moved with the configuration (by several N.m on joint 1).
+        bound = exp_r[:, 18:21] - params.T_tau
+        assert bound[:, 0].max() - bound[:, 0].min() > 1.0, bound[:, 0].max()
