@@ -22,6 +22,17 @@ const BOUND: std::time::Duration = std::time::Duration::from_secs(300);
 
 #[test]
 fn ten_thousand_plant_and_fd_steps_allocate_nothing() {
+    coupled_steps_allocate_nothing(1);
+}
+
+#[test]
+fn the_thresholds_that_follow_the_configuration_allocate_nothing() {
+    coupled_steps_allocate_nothing(2);
+}
+
+/// 10 000 coupled 1 ms steps with the FD's `threshold_mode` (with every coefficient of mode 2
+/// non-zero).
+fn coupled_steps_allocate_nothing(threshold_mode: i32) {
     let _bound = deadline::bound(BOUND);
     let sink = LogSink::silent();
     let mut log = Logger::new(&sink);
@@ -48,6 +59,14 @@ fn ten_thousand_plant_and_fd_steps_allocate_nothing() {
         "q_meas[3]",
     ];
     let mut fd = ManipulatorFd::new(&ctx);
+    if let Some(v) = fd_vars.iter().find(|v| v.name == "threshold_mode")
+        && let fmi2::Kind::Integer { set: Some(set), .. } = v.kind
+    {
+        set(&mut fd, v.index, threshold_mode);
+    }
+    for (name, x) in [("c_g[1]", 0.005), ("c_b[2]", 0.05), ("T_rev[3]", 0.1)] {
+        set(&mut fd, name, x);
+    }
     for (k, n) in names.iter().enumerate() {
         let x = if k < 3 {
             plant.tau()[k]
