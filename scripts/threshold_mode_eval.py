@@ -54,17 +54,19 @@ def main(argv=None):
     ap.add_argument("--held-out", type=int, nargs="+", default=[6, 7, 8, 9, 10])
     ap.add_argument("--dist", default="dist")
     ap.add_argument("--fault-free", type=float, default=30.0)
+    ap.add_argument("--scale", type=float, nargs=2, metavar=("K1", "K2"),
+                    help="the scales of modes 1 and 2 instead of the calibration draws' (then only the held-out draws run)")
     args = ap.parse_args(argv)
     plant_fmu = os.path.join(args.dist, "ManipulatorPlant.fmu")
     fd_fmu = os.path.join(args.dist, "ManipulatorFD.fmu")
     sets = {}
     with tempfile.TemporaryDirectory() as tmp:
-        for seed in args.calibrate + args.held_out:
+        for seed in (args.held_out if args.scale else args.calibrate + args.held_out):
             plant = idf.drawn_plant(seed)
             log = idf.read_log(idf.record_excitation(plant_fmu, os.path.join(tmp, f"d{seed}.csv"), plant))
             sets[seed] = {m: com.commission(log, fd_fmu, mode=m)[0] for m in (1, 2)}
     ratios = {m: {} for m in (1, 2)}
-    for seed, outs in sets.items():
+    for seed, outs in (() if args.scale else sets.items()):
         for m, out in outs.items():
             r = np.zeros(3)
             for law in (1, 2):
@@ -78,12 +80,16 @@ def main(argv=None):
                 for c in com.LOAD_COEFFICIENTS)
             print(f"draw {seed} mode {m}: T_tau {np.array2string(np.array(t), precision=2)}{extra}  "
                   f"fault-free max|dtau_hat|/T_tau_eff {np.array2string(r, precision=2)}", flush=True)
-    k = {m: max(1.0, max(float(ratios[m][s].max()) for s in args.calibrate)) for m in (1, 2)}
+    if args.scale:
+        k = dict(zip((1, 2), args.scale))
+    else:
+        k = {m: max(1.0, max(float(ratios[m][s].max()) for s in args.calibrate)) for m in (1, 2)}
     print(f"scale for 0 alarms on the calibration draws: mode 1 x{k[1]:.3f}, mode 2 x{k[2]:.3f}")
     smallest = {}
+    modes = (2,) if args.scale else (1, 2)
     for seed in args.held_out:
         plant = idf.drawn_plant(seed)
-        for m in (1, 2):
+        for m in modes:
             out = scaled(sets[seed][m], k[m])
             alarm = False
             teff = []
@@ -110,7 +116,7 @@ def main(argv=None):
                   f"{np.array2string(teff[1], precision=2)}; smallest isolated step [N.m] law 1 "
                   f"{[smallest[(seed, m, 1, j)] for j in (1, 2, 3)]} law 2 {[smallest[(seed, m, 2, j)] for j in (1, 2, 3)]}",
                   flush=True)
-    for m in (1, 2):
+    for m in modes:
         for law in (1, 2):
             med = [np.median([smallest[(s, m, law, j)] for s in args.held_out]) for j in (1, 2, 3)]
             print(f"mode {m} law {law}: median smallest isolated actuator step over the held-out draws {med} N.m")

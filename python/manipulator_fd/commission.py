@@ -18,8 +18,8 @@
 T_tau_eff = T_tau + F*(c_g |g(q_bar)| + c_b |B(q_bar) v'| + T_rev exp(-|v|/v_rev))). The replay
 records the filtered features (the FD's own T_tau_eff with one unit coefficient at a time) and
 ``configuration_fit`` finds per joint the T_tau, c_g, c_b, T_rev >= 0 of the smallest mean
-threshold that bounds margin x |dtau_hat| at every sample after t_settle, of every law fitted (a
-linear programme, SciPy's HiGHS). The output then also holds threshold_mode, c_g, c_b, T_rev.
+threshold that bounds margin x CONFIGURATION_HEADROOM x |dtau_hat| at every sample after
+t_settle, of every law fitted (a linear programme, SciPy's HiGHS). The output then also holds threshold_mode, c_g, c_b, T_rev.
 
 With ``--plant``, LOG.csv is first recorded: the plant alone (FMPy) on its excitation trajectory
 (``trajectory = 2``) for ``--duration`` seconds with the parameters of ``--plant-params`` (a JSON
@@ -52,6 +52,11 @@ def fd_start(fd_fmu: str, name: str) -> float:
     return float(next(v.start for v in md.modelVariables if v.name == name))
 
 
+#: Extra factor on the fitted thresholds of mode 2. The fit is tight on the excitation log (the
+#: bound touches margin x |dtau_hat| at its peaks), and the default trajectory's reversals reach
+#: higher: at margin alone 1 of 5 held-out plants raised r_tau fault-free (max |dtau_hat| /
+#: T_tau_eff 1.04, docs/calibration.md); the fixed thresholds have ~1.2x of such room.
+CONFIGURATION_HEADROOM = 1.25
 #: The coefficients of threshold mode 2 besides T_tau, in the order of `configuration_fit`.
 LOAD_COEFFICIENTS = ("c_g", "c_b", "T_rev")
 #: T_tau of the feature replays: the smallest the FD accepts is > 0; subtracted again [N.m].
@@ -108,7 +113,7 @@ def thresholds(fd_fmu: str, log: ident.Log, fd_params: dict, laws, margin: float
     out = {f"T_tau[{i + 1}]": float(margin * tau[i]) for i in range(3)}
     out.update({f"T_q[{i + 1}]": float(margin * rho[i]) for i in range(3)})
     if mode == 2:
-        fit = configuration_fit(np.vstack(dtau), np.vstack(feats), margin)
+        fit = configuration_fit(np.vstack(dtau), np.vstack(feats), margin * CONFIGURATION_HEADROOM)
         out["threshold_mode"] = 2
         for i in range(3):
             out[f"T_tau[{i + 1}]"] = float(fit[i, 0])
