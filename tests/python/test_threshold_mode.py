@@ -55,3 +55,51 @@ def test_the_fit_recovers_an_envelope_and_bounds_every_sample():
         t_eff = fit[j, 0] + features[:, j, :] @ fit[j, 1:]
         assert np.all(t_eff >= 1.25 * np.abs(dtau[:, j]) - 1e-9)
         assert fit[j] == pytest.approx([2.5, 3.75, 0.0, 0.0], abs=0.05)
+
+
+MODE_2 = ["threshold_mode"] + [f"{c}[{i}]" for c in com.LOAD_COEFFICIENTS for i in (1, 2, 3)]
+T_FAULT = 4.0
+#: An actuator-1 step of 0.08 x the paper's -50 N.m (super-twisting): below the fixed T_tau1 of the
+#: commissioned drawn plant (10-11 N.m), above its mode-2 threshold away from the reversals.
+STEP_1 = -4.0
+
+
+@pytest.fixture(scope="module")
+def both_modes(excitation_log, fd_fmu):
+    """The drawn plant commissioned with threshold mode 2, and the fixed thresholds of the same
+    replay (margin x the maxima of both laws, what mode 1 writes)."""
+    out, _, maxima = com.commission(idf.read_log(excitation_log), fd_fmu, mode=2)
+    tau = np.max([m[0] for m in maxima.values()], axis=0)
+    fixed = {k: v for k, v in out.items() if k not in MODE_2}
+    fixed.update({f"T_tau[{i + 1}]": float(com.MARGIN * tau[i]) for i in range(3)})
+    return fixed, out
+
+
+@pytest.mark.timeout(120)
+def test_commissioning_writes_the_fitted_mode(both_modes):
+    fixed, out = both_modes
+    assert out["threshold_mode"] == 2 and set(out) == set(fixed) | set(MODE_2)
+    # The reversal allowance carries joint 1's floor: its constant part is a fraction of the
+    # fixed threshold (measured 1.2-2.6 against 9.5-11.7 N.m).
+    assert out["T_tau[1]"] < 0.5 * fixed["T_tau[1]"] and out["T_rev[1]"] > 0
+
+
+@pytest.mark.timeout(120)
+@pytest.mark.parametrize("law", [1, 2], ids=["super_twisting", "suboptimal"])
+def test_mode_2_raises_no_alarm_fault_free(plant_fmu, fd_fmu, drawn_plant, both_modes, law):
+    run = simulate(plant_fmu, fd_fmu, 20.0, plant_params=drawn_plant, fd_params={**both_modes[1], "law": law})
+    after = run.t > 1.0
+    flags = np.column_stack([run[f"r_tau[{i}]"] for i in (1, 2, 3)] + [run[f"r_q[{i}]"] for i in (1, 2, 3)])
+    assert not flags[after].any() and not run["fault"].any()
+
+
+@pytest.mark.timeout(120)
+def test_mode_2_isolates_an_actuator_1_step_the_fixed_thresholds_miss(plant_fmu, fd_fmu, drawn_plant, both_modes):
+    fault = {"fault_kind": 1, "fault_joint": 1, "fault_value": STEP_1, "fault_time": T_FAULT}
+    codes = []
+    for fd_params in both_modes:
+        run = simulate(plant_fmu, fd_fmu, 6.5, plant_params={**drawn_plant, **fault}, fd_params={**fd_params, "law": 1})
+        assert not run["fault"][run.t < T_FAULT].any()
+        codes.append(int(run["fault"][-1]))
+    assert codes[1] == 1, codes
+    assert codes[0] != 1, codes
