@@ -14,7 +14,7 @@
    With ``--law``, the thresholds of that law and ``law`` itself; without, the larger of the two
    laws' thresholds, one file that serves both (as the FMU's defaults do).
 
-``--threshold-mode 2``: thresholds that follow the configuration (the FD's ``threshold_mode`` 2,
+``--threshold-mode 2`` (the default; 1 writes fixed T_tau): thresholds that follow the configuration (the FD's ``threshold_mode`` 2,
 T_tau_eff = T_tau + F*(c_g |g(q_bar)| + c_b |B(q_bar) v'| + T_rev exp(-|v|/v_rev))). The replay
 records the filtered features (the FD's own T_tau_eff with one unit coefficient at a time) and
 ``configuration_fit`` finds per joint the T_tau, c_g, c_b, T_rev >= 0 of the smallest mean
@@ -123,10 +123,11 @@ def thresholds(fd_fmu: str, log: ident.Log, fd_params: dict, laws, margin: float
 
 
 def commission(log: ident.Log, fd_fmu: str, law: int | None = None, margin: float = MARGIN,
-               data_sheet: dict | None = None, verbose: bool = False, mode: int = 1):
+               data_sheet: dict | None = None, verbose: bool = False, mode: int = 2):
     """(FD start values: the identified model and the thresholds, the Identification, the residual
     maxima per law). `law` 1 or 2: its thresholds and ``law`` in the output; None: both laws'
-    larger. `mode` 2: the thresholds of threshold mode 2 (`thresholds`)."""
+    larger. `mode` 2 (the default): the thresholds of threshold mode 2 (`thresholds`); 1 fixed
+    T_tau."""
     result = ident.identify(log, data_sheet)
     if verbose:
         print(result.summary())
@@ -156,8 +157,8 @@ def main(argv=None):
     ap.add_argument("--out", required=True, help="the FD start values (JSON): identified model and thresholds")
     ap.add_argument("--law", type=int, choices=(1, 2), help="1 super-twisting, 2 suboptimal (default: thresholds for both)")
     ap.add_argument("--margin", type=float, default=MARGIN, help=f"threshold = margin x fault-free maximum (default {MARGIN})")
-    ap.add_argument("--threshold-mode", type=int, choices=(1, 2), default=1,
-                    help="1 fixed T_tau (default), 2 thresholds that follow the configuration (fitted)")
+    ap.add_argument("--threshold-mode", type=int, choices=(1, 2), default=2,
+                    help="1 fixed T_tau, 2 thresholds that follow the configuration, fitted (default)")
     ap.add_argument("--fd", default=os.path.join("dist", "ManipulatorFD.fmu"), help="the FD FMU to calibrate")
     ap.add_argument("--data-sheet", metavar="JSON", help="FD parameters known from the data sheet (see identify)")
     ap.add_argument("--report", metavar="DIR", help="the identification's report (torque_fit.png, identification.txt)")

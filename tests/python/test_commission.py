@@ -39,8 +39,9 @@ def test_the_replay_of_a_coupled_runs_inputs_gives_the_same_diagnosis(plant_fmu,
 
 @pytest.fixture(scope="module")
 def commissioned(excitation_log, fd_fmu):
-    """(FD start values, Identification, residual maxima per law) of the drawn plant, both laws."""
-    return com.commission(idf.read_log(excitation_log), fd_fmu)
+    """(FD start values, Identification, residual maxima per law) of the drawn plant, both laws,
+    fixed thresholds (threshold mode 2: test_threshold_mode.py)."""
+    return com.commission(idf.read_log(excitation_log), fd_fmu, mode=1)
 
 
 @pytest.mark.timeout(120)
@@ -133,7 +134,10 @@ def test_the_command_records_the_plant_and_writes_one_law(plant_fmu, fd_fmu, dra
     assert p.returncode == 0, p.stderr
     assert log.stat().st_size > 0 and "super_twisting" in p.stdout and "suboptimal" not in p.stdout
     values = json.loads(out.read_text())
-    assert values["law"] == 1 and set(values) == set(idf.MODEL_NAMES) | set(THRESHOLDS) | {"law"}
+    # The default threshold mode 2 and its coefficients.
+    mode_2 = {"threshold_mode"} | {f"{c}[{i}]" for c in com.LOAD_COEFFICIENTS for i in (1, 2, 3)}
+    assert values["law"] == 1 and set(values) == set(idf.MODEL_NAMES) | set(THRESHOLDS) | {"law"} | mode_2
+    assert values["threshold_mode"] == 2
     # A log the identification refuses: exit status 2 and the reason, no file.
     p = subprocess.run(cmd[:4] + ["--out", str(tmp_path / "none.json"), "--fd", fd_fmu, "--plant", plant_fmu,
                                   "--duration", "5"], capture_output=True, text=True, timeout=110, cwd=ROOT,
