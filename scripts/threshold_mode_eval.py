@@ -12,6 +12,10 @@ raises r_tau on them; the held-out draws then give the false alarms of that k an
 steps of FRACTIONS x the paper's sizes (50, 20, 10 N.m), either sign, at 4 s, the smallest size
 from which every larger step of the ladder is latched as its actuator (the `fault` code at the
 end of a 6.5 s run), per joint, law and mode.
+
+Mode 2 is what `commission` writes, its fit already × commission.CONFIGURATION_HEADROOM; the
+figures of docs/calibration.md were taken at commit 03efd39, before that factor, with the scale
+from the calibration draws (x 1.015) and with --scale 1 1.25.
 """
 
 from __future__ import annotations

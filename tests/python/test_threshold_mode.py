@@ -80,7 +80,7 @@ def test_commissioning_writes_the_fitted_mode(both_modes):
     fixed, out = both_modes
     assert out["threshold_mode"] == 2 and set(out) == set(fixed) | set(MODE_2)
     # The reversal allowance carries joint 1's floor: its constant part is a fraction of the
-    # fixed threshold (measured 1.2-2.6 against 9.5-11.7 N.m).
+    # fixed threshold (on held-out draws 1.2-2.6 N.m before the headroom x 1.25, against 9.5-11.7).
     assert out["T_tau[1]"] < 0.5 * fixed["T_tau[1]"] and out["T_rev[1]"] > 0
 
 
