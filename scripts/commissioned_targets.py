@@ -17,7 +17,7 @@ set); then, on the default trajectory with the commissioned FD, both laws:
   actuator_faults_only: code 7 within 300 ms;
 - ramps over 1 s of the paper's size, every kind and joint: within 1.5 s;
 - actuator steps: |mean dtau_hat_j - dtau_j| / |dtau_j| over the last second (the identified
-  value) below 5 %, healthy joints' |dtau_hat| below their thresholds there; the mean of
+  value) below 5 %, healthy joints' r_tau not raised there (|dtau_hat| below T_tau_eff); the mean of
   |dtau_hat_j - dtau_j| (which adds the law's chattering) is reported beside it.
 
 Onsets are drawn per draw in [2.5, 5.5] s (numpy default_rng(1000 + seed)); every run lasts 3 s
@@ -144,8 +144,8 @@ def run_case(plant_fmu, fd_fmu, plant, noise, fd_params, case: Case, law: int, d
         est = run[f"dtau_hat[{j}]"][last]
         res.dtau_error = float(abs(np.mean(est) - v) / abs(v))
         res.dtau_mae = float(np.mean(np.abs(est - v)) / abs(v))
-        res.healthy_ok = all(np.abs(run[f"dtau_hat[{k}]"][last]).max() < fd_params[f"T_tau[{k}]"]
-                             for k in (1, 2, 3) if k != j)
+        # r_tau is |dtau_hat| against T_tau_eff (T_tau, or with threshold mode 2 the bound).
+        res.healthy_ok = not any(run[f"r_tau[{k}]"][last].any() for k in (1, 2, 3) if k != j)
         res.passed = res.passed and res.dtau_error < 0.05 and res.healthy_ok
     return res
 
