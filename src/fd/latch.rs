@@ -146,33 +146,30 @@ impl<const N: usize> Evidence<N> {
         }
     }
 
-    /// The one row with evidence, if no other row has any and it has at least `confirm`.
-    fn unanimous(&self, confirm: u64) -> Option<Isolation> {
-        let rows = (0..N)
+    /// Every row with its evidence: actuators, then sensors, in joint order, then several
+    /// actuators.
+    fn rows(&self) -> impl Iterator<Item = (Isolation, u64)> + '_ {
+        (0..N)
             .map(|j| (Isolation::Actuator(j), self.actuator[j]))
             .chain((0..N).map(|j| (Isolation::Sensor(j), self.sensor[j])))
             .chain(std::iter::once((
                 Isolation::SeveralActuators(self.several.0),
                 self.several.1,
-            )));
-        let mut with_evidence = rows.filter(|&(_, n)| n > 0);
+            )))
+    }
+
+    /// The one row with evidence, if no other row has any and it has at least `confirm`.
+    fn unanimous(&self, confirm: u64) -> Option<Isolation> {
+        let mut with_evidence = self.rows().filter(|&(_, n)| n > 0);
         match (with_evidence.next(), with_evidence.next()) {
             (Some((row, n)), None) if n >= confirm => Some(row),
             _ => None,
         }
     }
 
-    /// The row with the most evidence and its count (ties: actuators first, then sensors, in
-    /// joint order).
+    /// The row with the most evidence and its count (ties: the first in [`Self::rows`]).
     fn best(&self) -> Option<(Isolation, u64)> {
-        let rows = (0..N)
-            .map(|j| (Isolation::Actuator(j), self.actuator[j]))
-            .chain((0..N).map(|j| (Isolation::Sensor(j), self.sensor[j])))
-            .chain(std::iter::once((
-                Isolation::SeveralActuators(self.several.0),
-                self.several.1,
-            )));
-        rows.fold(
+        self.rows().fold(
             None,
             |best: Option<(Isolation, u64)>, (row, n)| match best {
                 Some((_, b)) if b >= n => best,
