@@ -7,36 +7,13 @@ use std::f64::consts::PI;
 use nalgebra::{Matrix3, SymmetricEigen, Vector2, Vector3};
 use robot::{Manipulator, Matrix, ParamError, Planar3, Planar3Params, Requirement, Vector, math};
 
-/// SplitMix64: a tiny deterministic PRNG, so every run checks the same states.
-struct SplitMix64(u64);
+#[path = "common/splitmix.rs"]
+mod splitmix;
+use splitmix::SplitMix64;
 
-impl SplitMix64 {
-    fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-
-    /// Uniform in [lo, hi).
-    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-        let u = (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
-        lo + (hi - lo) * u
-    }
-
-    fn vector(&mut self, lo: f64, hi: f64) -> Vector<3> {
-        Vector3::new(
-            self.uniform(lo, hi),
-            self.uniform(lo, hi),
-            self.uniform(lo, hi),
-        )
-    }
-
-    /// A random state: any configuration, joint speeds up to 3 rad/s.
-    fn state(&mut self) -> (Vector<3>, Vector<3>) {
-        (self.vector(-PI, PI), self.vector(-3.0, 3.0))
-    }
+/// A random state: any configuration, joint speeds up to 3 rad/s.
+fn state(rng: &mut SplitMix64) -> (Vector<3>, Vector<3>) {
+    (rng.vector(-PI, PI), rng.vector(-3.0, 3.0))
 }
 
 const SAMPLES: usize = 1000;
@@ -128,7 +105,7 @@ fn inertia_is_symmetric_positive_definite_and_matches_jacobians() {
     let mut rng = SplitMix64(1);
     let (mut min_eig, mut max_eig, mut max_rel_err) = (f64::INFINITY, 0.0f64, 0.0f64);
     for _ in 0..SAMPLES {
-        let (q, _) = rng.state();
+        let (q, _) = state(&mut rng);
         let b = arm.inertia(&q);
         assert_eq!(b, b.transpose(), "B not symmetric at q = {q:?}");
         assert!(b.cholesky().is_some(), "Cholesky failed at q = {q:?}");
@@ -152,7 +129,7 @@ fn gravity_is_gradient_of_potential_energy() {
     let mut rng = SplitMix64(2);
     let (mut max_rel_g, mut max_rel_u) = (0.0f64, 0.0f64);
     for _ in 0..SAMPLES {
-        let (q, _) = rng.state();
+        let (q, _) = state(&mut rng);
         // U against the forward kinematics: Σ m_i g y_c,i.
         let (_, coms) = kinematics(p, &q);
         let u_ref: f64 = (0..3).map(|i| p.m[i] * p.g * coms[i].y).sum();
@@ -181,7 +158,7 @@ fn bdot_minus_2c_is_skew_symmetric() {
     let mut rng = SplitMix64(3);
     let mut worst = 0.0f64;
     for _ in 0..SAMPLES {
-        let (q, qd) = rng.state();
+        let (q, qd) = state(&mut rng);
         // Ḃ = dB(q + s q̇)/ds at s = 0, by central differences along q̇.
         let bdot =
             (arm.inertia(&(q + qd * FD_STEP)) - arm.inertia(&(q - qd * FD_STEP))) / (2.0 * FD_STEP);
@@ -200,7 +177,7 @@ fn coriolis_matches_christoffel_symbols_of_finite_difference_inertia() {
     let mut rng = SplitMix64(4);
     let mut worst = 0.0f64;
     for _ in 0..SAMPLES {
-        let (q, qd) = rng.state();
+        let (q, qd) = state(&mut rng);
         let d = [0, 1, 2].map(|k| d_inertia_fd(&arm, &q, k));
         // c_ij = Σ_k ½ (∂B_ij/∂q_k + ∂B_ik/∂q_j − ∂B_jk/∂q_i) q̇_k, term by term.
         let c_ref = Matrix3::from_fn(|i, j| {
@@ -223,7 +200,7 @@ fn combined_and_separate_evaluations_agree() {
     let p = arm.params();
     let mut rng = SplitMix64(5);
     for _ in 0..SAMPLES {
-        let (q, qd) = rng.state();
+        let (q, qd) = state(&mut rng);
         let friction = Vector3::from_fn(|i, _| {
             p.fv[i] * qd[i] + p.fc[i] * math::tanh(qd[i] / p.coulomb_velocity)
         });
@@ -247,7 +224,7 @@ fn forward_dynamics_inverts_the_model() {
     let mut rng = SplitMix64(6);
     let mut worst = 0.0f64;
     for _ in 0..SAMPLES {
-        let (q, qd) = rng.state();
+        let (q, qd) = state(&mut rng);
         let qdd = rng.vector(-50.0, 50.0);
         let (b, n) = arm.inertia_and_n(&q, &qd);
         let tau = b * qdd + n;
