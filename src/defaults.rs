@@ -250,8 +250,8 @@ pub const T_JUMP: [f64; N] = [3e-3; N];
 /// Kink thresholds T_kink,j of q̄ \[rad\] (a slope change of 0.1 rad/s within one sample).
 /// Measured on a ±20 % plant, commissioned, suboptimal law, 3 s around the onset: the kink
 /// statistic ([`crate::fd::kink`]) stays at the noise's level, ≤ 5.6e-5 rad with the default
-/// noise and ≤ 1.1e-4 with noise × 2, under every actuator step tried (−50…+4 N·m on joint 1, −20 and +4
-/// on joint 2, −10…+10 on joint 3: identical to fault-free); a sensor ramp gives c Ts:
+/// noise and ≤ 1.1e-4 with noise × 2, under every actuator step tried (−50 and −10 N·m on
+/// joint 1, −20 and +4 on joint 2, −10, +2 and +10 on joint 3: as fault-free); a sensor ramp gives c Ts:
 /// 1.2e-4 … 2.3e-4 for 6…12° over 1 s. A noise kink only matters inside a fault's episode
 /// (kinks open none), so the threshold sits between the default noise's level and the
 /// paper's ramps.

@@ -66,10 +66,10 @@ def kink_statistic(q_meas: np.ndarray, m: int = KINK_M) -> np.ndarray:
     return np.minimum(np.abs(d2[k] - after), np.abs(d2[k] - before))
 
 
-def kink_thresholds(log: ident.Log, margin: float = KINK_MARGIN) -> dict:
-    """{"T_kink[j]": margin x the largest kink statistic of q_meas_j after t_settle's worth
-    of samples, at least KINK_FLOOR}."""
-    s = kink_statistic(log.q_meas)[1000:]
+def kink_thresholds(log: ident.Log, t_settle: float, margin: float = KINK_MARGIN) -> dict:
+    """{"T_kink[j]": margin x the largest kink statistic of q_meas_j after t_settle (the FD
+    raises no q_kink before), at least KINK_FLOOR}."""
+    s = kink_statistic(log.q_meas)[int(round(t_settle / ident.TS)):]
     return {f"T_kink[{j + 1}]": float(max(margin * s[:, j].max(), KINK_FLOOR)) for j in range(3)}
 #: Default length of the recorded excitation [s].
 DURATION = ident.EXCITATION_DURATION
@@ -161,7 +161,8 @@ def commission(log: ident.Log, fd_fmu: str, law: int | None = None, margin: floa
         print(result.summary())
     laws = [name for name, code in LAWS.items() if law is None or code == law]
     maxima, limits = thresholds(fd_fmu, log, result.fd_params, laws, margin, mode)
-    out = {**result.fd_params, **limits, **kink_thresholds(log)}
+    t_settle = float(result.fd_params.get("t_settle", fd_start(fd_fmu, "t_settle")))
+    out = {**result.fd_params, **limits, **kink_thresholds(log, t_settle)}
     if law is not None:
         out["law"] = int(law)
     if verbose:

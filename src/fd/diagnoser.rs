@@ -67,6 +67,8 @@ struct SampleAccumulator<const N: usize> {
     rho: Matrix<N>,
     /// The model-error bound of the thresholds (threshold mode 2; 0 otherwise).
     load: Vector<N>,
+    /// ĝ(q̄) of the sample (threshold mode 2): q̄ is held over it, so it is taken once.
+    gravity: Vector<N>,
     steps: u32,
 }
 
@@ -76,6 +78,7 @@ impl<const N: usize> SampleAccumulator<N> {
             b_z2: Vector::zeros(),
             rho: Matrix::zeros(),
             load: Vector::zeros(),
+            gravity: Vector::zeros(),
             steps: 0,
         }
     }
@@ -189,8 +192,13 @@ where
         t0: f64,
     ) -> Result<Self, FdParamError> {
         params.validate()?;
+        Ok(Self::start(model, params, q0, t0))
+    }
+
+    /// [`Diagnoser::new`] with parameters already validated.
+    fn start(model: R, params: FdParams<N>, q0: &Vector<N>, t0: f64) -> Self {
         let filter = params.filter();
-        Ok(Self {
+        Self {
             substeps: params.substeps(),
             t0,
             t: t0,
@@ -219,35 +227,16 @@ where
             latch_samples: latch_samples(&params),
             model,
             params,
-        })
+        }
     }
 
     /// Start again from the measured positions `q0` at the current time: observers,
     /// differentiator, laws, filters, residuals, latch and the settling time, as
-    /// [`Diagnoser::new`] does; parameters and the model are kept.
+    /// [`Diagnoser::new`] does; parameters, the model, t0 and the time are kept.
     pub fn restart(&mut self, q0: &Vector<N>) {
-        let p = &self.params;
-        self.samples = 0;
-        self.q_prev = *q0;
-        self.differentiator = Differentiator::new(p.diff_order, p.diff_l, q0);
-        self.uio = Uio::new(p.law, q0);
-        self.gos = GosBank::new(p.law, q0);
-        self.acc = SampleAccumulator::new();
-        self.dtau_filter = VectorFilter::new(p.filter());
-        self.rho_filter = MatrixFilter::new(p.filter());
-        self.load_filter = VectorFilter::new(p.filter());
-        self.t_tau_eff = p.t_tau;
-        self.b_z2 = Vector::zeros();
-        self.v_hat = Vector::zeros();
-        self.r_tau = [false; N];
-        self.r_q = [false; N];
-        self.q_sample = *q0;
-        self.chi2_sample = Vector::zeros();
-        self.q_jump = [false; N];
-        self.kinks = KinkDetector::new();
-        self.q_kink = [false; N];
-        self.isolation = Isolation::None;
-        self.latcher = Latcher::new();
+        let t = self.t;
+        *self = Self::start(self.model.clone(), self.params.clone(), q0, self.t0);
+        self.t = t;
     }
 
     /// Change parameters while running. The structural ones, `law`, `h` and `diff_order`, cannot change (the
@@ -348,10 +337,12 @@ where
         self.acc.b_z2 += self.b_z2;
         self.acc.rho += self.gos.rho();
         if self.params.threshold_mode == ThresholdMode::Configuration {
-            let gravity = self.model.gravity(q_meas);
+            if self.acc.steps == 0 {
+                self.acc.gravity = self.model.gravity(q_meas);
+            }
             let inertial = b * self.differentiator.acceleration();
             self.acc.load += configuration_load(
-                &gravity,
+                &self.acc.gravity,
                 &inertial,
                 &self.v_hat,
                 &self.params.load_coefficients(),

@@ -10,8 +10,8 @@
 //!
 //! is c Ts for a ramp's kink and at most a Ts²/2 for an acceleration step a (the mean on its far
 //! side holds the new level; the half is the step falling between two samples): 1e-4 rad is a
-//! 0.1 rad/s slope change, or a 200 rad/s² acceleration step, far above what an actuator
-//! fault gives the arm. Otherwise it is the noise's level. It needs no model and is decided M
+//! 0.1 rad/s slope change, or a 200 rad/s² acceleration step; the actuator faults measured
+//! (`crate::defaults::T_KINK`) left S at the noise's level. It needs no model and is decided M
 //! samples late (M Ts = 5 ms). A step of q̄ (a jump) also gives a kink.
 
 #![forbid(unsafe_code)]
