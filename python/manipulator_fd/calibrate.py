@@ -2,6 +2,7 @@
 after the settling time, over fault-free runs of the default plant with noise and model error.
 
     python -m manipulator_fd.calibrate [--dist dist] [--margin 1.25] [--write thresholds.json]
+                                       [--actuator-observer 1|2]
 
 The fault-free set (`fault_free_set`, also the acceptance set of tests/python/test_fd.py): the
 nominal plant with noise seeds 1..3, and five plants whose masses m, inertias I, rotor inertias
@@ -11,6 +12,11 @@ and the law under test; the residual signals |dtau_hat_j| (13) and |rho_k^(i)|, 
 (19)-(20), are taken after t_settle = 1 s. They do not depend on the thresholds, so one
 calibration run per law gives the maxima; the thresholds printed last are margin x the larger
 of the two laws' maxima, the one set the FMU uses for both (src/defaults.rs).
+
+``--actuator-observer 2`` runs the same set with the generalized-momentum observer making Δτ̂
+(``actuator_observer`` = 2): T_tau is then that observer's (the written JSON also holds
+``actuator_observer`` = 2); T_q comes from the GOS, which does not depend on the actuator observer.
+The FMU's default T_tau is one vector, the UIO's: set the momentum observer's when you run it.
 
 Why no coherent +-10 % plant: all masses, inertias, rotor inertias and viscous frictions +10 %
 (or -10 %) together give a fault-free max |dtau_hat_1| of 43-47 N.m with the default parameters
@@ -71,11 +77,18 @@ def residual_maxima(run, t_settle: float = T_SETTLE) -> tuple[np.ndarray, np.nda
     return tau, rho
 
 
-def calibrate(plant: str, fd: str, law: str, t_end: float = 10.0, t_settle: float = T_SETTLE, verbose=True):
-    """Fault-free maxima (dtau_hat [N.m], rho [rad/s2]) of one law over `fault_free_set()`."""
+def fd_params(law: str, actuator_observer: int = 1) -> dict:
+    """The FD's parameters of a calibration run (``actuator_observer`` only when not the UIO)."""
+    return {"law": LAWS[law], **({"actuator_observer": actuator_observer} if actuator_observer != 1 else {})}
+
+
+def calibrate(plant: str, fd: str, law: str, t_end: float = 10.0, t_settle: float = T_SETTLE, verbose=True,
+              actuator_observer: int = 1):
+    """Fault-free maxima (dtau_hat [N.m], rho [rad/s2]) of one law over `fault_free_set()`, with
+    the actuator observer `actuator_observer` (1 UIO, 2 generalized momentum)."""
     tau_max, rho_max = np.zeros(3), np.zeros(3)
     for name, params in fault_free_set():
-        run = simulate(plant, fd, t_end, plant_params=params, fd_params={"law": LAWS[law]})
+        run = simulate(plant, fd, t_end, plant_params=params, fd_params=fd_params(law, actuator_observer))
         tau, rho = residual_maxima(run, t_settle)
         tau_max, rho_max = np.maximum(tau_max, tau), np.maximum(rho_max, rho)
         if verbose:
@@ -83,13 +96,17 @@ def calibrate(plant: str, fd: str, law: str, t_end: float = 10.0, t_settle: floa
     return tau_max, rho_max
 
 
-def thresholds(plant: str, fd: str, margin: float = 1.25, verbose: bool = False) -> dict:
+def thresholds(plant: str, fd: str, margin: float = 1.25, verbose: bool = False, actuator_observer: int = 1) -> dict:
     """The thresholds the FD FMU's defaults must hold: margin x the larger of the two laws'
-    fault-free maxima, per law and for both (``{"T_tau": [...], "T_q": [...], "per_law": {...}}``)."""
-    per_law = {law: calibrate(plant, fd, law, verbose=verbose) for law in LAWS}
+    fault-free maxima, per law and for both (``{"T_tau": [...], "T_q": [...], "per_law": {...}}``);
+    with `actuator_observer` 2 those of the momentum observer (and ``"actuator_observer": 2``)."""
+    if actuator_observer not in (1, 2):
+        raise ValueError(f"actuator_observer = {actuator_observer!r}: 1 (UIO) or 2 (generalized momentum)")
+    per_law = {law: calibrate(plant, fd, law, verbose=verbose, actuator_observer=actuator_observer) for law in LAWS}
     tau = np.maximum(*[r[0] for r in per_law.values()])
     rho = np.maximum(*[r[1] for r in per_law.values()])
     return {
+        **({"actuator_observer": actuator_observer} if actuator_observer != 1 else {}),
         "margin": margin,
         "T_tau": list(margin * tau),
         "T_q": list(margin * rho),
@@ -102,10 +119,14 @@ def main(argv=None):
     ap.add_argument("--dist", default="dist")
     ap.add_argument("--margin", type=float, default=1.25)
     ap.add_argument("--write", metavar="FILE", help="also write the thresholds and maxima as JSON")
+    ap.add_argument("--actuator-observer", type=int, choices=(1, 2), default=1,
+                    help="1 the paper's UIO (default), 2 the generalized-momentum observer: T_tau of that observer")
     args = ap.parse_args(argv)
     plant = os.path.join(args.dist, "ManipulatorPlant.fmu")
     fd = os.path.join(args.dist, "ManipulatorFD.fmu")
-    out = thresholds(plant, fd, args.margin, verbose=True)
+    if args.actuator_observer != 1:
+        print(f"actuator observer {args.actuator_observer} (generalized momentum): T_tau of its Δτ̂; T_q of the GOS")
+    out = thresholds(plant, fd, args.margin, verbose=True, actuator_observer=args.actuator_observer)
     results = {law: (np.array(v["max_dtau_hat"]), np.array(v["max_rho"])) for law, v in out["per_law"].items()}
     print()
     fmt = lambda v, p: np.array2string(v, precision=p, floatmode="fixed")  # noqa: E731

@@ -1,6 +1,7 @@
 """Commissioning: identify the arm from a fault-free log, then calibrate the FD's thresholds on it.
 
     python -m manipulator_fd.commission LOG.csv --out fd_params.json [--law 1|2] [--margin 1.25]
+           [--actuator-observer 1|2]
     python -m manipulator_fd.commission LOG.csv --out fd_params.json --plant dist/ManipulatorPlant.fmu
            [--plant-params P.json] [--duration 60] [--noise-scale k]
 
@@ -15,6 +16,12 @@
    sensor noise sets how small a ramp's kink can be told from it).
    With ``--law``, the thresholds of that law and ``law`` itself; without, the larger of the two
    laws' thresholds, one file that serves both (as the FMU's defaults do).
+
+``--actuator-observer 2``: the replays run the FD with ``actuator_observer`` = 2 (the
+generalized-momentum observer makes Δτ̂), so T_tau (and mode 2's coefficients) are that observer's;
+the output also holds ``actuator_observer`` = 2. T_q and T_kink come from the GOS and q̄ as with the
+UIO (the GOS does not depend on the actuator observer). The FMU's default T_tau is one vector for
+both observers: set the ones of the observer you run.
 
 ``--threshold-mode 2`` (the default; 1 writes fixed T_tau): thresholds that follow the configuration (the FD's ``threshold_mode`` 2,
 T_tau_eff = T_tau + F*(c_g |g(q_bar)| + c_b |B(q_bar) v'| + T_rev exp(-|v|/v_rev))). The replay
@@ -151,22 +158,28 @@ def thresholds(fd_fmu: str, log: ident.Log, fd_params: dict, laws, margin: float
 
 
 def commission(log: ident.Log, fd_fmu: str, law: int | None = None, margin: float = MARGIN,
-               data_sheet: dict | None = None, verbose: bool = False, mode: int = 2):
+               data_sheet: dict | None = None, verbose: bool = False, mode: int = 2, actuator_observer: int = 1):
     """(FD start values: the identified model and the thresholds, the Identification, the residual
     maxima per law). `law` 1 or 2: its thresholds and ``law`` in the output; None: both laws'
     larger. `mode` 2 (the default): the thresholds of threshold mode 2 (`thresholds`); 1 fixed
-    T_tau."""
+    T_tau. `actuator_observer` 2: the thresholds of the momentum observer, and
+    ``actuator_observer`` in the output."""
+    if actuator_observer not in (1, 2):
+        raise ValueError(f"actuator_observer = {actuator_observer!r}: 1 (UIO) or 2 (generalized momentum)")
     result = ident.identify(log, data_sheet)
     if verbose:
         print(result.summary())
     laws = [name for name, code in LAWS.items() if law is None or code == law]
-    maxima, limits = thresholds(fd_fmu, log, result.fd_params, laws, margin, mode)
+    observer = {} if actuator_observer == 1 else {"actuator_observer": actuator_observer}
+    maxima, limits = thresholds(fd_fmu, log, {**result.fd_params, **observer}, laws, margin, mode)
     t_settle = float(result.fd_params.get("t_settle", fd_start(fd_fmu, "t_settle")))
-    out = {**result.fd_params, **limits, **kink_thresholds(log, t_settle)}
+    out = {**result.fd_params, **limits, **kink_thresholds(log, t_settle), **observer}
     if law is not None:
         out["law"] = int(law)
     if verbose:
         fmt = lambda v, p: np.array2string(np.asarray(v), precision=p, floatmode="fixed")  # noqa: E731
+        if observer:
+            print("actuator observer 2 (generalized momentum): T_tau of its Δτ̂; T_q of the GOS")
         for name, (tau, rho) in maxima.items():
             print(f"{name:<15} fault-free max |dtau_hat| = {fmt(tau, 3)} N.m   max |rho| = {fmt(rho, 4)} rad/s2 "
                   f"(after t_settle, replaying the log)")
@@ -185,6 +198,8 @@ def main(argv=None):
     ap.add_argument("log", help="fault-free CSV log (time, tau[1..3], q_meas[1..3] at 1 kHz); written first with --plant")
     ap.add_argument("--out", required=True, help="the FD start values (JSON): identified model and thresholds")
     ap.add_argument("--law", type=int, choices=(1, 2), help="1 super-twisting, 2 suboptimal (default: thresholds for both)")
+    ap.add_argument("--actuator-observer", type=int, choices=(1, 2), default=1,
+                    help="1 the paper's UIO (default), 2 the generalized-momentum observer: T_tau of that observer")
     ap.add_argument("--margin", type=float, default=MARGIN, help=f"threshold = margin x fault-free maximum (default {MARGIN})")
     ap.add_argument("--threshold-mode", type=int, choices=(1, 2), default=2,
                     help="1 fixed T_tau, 2 thresholds that follow the configuration, fitted (default)")
@@ -204,7 +219,7 @@ def main(argv=None):
         log = ident.read_log(args.log)
         sheet = ident.load_json(args.data_sheet) if args.data_sheet else None
         out, result, _ = commission(log, args.fd, args.law, args.margin, sheet, verbose=True,
-                                    mode=args.threshold_mode)
+                                    mode=args.threshold_mode, actuator_observer=args.actuator_observer)
     except ident.IdentificationError as e:
         print(f"commission: {e}", file=sys.stderr)
         return 2

@@ -105,6 +105,15 @@ def sensor_fs_ft(run: Run, scenario: Scenario, t_settle: float) -> tuple[float, 
     return float(min(others)), ft
 
 
+def dtau_rms(run: Run, t_from: float, t_to: float) -> np.ndarray | None:
+    """RMS of dtau_hat[j] per joint over t_from < t < t_to (None if no sample): with no fault
+    there, Δτ̂'s chattering, noise and model-error floor in one number (its error, Δτ being 0)."""
+    w = (run.t > t_from) & (run.t < t_to)
+    if not w.any():
+        return None
+    return np.sqrt(np.mean(run.stack("dtau_hat")[w] ** 2, axis=0))
+
+
 @dataclass
 class ResidualMaxima:
     """Per-window maxima of the residuals normalised by their thresholds, from which the flags at
@@ -127,12 +136,14 @@ class ResidualMaxima:
 
 def residual_maxima(run: Run, t_from: float, t_to: float, t_tau, t_q) -> ResidualMaxima | None:
     """ResidualMaxima over t_from < t < t_to (None if the window has no sample); `t_tau`, `t_q`
-    are the thresholds the FD ran with."""
+    are the thresholds the FD ran with: `t_tau` (3,), or (len(run.t), 3) per sample (the FD's
+    output T_tau_eff, which r_tau compares with in threshold mode 2; T_tau itself in mode 1)."""
     w = (run.t > t_from) & (run.t < t_to)
     if not w.any():
         return None
     t_tau, t_q = np.asarray(t_tau, float), np.asarray(t_q, float)
-    tau = np.array([np.abs(run[f"dtau_hat[{j}]"][w]).max() / t_tau[j - 1] for j in (1, 2, 3)])
+    t_tau = t_tau[w] if t_tau.ndim == 2 else np.broadcast_to(t_tau, (int(w.sum()), 3))
+    tau = np.array([np.max(np.abs(run[f"dtau_hat[{j}]"][w]) / t_tau[:, j - 1]) for j in (1, 2, 3)])
     act = np.column_stack([
         np.max(np.column_stack([np.abs(run[f"rho[{i},{k}]"][w]) / t_q[k - 1] for k in (1, 2, 3) if k != i]), axis=1)
         for i in (1, 2, 3)

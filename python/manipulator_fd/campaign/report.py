@@ -17,6 +17,14 @@ can make observer i quiet (20) and so raise r_q,i, a non-monotone effect the cur
 (3) the runs are not re-simulated, which is exact since the thresholds act on the flags only.
 At k = 1 the counts are those of the residual flags the FD computed (tests/python/test_campaign.py
 checks this).
+
+Runs are grouped by *diagnoser*: the law for the paper's UIO (so the tables of a campaign without
+the momentum observer read as before), "momentum (GOS <law>)" for ``actuator_observer`` = 2. A
+campaign with the momentum observer also gets the section "Actuator observers compared"
+(``comparison``): per diagnoser, kind and joint the detection and correct-isolation rates, the
+smallest step (× the paper's size) from which every larger one of the sweep is correctly isolated
+in >= 95 % of runs, delays, Δτ̂'s steady-state error, and fault-free the false alarms and the RMS of
+Δτ̂ (``dtau_rms``, over every run's fault-free part).
 """
 
 from __future__ import annotations
@@ -37,8 +45,25 @@ PLOT_EDGES = [0.05 + 0.1 * i for i in range(10)] + [1.125, 1.375, 1.75, 2.5]
 K_SWEEP = np.round(np.geomspace(0.25, 8.0, 41), 4)
 
 
+#: Share of runs a size must be correctly isolated in to count as isolated (comparison table).
+ISOLATED_SHARE = 0.95
+
+
 def _num(s):
     return None if s == "" else float(s)
+
+
+def diagnoser(observer: int | None, law: str) -> str:
+    """The label of an (actuator_observer, law) pair: the law for the UIO (1, or a table without
+    the column), "momentum (GOS <law>)" for the generalized-momentum observer (2)."""
+    return law if observer in (None, 1) else f"momentum (GOS {law})"
+
+
+def diagnosers(recs) -> list[str]:
+    """The diagnosers of `recs` in a fixed order: the UIO's laws, then the momentum observer's."""
+    order = [diagnoser(o, law) for o in (1, 2) for law in LAWS]
+    present = {r["diagnoser"] for r in recs}
+    return [d for d in order if d in present]
 
 
 def parse(rows: dict[str, dict[str, str]]) -> list[dict]:
@@ -46,14 +71,16 @@ def parse(rows: dict[str, dict[str, str]]) -> list[dict]:
     out = []
     for r in rows.values():
         d = dict(r)
-        for k in ("joint", "code", "fault", "noise_seed"):
-            d[k] = None if r[k] == "" else int(r[k])
+        for k in ("joint", "code", "fault", "noise_seed", "actuator_observer", "plant_index"):
+            d[k] = None if r.get(k, "") == "" else int(r[k])
+        d["diagnoser"] = diagnoser(d["actuator_observer"], r["law"])
         for k in ("detected", "correct", "false_alarm", "residual_after", "commissioned", "commission"):
             d[k] = None if r[k] == "" else r[k] == "1"
         for k in ("size", "size_rel", "onset", "t_detect", "delay", "dtau_error", "fs", "ft", "before_k", "after_k",
                   "model_error", "noise_scale", "amp_scale", "freq_scale", "ramp_time", "ident_err",
-                  *[f"T_tau[{j}]" for j in (1, 2, 3)], *[f"T_q[{j}]" for j in (1, 2, 3)]):
-            d[k] = _num(r[k])
+                  *[f"T_tau[{j}]" for j in (1, 2, 3)], *[f"T_q[{j}]" for j in (1, 2, 3)],
+                  *[f"dtau_rms[{j}]" for j in (1, 2, 3)], *[f"before_tau[{j}]" for j in (1, 2, 3)]):
+            d[k] = _num(r.get(k, ""))
         out.append(d)
     return out
 
@@ -80,11 +107,11 @@ def _percentiles(xs):
 
 
 def operating_curve(recs) -> tuple[np.ndarray, np.ndarray, dict]:
-    """(false-alarm rate, detection rate) per law over K_SWEEP: {law: (fa, det)}."""
+    """(false-alarm rate, detection rate) per diagnoser over K_SWEEP: {diagnoser: (fa, det)}."""
     curves = {}
-    for law in LAWS:
-        free = [r["before_k"] for r in recs if r["law"] == law and r["kind"] == "none" and r["before_k"] is not None]
-        faulty = [r["after_k"] for r in recs if r["law"] == law and r["kind"] != "none" and r["after_k"] is not None]
+    for law in diagnosers(recs):
+        free = [r["before_k"] for r in recs if r["diagnoser"] == law and r["kind"] == "none" and r["before_k"] is not None]
+        faulty = [r["after_k"] for r in recs if r["diagnoser"] == law and r["kind"] != "none" and r["after_k"] is not None]
         if not free and not faulty:
             continue
         free, faulty = np.asarray(free), np.asarray(faulty)
@@ -106,17 +133,93 @@ def _commissioning(recs) -> list[str]:
         return []
     ok = [r for r in asked if r["status"] == "ok" and r["commissioned"]]
     plants = {r["commission_seed"]: r for r in ok}.values()
+    sets = {(r["commission_seed"], r["diagnoser"] if r.get("commission_laws") == "own" else r.get("actuator_observer"))
+            for r in ok}
     lines = ["", "## Commissioning", "",
              f"{len(asked)} runs asked for commissioning: {len(ok)} ran commissioned, "
              f"{sum(r['status'] != 'ok' for r in asked)} are error rows (a failed identification among them). "
-             f"{len(plants)} plants commissioned (one log each, both laws)."]
+             f"{len(plants)} plants commissioned (one log each), {len(sets)} threshold sets "
+             + ("(one per observer and law)." if any(r.get("commission_laws") == "own" for r in ok)
+                else "(one per observer, both laws).")]
     if plants:
         err = np.array([r["ident_err"] for r in plants])
         lines += [f"Largest relative base-parameter error per plant: median {100 * np.median(err):.3f} %, "
-                  f"max {100 * err.max():.3f} %.", "", "| threshold | min | median | max |", "|---|---|---|---|"]
+                  f"max {100 * err.max():.3f} %.", "", "| threshold | diagnoser | min | median | max |",
+                  "|---|---|---|---|---|"]
         for name in [f"T_tau[{j}]" for j in (1, 2, 3)] + [f"T_q[{j}]" for j in (1, 2, 3)]:
-            v = np.array([r[name] for r in plants])
-            lines.append(f"| {name} | {v.min():.4g} | {np.median(v):.4g} | {v.max():.4g} |")
+            for who in diagnosers(ok):
+                v = np.array([r[name] for r in {r["commission_seed"]: r for r in ok if r["diagnoser"] == who}.values()])
+                lines.append(f"| {name} | {who} | {v.min():.4g} | {np.median(v):.4g} | {v.max():.4g} |")
+    return lines
+
+def size_label(rel: float) -> float:
+    """|size_rel| rounded to 0.05 (a sweep's grid values 0.1, 0.2, ... stay themselves)."""
+    return round(0.05 * round(abs(rel) / 0.05), 3)
+
+
+def smallest_isolated(runs, share: float = ISOLATED_SHARE):
+    """The smallest |size_rel| (binned, ``size_label``) from which every larger size of `runs` is
+    correctly isolated in at least `share` of its runs: (size, its rate), or None if the largest
+    size is not."""
+    bins = defaultdict(list)
+    for r in runs:
+        bins[size_label(r["size_rel"])].append(bool(r["correct"]))
+    best = None
+    for size in sorted(bins, reverse=True):
+        rate = float(np.mean(bins[size]))
+        if rate < share:
+            break
+        best = (size, rate)
+    return best
+
+
+def _median_p90(xs, scale=1.0, fmt="{:.3g}"):
+    if not xs:
+        return "–"
+    m, p = np.percentile(np.asarray(xs, float) * scale, [50, 90])
+    return f"{fmt.format(m)} / {fmt.format(p)}"
+
+
+def comparison(ok: list[dict]) -> list[str]:
+    """The section comparing the actuator observers (issue 14), from the ok rows: faulty runs per
+    kind, joint and diagnoser; fault-free behaviour per diagnoser and joint."""
+    who = diagnosers(ok)
+    faulty = [r for r in ok if r["kind"] != "none"]
+    free = [r for r in ok if r["kind"] == "none"]
+    lines = ["", "## Actuator observers compared", "",
+             "Faulty runs, all profiles. *Smallest step*: the smallest |size| × the paper's fault from which every "
+             f"larger step of the sweep is correctly isolated in ≥ {100 * ISOLATED_SHARE:.0f} % of its runs ('–': not "
+             "even the largest). Delays of the correctly isolated steps. Δτ̂ error: \\|mean − Δτ\\|/\\|Δτ\\| over the "
+             "last second of the actuator steps, median / p90.", "",
+             "| kind | joint | diagnoser | runs | detected | correctly isolated | smallest step isolated (rate) | "
+             "delay p50 / p90 [ms] | Δτ̂ error, steps [%] |", "|---|---|---|---|---|---|---|---|---|"]
+    for kind in ("actuator", "sensor"):
+        for joint in (1, 2, 3):
+            for d in who:
+                g = [r for r in faulty if r["kind"] == kind and r["joint"] == joint and r["diagnoser"] == d]
+                if not g:
+                    continue
+                steps = [r for r in g if r["profile"] == "step"]
+                small = smallest_isolated(steps) if steps else None
+                small = "–" if small is None else f"{small[0]:g} ({100 * small[1]:.0f} %)"
+                delays = [r["delay"] for r in steps if r["correct"] and r["delay"] is not None]
+                p = _percentiles(delays)
+                err = [r["dtau_error"] for r in steps if r["dtau_error"] is not None] if kind == "actuator" else []
+                lines.append(f"| {kind} | {joint} | {d} | {len(g)} | {_pct(sum(r['detected'] for r in g), len(g))} | "
+                             f"{_pct(sum(r['correct'] for r in g), len(g))} | {small} | {p[0]} / {p[1]} | "
+                             f"{_median_p90(err, 100, '{:.1f}')} |")
+    lines += ["", "Fault-free: the fault-free runs (false alarm: a residual raised after t_settle or a code latched; "
+              "r_tau,j: Δτ̂_j above its threshold), and the RMS of Δτ̂_j over the fault-free part of every run (after "
+              "t_settle and before the onset), median / p90 [N·m].", "",
+              "| diagnoser | fault-free runs | false alarm | r_tau,1 / 2 / 3 raised | RMS Δτ̂_1 | RMS Δτ̂_2 | RMS Δτ̂_3 |",
+              "|---|---|---|---|---|---|---|"]
+    for d in who:
+        z = [r for r in free if r["diagnoser"] == d]
+        raised = " / ".join(str(sum((r[f"before_tau[{j}]"] or 0) > 1.0 for r in z)) for j in (1, 2, 3))
+        rms = [_median_p90([r[f"dtau_rms[{j}]"] for r in ok if r["diagnoser"] == d and r[f"dtau_rms[{j}]"] is not None])
+               for j in (1, 2, 3)]
+        lines.append(f"| {d} | {len(z)} | {_pct(sum(bool(r['false_alarm'] or r['detected']) for r in z), len(z))} | "
+                     f"{raised} | {' | '.join(rms)} |")
     return lines
 
 
@@ -127,46 +230,49 @@ def summary(recs: list[dict], title: str) -> str:
     lines = [f"# Campaign {title}", "", f"{len(recs)} runs: {len(ok)} ok, {len(err)} error.", ""]
     faulty = [r for r in ok if r["kind"] != "none"]
     free = [r for r in ok if r["kind"] == "none"]
-    lines += ["## Headline", "", "| law | step faults ≥ the paper's size: detected | correctly isolated | "
+    who = "law" if all(r.get("actuator_observer") in (None, 1) for r in recs) else "diagnoser"
+    lines += ["## Headline", "", f"| {who} | step faults ≥ the paper's size: detected | correctly isolated | "
               "all faulty runs: detected | correctly isolated | fault-free: false alarm |", "|---|---|---|---|---|---|"]
-    for law in LAWS:
-        big = [r for r in faulty if r["law"] == law and r["profile"] == "step" and abs(r["size_rel"]) >= 1.0 - 1e-9]
-        f = [r for r in faulty if r["law"] == law]
-        z = [r for r in free if r["law"] == law]
+    for law in diagnosers(ok):
+        big = [r for r in faulty if r["diagnoser"] == law and r["profile"] == "step" and abs(r["size_rel"]) >= 1.0 - 1e-9]
+        f = [r for r in faulty if r["diagnoser"] == law]
+        z = [r for r in free if r["diagnoser"] == law]
         if f or z:
             lines.append(f"| {law} | {_pct(sum(r['detected'] for r in big), len(big))} | {_pct(sum(r['correct'] for r in big), len(big))} | "
                          f"{_pct(sum(r['detected'] for r in f), len(f))} | {_pct(sum(r['correct'] for r in f), len(f))} | "
                          f"{_pct(sum(r['false_alarm'] or r['detected'] for r in z), len(z))} |")
     lines += _commissioning(recs)
-    lines += ["", "## Per fault kind, joint and law", "",
-              "| kind | joint | law | runs | detected | correctly isolated | alarm before onset | delay p50 / p90 / p99 [ms] |",
+    if any(r.get("actuator_observer") == 2 for r in ok):
+        lines += comparison(ok)
+    lines += ["", f"## Per fault kind, joint and {who}", "",
+              f"| kind | joint | {who} | runs | detected | correctly isolated | alarm before onset | delay p50 / p90 / p99 [ms] |",
               "|---|---|---|---|---|---|---|---|"]
     groups = defaultdict(list)
     for r in faulty:
-        groups[(r["kind"], r["joint"], r["law"])].append(r)
+        groups[(r["kind"], r["joint"], r["diagnoser"])].append(r)
     for (kind, joint, law), g in sorted(groups.items()):
         delays = [r["delay"] for r in g if r["detected"] and not r["false_alarm"] and r["delay"] is not None]
         p = _percentiles(delays)
         lines.append(f"| {kind} | {joint} | {law} | {len(g)} | {_pct(sum(r['detected'] for r in g), len(g))} | "
                      f"{_pct(sum(r['correct'] for r in g), len(g))} | {_pct(sum(r['false_alarm'] for r in g), len(g))} | "
                      f"{p[0]} / {p[1]} / {p[2]} |")
-    lines += ["", "## Per fault size (|size| as a multiple of the paper's fault), both laws", "",
-              "| kind | joint | size × paper | law | runs | detected | correctly isolated |", "|---|---|---|---|---|---|---|"]
+    lines += ["", f"## Per fault size (|size| as a multiple of the paper's fault), every {who}", "",
+              f"| kind | joint | size × paper | {who} | runs | detected | correctly isolated |", "|---|---|---|---|---|---|---|"]
     groups = defaultdict(list)
     for r in faulty:
-        groups[(r["kind"], r["joint"], size_bin(r["size_rel"]), r["law"])].append(r)
+        groups[(r["kind"], r["joint"], size_bin(r["size_rel"]), r["diagnoser"])].append(r)
     for (kind, joint, b, law), g in sorted(groups.items()):
         lines.append(f"| {kind} | {joint} | {_bin_label(b)} | {law} | {len(g)} | {_pct(sum(r['detected'] for r in g), len(g))} | "
                      f"{_pct(sum(r['correct'] for r in g), len(g))} |")
     lines += ["", "## Fault-free runs", "",
-              "| law | set | model error | noise std × | runs | false alarm (residual raised) | fault latched |",
+              f"| {who} | set | model error | noise std × | runs | false alarm (residual raised) | fault latched |",
               "|---|---|---|---|---|---|---|"]
-    for law in LAWS:
+    for law in diagnosers(ok):
         groups = defaultdict(list)
         for r in free:
-            if r["law"] == law:
+            if r["diagnoser"] == law:
                 groups[(r["set"], r["model_error"], r["noise_scale"])].append(r)
-        groups[("all", math.inf, math.inf)] = [r for r in free if r["law"] == law]
+        groups[("all", math.inf, math.inf)] = [r for r in free if r["diagnoser"] == law]
         for (name, me, ns), g in sorted(groups.items(), key=lambda kv: (kv[0][0] == "all",) + kv[0]):
             if not g:
                 continue
@@ -174,12 +280,12 @@ def summary(recs: list[dict], title: str) -> str:
             lines.append(f"| {law} | {' | '.join(cells)} | {len(g)} | {_pct(sum(r['false_alarm'] for r in g), len(g))} | "
                          f"{_pct(sum(r['detected'] for r in g), len(g))} |")
     lines += ["", "## Delays t_fault − onset by profile [ms] (runs without an alarm before the onset)", "",
-              "| kind | profile | law | detected | p50 / p90 / p99 | correctly isolated | p50 / p90 / p99 |",
+              f"| kind | profile | {who} | detected | p50 / p90 / p99 | correctly isolated | p50 / p90 / p99 |",
               "|---|---|---|---|---|---|---|"]
     for kind in ("actuator", "sensor"):
         for profile in ("step", "ramp", "intermittent"):
-            for law in LAWS:
-                g = [r for r in faulty if r["kind"] == kind and r["profile"] == profile and r["law"] == law
+            for law in diagnosers(ok):
+                g = [r for r in faulty if r["kind"] == kind and r["profile"] == profile and r["diagnoser"] == law
                      and r["detected"] and not r["false_alarm"] and r["delay"] is not None]
                 if g:
                     c = [r["delay"] for r in g if r["correct"]]
@@ -205,8 +311,13 @@ def summary(recs: list[dict], title: str) -> str:
                 lines.append(f"| {k:g} | " + " | ".join(cells) + " |")
     if err:
         lines += ["", "## Runs with status error", ""]
-        lines += [f"- `{r['run_id']}` ({r['kind']} {r['joint'] or ''} {r['law']}): {r['error']}" for r in sorted(err, key=lambda r: r["run_id"])]
+        lines += [f"- `{r['run_id']}` ({r['kind']} {r['joint'] or ''} {r['diagnoser']}): {r['error']}" for r in sorted(err, key=lambda r: r["run_id"])]
     return "\n".join(lines) + "\n"
+
+
+#: Plot colour of each diagnoser.
+COLOURS = {"super_twisting": "tab:blue", "suboptimal": "tab:orange", diagnoser(2, "super_twisting"): "tab:red",
+           diagnoser(2, "suboptimal"): "tab:green"}
 
 
 def plots(recs: list[dict], out: str, thresholds: dict | None = None) -> list[str]:
@@ -218,15 +329,15 @@ def plots(recs: list[dict], out: str, thresholds: dict | None = None) -> list[st
 
     ok = [r for r in recs if r["status"] == "ok"]
     faulty = [r for r in ok if r["kind"] != "none"]
-    colours = {"super_twisting": "tab:blue", "suboptimal": "tab:orange"}
+    colours = COLOURS
     paths = []
     # Detection and correct isolation against |size|, per kind (rows) and joint (columns).
     fig, axes = plt.subplots(2, 3, figsize=(13, 7), constrained_layout=True)
     for row, kind in enumerate(("actuator", "sensor")):
         for col, joint in enumerate((1, 2, 3)):
             ax = axes[row, col]
-            for law in LAWS:
-                g = [r for r in faulty if r["kind"] == kind and r["joint"] == joint and r["law"] == law and r["profile"] == "step"]
+            for law in diagnosers(ok):
+                g = [r for r in faulty if r["kind"] == kind and r["joint"] == joint and r["diagnoser"] == law and r["profile"] == "step"]
                 bins = defaultdict(list)
                 for r in g:
                     bins[int(np.searchsorted(PLOT_EDGES, abs(r["size_rel"])))].append(r)
@@ -254,8 +365,8 @@ def plots(recs: list[dict], out: str, thresholds: dict | None = None) -> list[st
     # Delay distribution (empirical CDF) per kind and law.
     fig, ax = plt.subplots(figsize=(7, 4.5), constrained_layout=True)
     for kind, ls in (("actuator", "-"), ("sensor", "--")):
-        for law in LAWS:
-            d = np.sort([r["delay"] * 1e3 for r in faulty if r["kind"] == kind and r["law"] == law and r["detected"]
+        for law in diagnosers(ok):
+            d = np.sort([r["delay"] * 1e3 for r in faulty if r["kind"] == kind and r["diagnoser"] == law and r["detected"]
                          and not r["false_alarm"] and r["delay"] is not None])
             if d.size:
                 ax.step(np.maximum(d, 1.0), np.arange(1, d.size + 1) / d.size, where="post", ls=ls, color=colours[law],

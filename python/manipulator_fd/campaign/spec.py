@@ -15,6 +15,13 @@ limit in seconds, and defaults for every set of ``law`` and any scenario paramet
 drawn: each scenario runs with every listed law on the same plant, noise and fault (paired
 comparisons of the laws). ``plant = {...}`` and ``fd = {...}`` pass raw FMU parameters through.
 
+The diagnoser (issue 14) is crossed the same way: ``actuator_observer`` (1 or "uio": the paper's
+UIO (4) with ``law``, the default; 2 or "momentum": the generalized-momentum observer, the GOS
+keeping ``law``), a scalar or a list, is crossed with ``law``; or ``diagnosers = [[observer, law],
+...]`` lists the pairs to run (e.g. the momentum observer with one GOS law only), instead of
+``law`` and ``actuator_observer``. Every pair of a scenario sees the same draws (plant, noise,
+fault, onset): the pairs consume no random number.
+
 Every random choice of scenario r of grid point g in set s comes from
 ``numpy.random.default_rng([campaign seed, s, g, r])`` in a fixed order (the drawn parameters in
 ``PARAMETERS`` order, then the noise seed, then the model-error factors: three per parameter of
@@ -36,9 +43,22 @@ commissions the FD on that log (``commission.commission``, law None: one thresho
 laws) and diagnoses with the commissioned start values, the set's raw ``fd = {...}`` on top. Both
 laws of a scenario share the plant, so its commissioning is done once (``task.commissioned``).
 
-The three keys ``error_params``, ``commission``, ``commission_duration`` enter the run id only
-when they differ from ``NEUTRAL`` (their values in a file that does not use them), so the files
-written before they existed keep their run ids.
+``commission_laws = "own"`` commissions every (observer, law) pair on its own (the thresholds of
+the scenario's law, ``commission --law``); the default ``"both"`` gives one threshold set for both
+laws per observer, as before. Each observer is always commissioned on its own (its own T_tau; the
+same log of the plant for every observer and law: the log's noise seed comes from the plant only).
+
+A pool of plants (``plants = K``, in a set or in ``[campaign]``): the model-error factors of draw
+n = g R + r of a set are those of plant n mod K, drawn from ``numpy.random.default_rng([campaign
+seed, POOL_TAG, n mod K])`` (three per parameter of ``error_params``), so every set with the same
+K, ``model_error`` and ``error_params`` draws from the same K plants, and a commissioned campaign
+commissions K plants (per observer), not one per scenario. The scenario's ``plant_index`` is
+n mod K; the other draws (noise seed, fault, onset) stay the scenario's own.
+
+The keys ``error_params``, ``commission``, ``commission_duration``, ``commission_laws``,
+``actuator_observer`` and ``plant_index`` enter the run id only when they differ from ``NEUTRAL``
+(their values in a file that does not use them), so the files written before they existed keep
+their run ids.
 """
 
 from __future__ import annotations
@@ -84,6 +104,7 @@ PARAMETERS = {
     "error_params": "default",  # which plant parameters model_error draws: a key of ERROR_SETS
     "commission": False,     # commission the FD on a fault-free excitation log of the plant first
     "commission_duration": EXCITATION_DURATION,  # [s] of that log
+    "commission_laws": "both",  # "both": one threshold set for both laws; "own": per (observer, law)
 }
 #: The plant parameters each value of ``error_params`` draws, in their draw order.
 ERROR_SETS = {"default": tuple(ERROR_PARAMS), "all": tuple(DRAWN)}
@@ -91,9 +112,15 @@ ERROR_SETS = {"default": tuple(ERROR_PARAMS), "all": tuple(DRAWN)}
 ALL_ERROR_PARAMS = tuple(DRAWN)
 #: Values of the keys added after the first campaigns, in a scenario that does not use them: left
 #: out of the run id (the run ids of older files stay the same).
-NEUTRAL = {"error_params": "default", "commission": False, "commission_duration": None}
-#: Keys of a set that are not scenario parameters.
-SET_KEYS = {"name", "runs", "law", "plant", "fd"}
+NEUTRAL = {"error_params": "default", "commission": False, "commission_duration": None, "commission_laws": "both",
+           "actuator_observer": 1, "plant_index": None}
+#: Keys of a set that are not scenario parameters (``law``, ``actuator_observer``, ``diagnosers``
+#: are crossed, ``plants`` sizes the pool).
+SET_KEYS = {"name", "runs", "law", "actuator_observer", "diagnosers", "plants", "plant", "fd"}
+#: Values of ``actuator_observer``: the FMU's codes, by name or as the code itself.
+OBSERVERS = {"uio": 1, "momentum": 2}
+#: Entropy word of the plant pool's generators (the scenarios' have four words, these three).
+POOL_TAG = 0x706F6F6C
 #: Drawn times are rounded to the plant's 1 ms sample, drawn sizes to 1e-3 N.m or deg.
 ROUND = {"onset": 3, "ramp_time": 3, "period": 3, "on_time": 3, "size": 3, "t_end": 3}
 
@@ -160,10 +187,45 @@ def _check(sc: dict) -> None:
     d = sc["commission_duration"]
     if sc["commission"] and not (type(d) in (int, float) and 0 < d < math.inf):
         raise CampaignError(f"commission_duration = {d!r}: a time in seconds > 0")
+    if sc["commission_laws"] not in ("both", "own"):
+        raise CampaignError(f"commission_laws = {sc['commission_laws']!r}: \"both\" or \"own\"")
+
+
+def observer_code(v) -> int:
+    """The FMU's ``actuator_observer`` of a campaign value: 1, 2, "uio" or "momentum"."""
+    code = OBSERVERS.get(v, v) if isinstance(v, str) else v
+    if type(code) is not int or code not in OBSERVERS.values():
+        raise CampaignError(f"actuator_observer = {v!r}: one of 1, 2, {', '.join(map(repr, OBSERVERS))}")
+    return code
+
+
+def diagnosers(spec: dict, head: dict, where: str) -> list[tuple[int, str]]:
+    """The (actuator_observer, law) pairs a set runs, in file order: its ``diagnosers``, else
+    ``actuator_observer`` crossed with ``law`` (the set's, else the campaign's, else all laws
+    with the UIO)."""
+    def get(key, default):
+        return spec[key] if key in spec else head.get(key, default)
+
+    def as_list(v):
+        return v if isinstance(v, list) else [v]
+
+    pairs = get("diagnosers", None)
+    if pairs is not None:
+        if any(k in d for d in (spec, head if "diagnosers" in head else {}) for k in ("law", "actuator_observer")):
+            raise CampaignError(f"{where}: give diagnosers, or law and actuator_observer, not both")
+        if not isinstance(pairs, list) or not pairs or not all(isinstance(p, list) and len(p) == 2 for p in pairs):
+            raise CampaignError(f"{where}: diagnosers = {pairs!r}: a list of [observer, law] pairs")
+        out = [(observer_code(o), law) for o, law in pairs]
+    else:
+        out = [(observer_code(o), law) for o in as_list(get("actuator_observer", 1)) for law in as_list(get("law", list(LAWS)))]
+    if len(set(out)) != len(out):
+        raise CampaignError(f"{where}: a diagnoser listed twice in {out}")
+    return out
 
 
 FLOATS = ("size", "size_rel", "onset", "ramp_time", "period", "on_time", "noise_scale", "model_error",
           "amp_scale", "freq_scale", "t_end", "commission_duration")
+
 
 
 def normalise(sc: dict) -> dict:
@@ -175,6 +237,7 @@ def normalise(sc: dict) -> dict:
         sc["error_params"] = NEUTRAL["error_params"]
     if not sc["commission"]:
         sc["commission_duration"] = None
+        sc["commission_laws"] = NEUTRAL["commission_laws"]
     if sc["kind"] == "none":
         for k in ("joint", "size", "size_rel", "sign", "onset", "profile", "ramp_time", "period", "on_time"):
             sc[k] = None
@@ -206,7 +269,7 @@ def run_id(sc: dict) -> str:
 def expand(doc: dict) -> Campaign:
     """The campaign document (parsed TOML) as a list of scenario dicts, in file order."""
     head = doc.get("campaign", {})
-    unknown = set(head) - {"name", "seed", "law", "run_timeout"} - set(PARAMETERS)
+    unknown = set(head) - {"name", "seed", "law", "actuator_observer", "diagnosers", "plants", "run_timeout"} - set(PARAMETERS)
     if unknown:
         raise CampaignError(f"[campaign]: unknown keys {sorted(unknown)}")
     run_timeout = head.get("run_timeout")
@@ -230,8 +293,10 @@ def expand(doc: dict) -> Campaign:
         params = {**defaults, **{k: v for k, v in spec.items() if k in PARAMETERS}}
         if "size" in spec:
             params["size_rel"] = None
-        laws = spec.get("law", head.get("law", list(LAWS)))
-        laws = laws if isinstance(laws, list) else [laws]
+        pairs = diagnosers(spec, head, f"set {s + 1}")
+        pool = spec.get("plants", head.get("plants"))
+        if pool is not None and not (type(pool) is int and pool > 0):
+            raise CampaignError(f"set {s + 1}: plants = {pool!r}: a number of plants > 0")
         axes = {k: a for k, v in params.items() if (a := _axis(k, v)) is not None}
         runs = int(spec.get("runs", 1))
         extra = {"plant": dict(spec.get("plant", {})), "fd": dict(spec.get("fd", {}))}
@@ -246,12 +311,14 @@ def expand(doc: dict) -> Campaign:
                 if sc["noise_seed"] == "random":
                     sc["noise_seed"] = int(rng.integers(1, 2**31 - 1))
                 x = float(sc["model_error"])
-                for law in laws:
+                for _, law in pairs:
                     _check({**sc, "law": law})
                 names = ERROR_SETS[sc["error_params"]]
-                factors = {p: [float(f) for f in 1 + rng.uniform(-x, x, 3)] for p in names} if x > 0 else {}
-                for law in laws:
-                    row = normalise({**sc, "law": law})
+                index = None if pool is None else (g * runs + r) % pool
+                source = rng if index is None else np.random.default_rng([seed, POOL_TAG, index])
+                factors = {p: [float(f) for f in 1 + source.uniform(-x, x, 3)] for p in names} if x > 0 else {}
+                for observer, law in pairs:
+                    row = normalise({**sc, "law": law, "actuator_observer": observer, "plant_index": index})
                     row["factors"] = factors
                     row.update(extra)
                     rid = run_id(row)

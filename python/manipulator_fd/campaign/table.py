@@ -17,16 +17,19 @@ import os
 from .spec import ALL_ERROR_PARAMS
 
 SCENARIO_COLUMNS = [
-    "run_id", "set", "law", "kind", "joint", "size", "size_rel", "onset", "profile", "ramp_time",
+    "run_id", "set", "actuator_observer", "law", "kind", "joint", "size", "size_rel", "onset", "profile", "ramp_time",
     "period", "on_time", "noise_scale", "noise_seed", "model_error", "error_params",
-    *[f"{p}_factor[{j}]" for p in ALL_ERROR_PARAMS for j in (1, 2, 3)],
-    "amp_scale", "freq_scale", "t_end", "commission", "commission_duration", "plant", "fd",
+    "plant_index", *[f"{p}_factor[{j}]" for p in ALL_ERROR_PARAMS for j in (1, 2, 3)],
+    "amp_scale", "freq_scale", "t_end", "commission", "commission_duration", "commission_laws", "plant", "fd",
 ]
 RESULT_COLUMNS = [
     "status", "error", "code", "fault", "detected", "correct", "t_detect", "delay", "false_alarm",
     "dtau_error", "fs", "ft", "residual_after",
     *[f"{w}_{r}[{j}]" for w in ("before", "after") for r in ("tau", "q") for j in (1, 2, 3)],
     "before_k", "after_k",
+    # RMS of dtau_hat[j] over the fault-free part (after t_settle, before the onset): chattering
+    # and noise of the actuator observer.
+    *[f"dtau_rms[{j}]" for j in (1, 2, 3)],
     # The FD's configuration: commissioned or nominal, its thresholds, the commissioning's noise
     # seed and the largest relative error of an identified base parameter against the plant's.
     "commissioned", *[f"T_tau[{j}]" for j in (1, 2, 3)], *[f"T_q[{j}]" for j in (1, 2, 3)],

@@ -7,7 +7,8 @@ FMUs logged with status error or fatal (e.g. "fmi2SetReal: noise_std[1] = 5 is o
 
 A scenario with ``commission = true`` is diagnosed by an FD commissioned on its own plant
 (``commissioned``): a fault-free excitation log of the drawn plant, identified and calibrated by
-``commission.commission``. A failing identification is an error row with the IdentificationError's
+``commission.commission`` for the scenario's actuator observer (and its law with
+``commission_laws = "own"``). A failing identification is an error row with the IdentificationError's
 message; the nominal model is never used instead.
 """
 
@@ -28,7 +29,7 @@ from .. import commission as com
 from .. import identify as ident
 from ..fmu import Fmu, vector
 from ..master import simulate
-from ..metrics import evaluate, residual_maxima, sensor_fs_ft
+from ..metrics import dtau_rms, evaluate, residual_maxima, sensor_fs_ft
 from ..scenarios import LAWS, Scenario, actuator, fault_free, sensor
 from .fmucache import fmu_file
 from .spec import PROFILES
@@ -88,18 +89,36 @@ def plant_parameters(sc: dict, base: Scenario, starts: dict) -> dict:
 # -- commissioning on the scenario's own plant ----------------------------------------------------
 
 
-def commission_key(sc: dict) -> str:
-    """What the commissioning of a scenario depends on, as canonical JSON: the drawn plant (model
-    error, raw plant parameters), its noise (scale and the scenario's seed) and the log's length.
-    Not the law, the fault or the reference trajectory: both laws of a scenario share it."""
-    key = {k: sc[k] for k in ("factors", "plant", "noise_scale", "noise_seed", "commission_duration")}
+#: Keys of a commissioning key that choose what is commissioned, not the log it is commissioned on.
+DIAGNOSER_KEYS = ("actuator_observer", "law")
+
+
+def _canonical(key: dict) -> str:
     return json.dumps(key, sort_keys=True, separators=(",", ":"), allow_nan=False)
 
 
+def commission_key(sc: dict) -> str:
+    """What the commissioning of a scenario depends on, as canonical JSON: the drawn plant (model
+    error, raw plant parameters), its noise (scale, and the scenario's seed unless the plant is one
+    of a pool: then every scenario of that plant shares it) and the log's length; the actuator
+    observer when not the UIO, and the law with ``commission_laws = "own"``. Not the fault or the
+    reference trajectory; not the law by default: both laws of a scenario share it."""
+    key = {k: sc[k] for k in ("factors", "plant", "noise_scale", "commission_duration")}
+    if sc.get("plant_index") is None:
+        key["noise_seed"] = sc["noise_seed"]
+    if sc.get("actuator_observer", 1) != 1:
+        key["actuator_observer"] = sc["actuator_observer"]
+    if sc.get("commission_laws", "both") == "own":
+        key["law"] = sc["law"]
+    return _canonical(key)
+
+
 def commission_seed(key: str) -> int:
-    """The noise seed of the commissioning log: from the key, so another draw than the diagnosis
-    run's (a new recording of the same robot), and the same on every machine."""
-    return 1 + int(hashlib.sha256(b"commission " + key.encode()).hexdigest()[:8], 16) % (2**31 - 2)
+    """The noise seed of the commissioning log: from the key's plant part, so another draw than
+    the diagnosis run's (a new recording of the same robot), the same log for every observer and
+    law of the plant, and the same on every machine."""
+    plant = _canonical({k: v for k, v in json.loads(key).items() if k not in DIAGNOSER_KEYS})
+    return 1 + int(hashlib.sha256(b"commission " + plant.encode()).hexdigest()[:8], 16) % (2**31 - 2)
 
 
 @functools.lru_cache(maxsize=4)
@@ -112,7 +131,8 @@ def _digest(path: str) -> str:
 def commissioned(plant_path: str, fd_path: str, key: str, cache_dir: str | None = None) -> dict:
     """The commissioning of the plant of `key` (``commission_key``): {"fd": FD start values,
     "seed": the log's noise seed, "ident_err": largest relative error of an identified base
-    parameter against the plant's}, or {"error": the IdentificationError}. Kept in this process
+    parameter against the plant's}, or {"error": the IdentificationError}: the thresholds of the
+    key's actuator observer, of its law or (no law in the key) of both laws. Kept in this process
     and, if `cache_dir` is a folder here, in a file there named by the key and the FMUs' digests
     (both laws of a plant may run in different processes; a race computes it twice, identically)."""
     path = None
@@ -133,7 +153,9 @@ def commissioned(plant_path: str, fd_path: str, key: str, cache_dir: str | None 
     log = ident.Log(t=r["time"], tau=np.column_stack([r[f"tau[{j}]"] for j in (1, 2, 3)]),
                     q_meas=np.column_stack([r[f"q_meas[{j}]"] for j in (1, 2, 3)]))
     try:
-        fd, result, _ = com.commission(ident.check_log(log, "commissioning log"), fd_path, law=None)
+        law = LAWS[k["law"]] if "law" in k else None
+        fd, result, _ = com.commission(ident.check_log(log, "commissioning log"), fd_path, law=law,
+                                       actuator_observer=k.get("actuator_observer", 1))
         truth = ident.base_parameters({**ident.DATA_SHEET, **robot})
         out = {"fd": fd, "seed": seed, "ident_err": float(np.max(np.abs(result.base - truth) / np.abs(truth)))}
     except ident.IdentificationError as e:
@@ -173,7 +195,9 @@ def run_scenario(sc: dict, plant, fd) -> dict:
     plant_path, fd_path = fmu_file(plant), fmu_file(fd)
     base = scenario_of(sc)
     plant_params = plant_parameters(sc, base, start_values(plant_path))
-    fd_params = {"law": LAWS[sc["law"]], **sc["fd"]}
+    observer = sc.get("actuator_observer", 1)
+    # actuator_observer only when not the default: the scenarios of the UIO set what they set before.
+    fd_params = {"law": LAWS[sc["law"]], **({"actuator_observer": observer} if observer != 1 else {}), **sc["fd"]}
     setup = None
     if sc.get("commission"):
         try:
@@ -217,12 +241,17 @@ def evaluate_run(run, sc: dict, base: Scenario, fd_path: str, fd_params: dict | 
     onset = base.t_fault if math.isfinite(base.t_fault) else math.inf
     flags = np.column_stack([run[v] for v in vector("r_tau") + vector("r_q")])
     row["residual_after"] = bool(flags[run.t > onset].any()) if math.isfinite(onset) else None
+    # r_tau compares with T_tau_eff (T_tau in threshold mode 1, T_tau + the configuration's bound in 2).
+    t_tau_eff = run.stack("T_tau_eff")
     for name, window in (("before", (t_settle, onset)), ("after", (onset, math.inf))):
-        m = residual_maxima(run, *window, t_tau, t_q)
+        m = residual_maxima(run, *window, t_tau_eff, t_q)
         for j in (1, 2, 3):
             row[f"{name}_tau[{j}]"] = None if m is None else float(m.tau[j - 1])
             row[f"{name}_q[{j}]"] = None if m is None else float(m.q[j - 1])
         row[f"{name}_k"] = None if m is None else m.k_max
+    rms = dtau_rms(run, t_settle, onset)
+    for j in (1, 2, 3):
+        row[f"dtau_rms[{j}]"] = None if rms is None else float(rms[j - 1])
     row["commissioned"] = setup is not None
     for j in (1, 2, 3):
         row[f"T_tau[{j}]"], row[f"T_q[{j}]"] = t_tau[j - 1], t_q[j - 1]
