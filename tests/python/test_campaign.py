@@ -8,6 +8,7 @@ import os
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from manipulator_fd import campaign
@@ -87,6 +88,84 @@ def test_error_params_all_draws_six_parameters_and_changes_the_ids():
         spec.expand({"set": [{"model_error": 0.1, "error_params": "most"}]})
     with pytest.raises(spec.CampaignError, match="commission"):
         spec.expand({"set": [{"commission": 1}]})
+
+
+COMPARED = [["uio", "super_twisting"], ["uio", "suboptimal"], ["momentum", "suboptimal"]]
+
+
+def _draw(sc):
+    """What a scenario drew: its plant, noise and fault."""
+    return (sc["set"], str(sc["factors"]), sc["noise_seed"], sc["onset"], sc["size"], sc["kind"], sc["joint"])
+
+
+def test_diagnosers_are_crossed_on_the_same_draws():
+    """Every (observer, law) pair of a scenario runs on the same plant, noise, fault and onset; the
+    observers take no random number, so the UIO's runs are those of a file without them."""
+    doc = {"campaign": {"seed": 5, "model_error": 0.2, "noise_seed": "random", "onset": {"min": 2.5, "max": 5.5},
+                        "sign": {"choice": [-1, 1]}},
+           "set": [{"kind": "actuator", "joint": [1, 3], "size_rel": [0.2, 0.5], "runs": 2, "diagnosers": COMPARED},
+                   {"kind": "none", "runs": 3, "actuator_observer": [1, "momentum"], "law": "suboptimal"}]}
+    c = spec.expand(doc).scenarios
+    by_draw = {}
+    for sc in c:
+        by_draw.setdefault(_draw(sc), []).append((sc["actuator_observer"], sc["law"]))
+    assert len(c) == 3 * 8 + 2 * 3 == len({sc["run_id"] for sc in c})
+    faulty = [v for k, v in by_draw.items() if k[5] == "actuator"]
+    assert len(faulty) == 8 and all(v == [(1, "super_twisting"), (1, "suboptimal"), (2, "suboptimal")] for v in faulty)
+    free = [v for k, v in by_draw.items() if k[5] == "none"]
+    assert len(free) == 3 and all(v == [(1, "suboptimal"), (2, "suboptimal")] for v in free)
+    # Without the momentum observer: the same runs, run ids and draws as before it existed.
+    uio = {**doc, "set": [{k: v for k, v in doc["set"][0].items() if k != "diagnosers"}]}
+    assert [sc for sc in c if sc["set"] == "set1" and sc["actuator_observer"] == 1] == spec.expand(uio).scenarios
+    for bad, match in (({"diagnosers": [[3, "suboptimal"]]}, "actuator_observer"),
+                       ({"diagnosers": COMPARED, "law": "suboptimal"}, "not both"),
+                       ({"diagnosers": [COMPARED[0], COMPARED[0]]}, "twice"),
+                       ({"plants": 0}, "plants")):
+        with pytest.raises(spec.CampaignError, match=match):
+            spec.expand({"set": [bad]})
+
+
+def test_a_plant_pool_shares_k_plants_between_sets_and_their_commissioning():
+    """plants = K: draw n of a set has the model error of plant n mod K, the same plant in every
+    set; every scenario of a plant and observer shares one commissioning, whatever its noise seed,
+    and the observers of a plant are commissioned on the same log."""
+    doc = {"campaign": {"seed": 9, "model_error": 0.2, "error_params": "all", "noise_seed": "random", "plants": 3,
+                        "commission": True, "diagnosers": COMPARED},
+           "set": [{"kind": "sensor", "joint": [1, 2], "runs": 4}, {"kind": "none", "runs": 5}]}
+    c = spec.expand(doc).scenarios
+    plants = {}
+    for sc in c:
+        plants.setdefault(sc["plant_index"], set()).add(str(sc["factors"]))
+    assert sorted(plants) == [0, 1, 2] and all(len(f) == 1 for f in plants.values())
+    free = [sc for sc in c if sc["kind"] == "none" and sc["actuator_observer"] == 1 and sc["law"] == "suboptimal"]
+    assert [sc["plant_index"] for sc in free] == [0, 1, 2, 0, 1]
+    assert len({sc["noise_seed"] for sc in free}) == 5  # the noise stays each scenario's own
+    keys = {(sc["plant_index"], sc["actuator_observer"]): set() for sc in c}
+    for sc in c:
+        keys[(sc["plant_index"], sc["actuator_observer"])].add(task.commission_key(sc))
+    assert all(len(k) == 1 for k in keys.values()) and len(set.union(*keys.values())) == 6
+    for p in range(3):
+        (uio,), (momentum,) = keys[(p, 1)], keys[(p, 2)]
+        assert task.commission_seed(uio) == task.commission_seed(momentum)
+    # commission_laws = "own": one commissioning per plant, observer and law.
+    own = spec.expand({**doc, "campaign": {**doc["campaign"], "commission_laws": "own"}}).scenarios
+    assert len({task.commission_key(sc) for sc in own}) == 9
+    assert len({task.commission_seed(task.commission_key(sc)) for sc in own}) == 3
+
+
+def test_dtau_rms_of_a_known_signal():
+    """dtau_rms over the fault-free window: A/sqrt(2) for a sine over whole periods, |c| for a
+    constant; the samples outside the window do not count."""
+    from manipulator_fd.master import Run
+    from manipulator_fd.metrics import dtau_rms
+
+    t = np.arange(0, 6.0 + 5e-4, 1e-3)
+    big = np.where(t > 5.0, 100.0, 1.0)  # a fault after 5 s, not in the window
+    run = Run(t=t, signals={"dtau_hat[1]": 2.0 * np.sin(2 * np.pi * 5 * t) * big, "dtau_hat[2]": -0.3 * big,
+                            "dtau_hat[3]": np.zeros_like(t)})
+    rms = dtau_rms(run, 1.0, 5.0)
+    assert rms == pytest.approx([2.0 / np.sqrt(2), 0.3, 0.0], rel=1e-3, abs=1e-12)
+    assert dtau_rms(run, 7.0, 8.0) is None
 
 
 def test_commissioned_campaign(tmp_path, dist, fd_fmu):
