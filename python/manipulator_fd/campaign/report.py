@@ -159,8 +159,8 @@ def size_label(rel: float) -> float:
 
 def smallest_isolated(runs, share: float = ISOLATED_SHARE):
     """The smallest |size_rel| (binned, ``size_label``) from which every larger size of `runs` is
-    correctly isolated in at least `share` of its runs: (size, its rate), or None if the largest
-    size is not."""
+    correctly isolated in at least `share` of its runs: (size, its rate, whether it is the
+    smallest size of `runs`: then the limit may lie below), or None if the largest size is not."""
     bins = defaultdict(list)
     for r in runs:
         bins[size_label(r["size_rel"])].append(bool(r["correct"]))
@@ -170,7 +170,7 @@ def smallest_isolated(runs, share: float = ISOLATED_SHARE):
         if rate < share:
             break
         best = (size, rate)
-    return best
+    return None if best is None else (*best, best[0] == min(bins))
 
 
 def _median_p90(xs, scale=1.0, fmt="{:.3g}"):
@@ -201,7 +201,7 @@ def comparison(ok: list[dict]) -> list[str]:
                     continue
                 steps = [r for r in g if r["profile"] == "step"]
                 small = smallest_isolated(steps) if steps else None
-                small = "–" if small is None else f"{small[0]:g} ({100 * small[1]:.0f} %)"
+                small = "–" if small is None else f"{'≤ ' if small[2] else ''}{small[0]:g} ({100 * small[1]:.0f} %)"
                 delays = [r["delay"] for r in steps if r["correct"] and r["delay"] is not None]
                 p = _percentiles(delays)
                 err = [r["dtau_error"] for r in steps if r["dtau_error"] is not None] if kind == "actuator" else []

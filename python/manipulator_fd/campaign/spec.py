@@ -56,7 +56,7 @@ commissions K plants (per observer), not one per scenario. The scenario's ``plan
 n mod K; the other draws (noise seed, fault, onset) stay the scenario's own.
 
 The keys ``error_params``, ``commission``, ``commission_duration``, ``commission_laws``,
-``actuator_observer`` and ``plant_index`` enter the run id only when they differ from ``NEUTRAL``
+``commission_threshold_mode``, ``actuator_observer`` and ``plant_index`` enter the run id only when they differ from ``NEUTRAL``
 (their values in a file that does not use them), so the files written before they existed keep
 their run ids.
 """
@@ -105,6 +105,7 @@ PARAMETERS = {
     "commission": False,     # commission the FD on a fault-free excitation log of the plant first
     "commission_duration": EXCITATION_DURATION,  # [s] of that log
     "commission_laws": "both",  # "both": one threshold set for both laws; "own": per (observer, law)
+    "commission_threshold_mode": 2,  # the commissioned thresholds: 2 follow the configuration, 1 fixed
 }
 #: The plant parameters each value of ``error_params`` draws, in their draw order.
 ERROR_SETS = {"default": tuple(ERROR_PARAMS), "all": tuple(DRAWN)}
@@ -113,7 +114,7 @@ ALL_ERROR_PARAMS = tuple(DRAWN)
 #: Values of the keys added after the first campaigns, in a scenario that does not use them: left
 #: out of the run id (the run ids of older files stay the same).
 NEUTRAL = {"error_params": "default", "commission": False, "commission_duration": None, "commission_laws": "both",
-           "actuator_observer": 1, "plant_index": None}
+           "commission_threshold_mode": 2, "actuator_observer": 1, "plant_index": None}
 #: Keys of a set that are not scenario parameters (``law``, ``actuator_observer``, ``diagnosers``
 #: are crossed, ``plants`` sizes the pool).
 SET_KEYS = {"name", "runs", "law", "actuator_observer", "diagnosers", "plants", "plant", "fd"}
@@ -189,6 +190,8 @@ def _check(sc: dict) -> None:
         raise CampaignError(f"commission_duration = {d!r}: a time in seconds > 0")
     if sc["commission_laws"] not in ("both", "own"):
         raise CampaignError(f"commission_laws = {sc['commission_laws']!r}: \"both\" or \"own\"")
+    if sc["commission_threshold_mode"] not in (1, 2):
+        raise CampaignError(f"commission_threshold_mode = {sc['commission_threshold_mode']!r}: 1 or 2")
 
 
 def observer_code(v) -> int:
@@ -238,6 +241,7 @@ def normalise(sc: dict) -> dict:
     if not sc["commission"]:
         sc["commission_duration"] = None
         sc["commission_laws"] = NEUTRAL["commission_laws"]
+        sc["commission_threshold_mode"] = NEUTRAL["commission_threshold_mode"]
     if sc["kind"] == "none":
         for k in ("joint", "size", "size_rel", "sign", "onset", "profile", "ramp_time", "period", "on_time"):
             sc[k] = None

@@ -20,7 +20,8 @@ SCENARIO_COLUMNS = [
     "run_id", "set", "actuator_observer", "law", "kind", "joint", "size", "size_rel", "onset", "profile", "ramp_time",
     "period", "on_time", "noise_scale", "noise_seed", "model_error", "error_params",
     "plant_index", *[f"{p}_factor[{j}]" for p in ALL_ERROR_PARAMS for j in (1, 2, 3)],
-    "amp_scale", "freq_scale", "t_end", "commission", "commission_duration", "commission_laws", "plant", "fd",
+    "amp_scale", "freq_scale", "t_end", "commission", "commission_duration", "commission_laws",
+    "commission_threshold_mode", "plant", "fd",
 ]
 RESULT_COLUMNS = [
     "status", "error", "code", "fault", "detected", "correct", "t_detect", "delay", "false_alarm",

@@ -90,7 +90,7 @@ def plant_parameters(sc: dict, base: Scenario, starts: dict) -> dict:
 
 
 #: Keys of a commissioning key that choose what is commissioned, not the log it is commissioned on.
-DIAGNOSER_KEYS = ("actuator_observer", "law")
+DIAGNOSER_KEYS = ("actuator_observer", "law", "threshold_mode")
 
 
 def _canonical(key: dict) -> str:
@@ -101,7 +101,7 @@ def commission_key(sc: dict) -> str:
     """What the commissioning of a scenario depends on, as canonical JSON: the drawn plant (model
     error, raw plant parameters), its noise (scale, and the scenario's seed unless the plant is one
     of a pool: then every scenario of that plant shares it) and the log's length; the actuator
-    observer when not the UIO, and the law with ``commission_laws = "own"``. Not the fault or the
+    observer when not the UIO, the law with ``commission_laws = "own"``, the threshold mode when 1. Not the fault or the
     reference trajectory; not the law by default: both laws of a scenario share it."""
     key = {k: sc[k] for k in ("factors", "plant", "noise_scale", "commission_duration")}
     if sc.get("plant_index") is None:
@@ -110,6 +110,8 @@ def commission_key(sc: dict) -> str:
         key["actuator_observer"] = sc["actuator_observer"]
     if sc.get("commission_laws", "both") == "own":
         key["law"] = sc["law"]
+    if sc.get("commission_threshold_mode", 2) != 2:
+        key["threshold_mode"] = sc["commission_threshold_mode"]
     return _canonical(key)
 
 
@@ -155,7 +157,8 @@ def commissioned(plant_path: str, fd_path: str, key: str, cache_dir: str | None 
     try:
         law = LAWS[k["law"]] if "law" in k else None
         fd, result, _ = com.commission(ident.check_log(log, "commissioning log"), fd_path, law=law,
-                                       actuator_observer=k.get("actuator_observer", 1))
+                                       actuator_observer=k.get("actuator_observer", 1),
+                                       mode=k.get("threshold_mode", 2))
         truth = ident.base_parameters({**ident.DATA_SHEET, **robot})
         out = {"fd": fd, "seed": seed, "ident_err": float(np.max(np.abs(result.base - truth) / np.abs(truth)))}
     except ident.IdentificationError as e:
