@@ -173,17 +173,25 @@ def test_commissioned_campaign(tmp_path, dist, fd_fmu):
     commissioned with thresholds of their own, far below the nominal ones, and the commissioned FD
     isolates an actuator-1 fault of half the paper's size (25 N.m, below the nominal T_tau1) and
     raises nothing fault-free; a log too short for the identification is an error row saying so."""
-    common = {"law": "suboptimal", "model_error": 0.2, "error_params": "all", "noise_seed": "random",
+    common = {"model_error": 0.2, "error_params": "all", "noise_seed": "random",
               "commission": True, "commission_duration": 20.0, "t_end": 5.0}
     doc = {"campaign": {"name": "commissioned", "seed": 11},
-           "set": [{**common, "name": "fault", "kind": "actuator", "joint": 1, "size_rel": 0.5, "onset": 3.0},
-                   {**common, "name": "free", "kind": "none"},
-                   {**common, "name": "short", "kind": "none", "commission_duration": 5.0}]}
+           "set": [{**common, "name": "fault", "kind": "actuator", "joint": 1, "size_rel": 0.5, "onset": 3.0,
+                    "diagnosers": [["uio", "suboptimal"], ["momentum", "suboptimal"]]},
+                   {**common, "law": "suboptimal", "name": "free", "kind": "none"},
+                   {**common, "law": "suboptimal", "name": "short", "kind": "none", "commission_duration": 5.0}]}
     c = spec.expand(doc)
-    # About 10 s of CPU in all (a 20 s log recorded and replayed twice per plant); the limit only
-    # bounds a run on a crowded machine.
+    # About 15 s of CPU in all (a 20 s log recorded and replayed twice per plant and observer); the
+    # limit only bounds a run on a crowded machine.
     res = campaign.run(c, str(tmp_path), dist=str(dist), workers=2, progress=False, make_plots=False, run_timeout=300)
-    recs = {r["set"]: r for r in report.parse(res.rows)}
+    recs = {r["set"]: r for r in report.parse(res.rows) if r["actuator_observer"] == 1}
+    # The momentum observer on the same plant and fault, commissioned on the same log with
+    # thresholds of its own; it isolates the fault too.
+    (momentum,) = [r for r in report.parse(res.rows) if r["actuator_observer"] == 2]
+    assert momentum["status"] == "ok" and momentum["commissioned"], momentum["error"]
+    assert momentum["commission_seed"] == recs["fault"]["commission_seed"]
+    assert momentum["T_tau[1]"] != recs["fault"]["T_tau[1]"]
+    assert momentum["detected"] and momentum["correct"], momentum["fault"]
     nominal = task.start_values(str(fd_fmu))
     for name in ("fault", "free"):
         r = recs[name]
@@ -198,7 +206,7 @@ def test_commissioned_campaign(tmp_path, dist, fd_fmu):
     assert not recs["free"]["false_alarm"] and not recs["free"]["detected"]
     short = recs["short"]
     assert short["status"] == "error" and short["error"].startswith("IdentificationError: commissioning log: too short")
-    assert len(os.listdir(tmp_path / campaign.COMMISSION_DIR)) == 3
+    assert len(os.listdir(tmp_path / campaign.COMMISSION_DIR)) == 4
     assert "## Commissioning" in Path(res.summary_path).read_text()
 
 

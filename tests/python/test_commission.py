@@ -153,3 +153,22 @@ def test_the_command_records_the_plant_and_writes_one_law(plant_fmu, fd_fmu, dra
                                   "--duration", "5"], capture_output=True, text=True, timeout=110, cwd=ROOT,
                        env={**os.environ, "PYTHONPATH": str(ROOT / "python")})
     assert p.returncode == 2 and "too short" in p.stderr and not (tmp_path / "none.json").exists()
+
+
+@pytest.mark.timeout(120)
+def test_the_momentum_observer_is_commissioned_with_its_own_t_tau(commissioned, excitation_log, fd_fmu, tmp_path):
+    """`commission --actuator-observer 2`: the log replayed with the generalized-momentum observer
+    making Δτ̂; T_tau is margin x its fault-free maxima (not the UIO's), T_q the GOS's as with the
+    UIO (the GOS does not depend on the actuator observer), and the file says actuator_observer 2."""
+    out = tmp_path / "momentum.json"
+    assert com.main([str(excitation_log), "--out", str(out), "--fd", fd_fmu, "--law", "2", "--threshold-mode", "1",
+                     "--actuator-observer", "2"]) == 0
+    values = json.loads(out.read_text())
+    assert values["actuator_observer"] == 2 and values["law"] == 2
+    log = idf.read_log(excitation_log)
+    run = replay(fd_fmu, log.tau, log.q_meas, {**{k: values[k] for k in idf.MODEL_NAMES}, "actuator_observer": 2, "law": 2})
+    tau, rho = residual_maxima(run, T_SETTLE)
+    assert [values[f"T_tau[{i}]"] for i in (1, 2, 3)] == pytest.approx(com.MARGIN * tau, rel=1e-12)
+    uio_tau, uio_rho = commissioned[2]["suboptimal"]
+    assert not np.allclose(tau, uio_tau, rtol=0.05), (tau, uio_tau)
+    assert [values[f"T_q[{i}]"] for i in (1, 2, 3)] == pytest.approx(com.MARGIN * uio_rho, rel=1e-9)
