@@ -39,7 +39,7 @@ Commissioning (issue 13): with ``commission = true`` the task first records
 ``commission_duration`` seconds (default ``identify.EXCITATION_DURATION``, 60 s) of the same
 drawn plant, fault-free, on its excitation trajectory (``trajectory = 2``) with its noise x
 ``noise_scale`` and a noise seed of its own derived from the plant (``task.commission_key``),
-commissions the FD on that log (``commission.commission``, law None: one threshold set for both
+commissions the FD on that log (``commission.commission``, by default law None: one threshold set for both
 laws) and diagnoses with the commissioned start values, the set's raw ``fd = {...}`` on top. Both
 laws of a scenario share the plant, so its commissioning is done once (``task.commissioned``).
 
@@ -56,9 +56,9 @@ commissions K plants (per observer), not one per scenario. The scenario's ``plan
 n mod K; the other draws (noise seed, fault, onset) stay the scenario's own.
 
 The keys ``error_params``, ``commission``, ``commission_duration``, ``commission_laws``,
-``commission_threshold_mode``, ``actuator_observer`` and ``plant_index`` enter the run id only when they differ from ``NEUTRAL``
-(their values in a file that does not use them), so the files written before they existed keep
-their run ids.
+``commission_threshold_mode``, ``actuator_observer`` and ``plant_index`` enter the run id only
+when they differ from ``NEUTRAL`` (their values in a file that does not use them), so the files
+written before they existed keep their run ids.
 """
 
 from __future__ import annotations
@@ -228,7 +228,6 @@ def diagnosers(spec: dict, head: dict, where: str) -> list[tuple[int, str]]:
 
 FLOATS = ("size", "size_rel", "onset", "ramp_time", "period", "on_time", "noise_scale", "model_error",
           "amp_scale", "freq_scale", "t_end", "commission_duration")
-
 
 
 def normalise(sc: dict) -> dict:
