@@ -63,7 +63,7 @@
 //! the window keeps the evidence of the first few hundred ms, before (18) has pulled observer j
 //! onto the faulty sensor. A weaker loop (Kp = 4) would keep observer 1 quiet longer but drifts
 //! (see [`params`]).
-use crate::fd::{DiffOrder, FdParams, FilterCoefficients, Law, ThresholdMode};
+use crate::fd::{ActuatorObserver, DiffOrder, FdParams, FilterCoefficients, Law, ThresholdMode};
 use robot::{Planar3Params, Vector};
 
 /// Number of joints of the FMU (the paper's SMART3-S2 constrained to a vertical plane).
@@ -235,6 +235,11 @@ pub const T_TAU: [f64; N] = [41.93, 14.21, 1.06];
 /// the super-twisting one.
 pub const T_Q: [f64; N] = [0.786, 1.653, 5.033];
 
+/// Gains K_O of the generalized-momentum observer (`actuator_observer = 2`) \[1/s\]: its r is
+/// Δτ − η through 1/(1 + s/K_O). 20 1/s (time constant 50 ms, a third of the filter (12)'s) is
+/// measured in docs/calibration.md against the fault-free |r| it lets through.
+pub const K_O: [f64; N] = [20.0; N];
+
 /// Velocity width v_rev of the reversal allowance of threshold mode 2 \[rad/s\]: the fault-free
 /// |Δτ̂| peaks of the commissioned FD sit at |q̇_j| ≈ 0.02–0.1 rad/s (docs/calibration.md).
 pub const V_REV: f64 = 0.05;
@@ -314,6 +319,9 @@ pub fn params() -> FdParams<N> {
     let filter = FilterCoefficients::default();
     FdParams {
         law: Law::SuperTwisting,
+        actuator_observer: ActuatorObserver::Uio,
+        k_o: Vector::<N>::from(K_O),
+        momentum_filter: false,
         h: H,
         lambda: lambda(),
         alpha: alpha(),

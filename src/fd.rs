@@ -54,6 +54,7 @@ pub mod isolation;
 pub mod kink;
 pub mod latch;
 pub mod laws;
+pub mod momentum;
 pub mod params;
 pub mod residuals;
 mod serde_array;
@@ -68,7 +69,7 @@ pub use filter::{Filter12, FilterCoefficients, MatrixFilter, TS, VectorFilter};
 pub use isolation::{Isolation, fitting_rows, isolate};
 pub use latch::Latch;
 pub use laws::{Law, LawGains};
-pub use params::{FdParamError, FdParams};
+pub use params::{ActuatorObserver, FdParamError, FdParams};
 pub use residuals::{LoadCoefficients, ThresholdMode};
 
 use robot::Vector;

@@ -8,7 +8,7 @@
 
 use crate::defaults::{self, N};
 use crate::fd::differentiator::DiffOrder;
-use crate::fd::{Diagnoser, Event, FdParams, Isolation, Law, ThresholdMode};
+use crate::fd::{ActuatorObserver, Diagnoser, Event, FdParams, Isolation, Law, ThresholdMode};
 use fmi2::{
     Category, DefaultExperiment, Embeds, InstanceContext, Logger, Model, ModelError, ModelInfo,
     Shape, Table, Variable,
@@ -260,7 +260,7 @@ pub fn table<M: Embeds<ManipulatorFd>>() -> Vec<Variable<M>> {
     .unit("N.m")
     .describe(|i| {
         format!(
-            "Estimated actuator fault of joint {}: filtered B(q̄) z2, identification (14)",
+            "Estimated actuator fault of joint {}: filtered B(q̄) z2, identification (14); the momentum observer's r with actuator_observer = 2",
             i + 1
         )
     });
@@ -347,11 +347,21 @@ pub fn table<M: Embeds<ManipulatorFd>>() -> Vec<Variable<M>> {
         .output()
         .unit("rad")
         .display_unit("deg")
-        .describe(|i| format!("UIO position estimate χ̂1 of joint {} (4)", i + 1));
+        .describe(|i| {
+            format!(
+                "UIO position estimate χ̂1 of joint {} (4); q_meas with actuator_observer = 2",
+                i + 1
+            )
+        });
     t.real("qd_hat", v3, "", |m, i| m.embedded().out(|d| d.qd_hat()[i]))
         .output()
         .unit("rad/s")
-        .describe(|i| format!("UIO velocity estimate χ̂2 of joint {} (4)", i + 1));
+        .describe(|i| {
+            format!(
+                "UIO velocity estimate χ̂2 of joint {} (4); the differentiator's velocity with actuator_observer = 2",
+                i + 1
+            )
+        });
     // Parameters: law and step.
     t.integer(
         "law",
@@ -361,6 +371,37 @@ pub fn table<M: Embeds<ManipulatorFd>>() -> Vec<Variable<M>> {
     )
     .parameter(|m, _, x| m.embedded_mut().params.law = Law::try_from(x).unwrap_or_default())
     .int_range(1, 2);
+    t.integer(
+        "actuator_observer",
+        Shape::Scalar,
+        "What estimates the actuator faults dtau_hat: 1 = the paper's UIO (4) with law; 2 = the generalized-momentum observer r = K_O (p - p(0) - integral(tau + C^T qd - g - friction + r)), p = B(q_meas) qd (the GOS keeps law)",
+        |m, _| i32::from(m.embedded().params.actuator_observer),
+    )
+    .parameter(|m, _, x| {
+        m.embedded_mut().params.actuator_observer =
+            ActuatorObserver::try_from(x).unwrap_or_default()
+    })
+    .int_range(1, 2);
+    t.real("K_O", v3, "", |m, i| m.embedded().params.k_o[i])
+        .tunable(|m, i, x| {
+            m.embedded_mut().params.k_o[i] = x;
+            m.embedded_mut().retune();
+        })
+        .unit("1/s")
+        .range(1e-3, 1e4)
+        .describe(|i| {
+            format!(
+                "Gain K_O of joint {} of the momentum observer (actuator_observer = 2): dr/dt = K_O (dtau - r)",
+                i + 1
+            )
+        });
+    t.boolean(
+        "momentum_filter",
+        Shape::Scalar,
+        "With actuator_observer = 2: dtau_hat = the filter (12) of r instead of r itself",
+        |m, _| m.embedded().params.momentum_filter,
+    )
+    .parameter(|m, _, x| m.embedded_mut().params.momentum_filter = x);
     t.real(
         "internal_step",
         Shape::Scalar,

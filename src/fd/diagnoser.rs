@@ -26,7 +26,8 @@ use super::gos::GosBank;
 use super::isolation::{Isolation, isolate};
 use super::kink::KinkDetector;
 use super::latch::{Change, Latch, LatchSamples, Latcher};
-use super::params::{FdParamError, FdParams};
+use super::momentum::{self, MomentumObserver};
+use super::params::{ActuatorObserver, FdParamError, FdParams};
 use super::residuals::{ThresholdMode, actuator_residuals, configuration_load, sensor_residuals};
 use super::serde_array;
 use super::uio::Uio;
@@ -63,7 +64,8 @@ pub enum Event<const N: usize> {
 /// Sums over the internal steps of the current sample.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 struct SampleAccumulator<const N: usize> {
-    b_z2: Vector<N>,
+    /// The raw actuator estimate: B(q̄) z2 (UIO) or r (momentum observer).
+    raw_dtau: Vector<N>,
     rho: Matrix<N>,
     /// The model-error bound of the thresholds (threshold mode 2; 0 otherwise).
     load: Vector<N>,
@@ -75,7 +77,7 @@ struct SampleAccumulator<const N: usize> {
 impl<const N: usize> SampleAccumulator<N> {
     fn new() -> Self {
         Self {
-            b_z2: Vector::zeros(),
+            raw_dtau: Vector::zeros(),
             rho: Matrix::zeros(),
             load: Vector::zeros(),
             gravity: Vector::zeros(),
@@ -86,7 +88,7 @@ impl<const N: usize> SampleAccumulator<N> {
     /// The means over the sample; restarts the sums.
     fn take_means(&mut self) -> (Vector<N>, Matrix<N>, Vector<N>) {
         let m = f64::from(self.steps.max(1));
-        let means = (self.b_z2 / m, self.rho / m, self.load / m);
+        let means = (self.raw_dtau / m, self.rho / m, self.load / m);
         *self = Self::new();
         means
     }
@@ -121,6 +123,30 @@ fn samples_in(duration: f64) -> u64 {
     (duration / TS - 1e-6).ceil().max(0.0) as u64
 }
 
+/// What estimates the actuator faults ([`FdParams::actuator_observer`]): one of the two runs.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+enum ActuatorEstimator<const N: usize> {
+    /// The paper's UIO (4).
+    Uio(Uio<N>),
+    /// The generalized-momentum observer, with exp(−K_O h) per joint.
+    Momentum {
+        observer: MomentumObserver<N>,
+        decay: Vector<N>,
+    },
+}
+
+impl<const N: usize> ActuatorEstimator<N> {
+    fn new(p: &FdParams<N>, q0: &Vector<N>) -> Self {
+        match p.actuator_observer {
+            ActuatorObserver::Uio => ActuatorEstimator::Uio(Uio::new(p.law, q0)),
+            ActuatorObserver::Momentum => ActuatorEstimator::Momentum {
+                observer: MomentumObserver::new(),
+                decay: momentum::decay(&p.k_o, p.h),
+            },
+        }
+    }
+}
+
 /// The FD block for an N-joint manipulator with nominal model `R` (the f̂, B of (3), (14)).
 ///
 /// All state is `Clone + Serialize + Deserialize`: a snapshot continues bit-identically.
@@ -139,26 +165,29 @@ pub struct Diagnoser<const N: usize, R> {
     /// q̄ of the last step (the q̄ the observers were started from before the first).
     q_prev: Vector<N>,
     differentiator: Differentiator<N>,
-    uio: Uio<N>,
+    actuator: ActuatorEstimator<N>,
     gos: GosBank<N>,
     acc: SampleAccumulator<N>,
-    /// F * B(q̄) z2 = Δτ̂ (14).
+    /// F * B(q̄) z2 = Δτ̂ (14) (and F * r with the filtered momentum observer).
     dtau_filter: VectorFilter<N>,
+    /// Δτ̂ of the last sample.
+    dtau_hat: Vector<N>,
     /// F * ρ^(i), column i = observer i.
     rho_filter: MatrixFilter<N>,
     /// F * the model-error bound of the thresholds (threshold mode 2).
     load_filter: VectorFilter<N>,
     /// The thresholds r_τ is compared with: T_τ, plus the filtered bound in mode 2.
     t_tau_eff: Vector<N>,
-    /// B(q̄) z2 of the last step.
-    b_z2: Vector<N>,
+    /// The raw actuator estimate of the last step: B(q̄) z2 (UIO) or r (momentum observer).
+    raw_dtau: Vector<N>,
     /// v̂ of the last step.
     v_hat: Vector<N>,
     #[serde(with = "serde_array")]
     r_tau: [bool; N],
     #[serde(with = "serde_array")]
     r_q: [bool; N],
-    /// q̄ at the first step of the last sample and χ̂2 at its end: the jump test's prediction.
+    /// q̄ at the first step of the last sample and the velocity estimate at its end (χ̂2 of the
+    /// UIO, v̂ with the momentum observer): the jump test's prediction.
     q_sample: Vector<N>,
     chi2_sample: Vector<N>,
     /// q̄_j jumped at the start of the last sample ([`FdParams::t_jump`]).
@@ -205,14 +234,15 @@ where
             samples: 0,
             q_prev: *q0,
             differentiator: Differentiator::new(params.diff_order, params.diff_l, q0),
-            uio: Uio::new(params.law, q0),
+            actuator: ActuatorEstimator::new(&params, q0),
             gos: GosBank::new(params.law, q0),
             acc: SampleAccumulator::new(),
             dtau_filter: VectorFilter::new(filter),
+            dtau_hat: Vector::zeros(),
             rho_filter: MatrixFilter::new(filter),
             load_filter: VectorFilter::new(filter),
             t_tau_eff: params.t_tau,
-            b_z2: Vector::zeros(),
+            raw_dtau: Vector::zeros(),
             v_hat: Vector::zeros(),
             r_tau: [false; N],
             r_q: [false; N],
@@ -252,6 +282,14 @@ where
                 requirement: "cannot change after the start",
             });
         }
+        if params.actuator_observer != self.params.actuator_observer {
+            return Err(FdParamError {
+                name: "actuator_observer",
+                index: None,
+                value: f64::from(i32::from(params.actuator_observer)),
+                requirement: "cannot change after the start",
+            });
+        }
         if params.h != self.params.h {
             return Err(FdParamError {
                 name: "h",
@@ -269,6 +307,9 @@ where
             });
         }
         self.differentiator.set_bound(params.diff_l);
+        if let ActuatorEstimator::Momentum { decay, .. } = &mut self.actuator {
+            *decay = momentum::decay(&params.k_o, params.h);
+        }
         self.dtau_filter.set_coefficients(params.filter());
         self.rho_filter.set_coefficients(params.filter());
         self.load_filter.set_coefficients(params.filter());
@@ -321,20 +362,30 @@ where
         let h = self.params.h;
         let gains = self.params.law_gains();
         self.v_hat = self.differentiator.step(q_meas, h);
-        // B(q̄) and n̂(q̄, χ̂2) from one evaluation (one trigonometry of q̄).
-        let (b, n_hat) = self.model.inertia_and_n(q_meas, self.uio.chi2());
-        let inertia = InertiaFactor::new(&b);
         let inputs = ObserverInputs {
             tau,
             q_bar: q_meas,
             v_hat: &self.v_hat,
             sample_start: self.acc.steps == 0,
         };
-        self.uio.step(&inertia, &n_hat, inputs, &gains, h);
-        self.b_z2 = b * self.uio.z2();
+        let b = match &mut self.actuator {
+            ActuatorEstimator::Uio(uio) => {
+                // B(q̄) and n̂(q̄, χ̂2) from one evaluation (one trigonometry of q̄).
+                let (b, n_hat) = self.model.inertia_and_n(q_meas, uio.chi2());
+                uio.step(&InertiaFactor::new(&b), &n_hat, inputs, &gains, h);
+                self.raw_dtau = b * uio.z2();
+                b
+            }
+            ActuatorEstimator::Momentum { observer, decay } => {
+                let (b, beta) = self.model.inertia_and_beta(q_meas, &self.v_hat);
+                observer.step(&b, &beta, tau, &self.v_hat, decay, h);
+                self.raw_dtau = *observer.r();
+                b
+            }
+        };
         let local = self.params.local_feedback();
         self.gos.step(&self.model, inputs, &gains, &local, h);
-        self.acc.b_z2 += self.b_z2;
+        self.acc.raw_dtau += self.raw_dtau;
         self.acc.rho += self.gos.rho();
         if self.params.threshold_mode == ThresholdMode::Configuration {
             if self.acc.steps == 0 {
@@ -351,7 +402,7 @@ where
         self.acc.steps += 1;
         self.t = t + h;
         if self.acc.steps >= self.substeps {
-            self.chi2_sample = *self.uio.chi2();
+            self.chi2_sample = *self.qd_hat();
             self.complete_sample()
         } else {
             None
@@ -359,8 +410,12 @@ where
     }
 
     fn complete_sample(&mut self) -> Option<Event<N>> {
-        let (b_z2, rho, load) = self.acc.take_means();
-        let dtau_hat = self.dtau_filter.step(&b_z2);
+        let (raw_dtau, rho, load) = self.acc.take_means();
+        self.dtau_hat = match self.actuator {
+            ActuatorEstimator::Momentum { .. } if !self.params.momentum_filter => raw_dtau,
+            _ => self.dtau_filter.step(&raw_dtau),
+        };
+        let dtau_hat = &self.dtau_hat;
         let rho_filtered = self.rho_filter.step(&rho);
         self.t_tau_eff = match self.params.threshold_mode {
             ThresholdMode::Fixed => self.params.t_tau,
@@ -368,7 +423,7 @@ where
         };
         self.samples += 1;
         if self.samples >= self.settle_samples {
-            self.r_tau = actuator_residuals(&dtau_hat, &self.t_tau_eff);
+            self.r_tau = actuator_residuals(dtau_hat, &self.t_tau_eff);
             self.r_q = sensor_residuals(&rho_filtered, &self.params.t_q);
         } else {
             self.r_tau = [false; N];
@@ -399,7 +454,7 @@ where
                 isolation: latch.isolation,
                 code: latch.isolation.code(N),
                 t_fault: latch.t_fault,
-                dtau_hat: *self.dtau_filter.output(),
+                dtau_hat: self.dtau_hat,
             }),
         }
     }
@@ -413,9 +468,10 @@ impl<const N: usize, R> Diagnoser<N, R> {
         self.latcher.reset();
     }
 
-    /// Δτ̂ (14), the filtered B(q̄) z2 \[N m\].
+    /// Δτ̂: (14), the filtered B(q̄) z2, or the momentum observer's r (filtered by (12) with
+    /// [`FdParams::momentum_filter`]) \[N m\].
     pub fn dtau_hat(&self) -> &Vector<N> {
-        self.dtau_filter.output()
+        &self.dtau_hat
     }
 
     /// The thresholds of the last sample's r_τ: T_τ, plus the filtered model-error bound in
@@ -471,24 +527,28 @@ impl<const N: usize, R> Diagnoser<N, R> {
         self.isolation
     }
 
-    /// χ̂1 of the UIO, the position estimate (q_hat).
+    /// The position estimate (q_hat): χ̂1 of the UIO; q̄ of the last step with the momentum
+    /// observer, which estimates no position.
     pub fn q_hat(&self) -> &Vector<N> {
-        self.uio.chi1()
+        match &self.actuator {
+            ActuatorEstimator::Uio(uio) => uio.chi1(),
+            ActuatorEstimator::Momentum { .. } => &self.q_prev,
+        }
     }
 
-    /// χ̂2 of the UIO, the velocity estimate (qd_hat).
+    /// The velocity estimate (qd_hat): χ̂2 of the UIO; the differentiator's v̂ of the last step
+    /// with the momentum observer (its velocity source).
     pub fn qd_hat(&self) -> &Vector<N> {
-        self.uio.chi2()
+        match &self.actuator {
+            ActuatorEstimator::Uio(uio) => uio.chi2(),
+            ActuatorEstimator::Momentum { .. } => &self.v_hat,
+        }
     }
 
-    /// Raw (unfiltered) z2 of the UIO over the last step.
-    pub fn z2(&self) -> &Vector<N> {
-        self.uio.z2()
-    }
-
-    /// Raw B(q̄) z2 over the last step.
-    pub fn b_z2(&self) -> &Vector<N> {
-        &self.b_z2
+    /// The raw (unfiltered) actuator estimate of the last step: B(q̄) z2 of the UIO, or the
+    /// momentum observer's r.
+    pub fn raw_dtau_hat(&self) -> &Vector<N> {
+        &self.raw_dtau
     }
 
     /// Raw (unfiltered) ρ^(i) over the last step, column i = observer i.
@@ -501,9 +561,20 @@ impl<const N: usize, R> Diagnoser<N, R> {
         &self.v_hat
     }
 
-    /// The actuator UIO.
-    pub fn uio(&self) -> &Uio<N> {
-        &self.uio
+    /// The actuator UIO, when it is the actuator observer.
+    pub fn uio(&self) -> Option<&Uio<N>> {
+        match &self.actuator {
+            ActuatorEstimator::Uio(uio) => Some(uio),
+            ActuatorEstimator::Momentum { .. } => None,
+        }
+    }
+
+    /// The momentum observer, when it is the actuator observer.
+    pub fn momentum(&self) -> Option<&MomentumObserver<N>> {
+        match &self.actuator {
+            ActuatorEstimator::Uio(_) => None,
+            ActuatorEstimator::Momentum { observer, .. } => Some(observer),
+        }
     }
 
     /// The GOS bank.
@@ -533,6 +604,7 @@ mod tests {
     use crate::fd::differentiator::DiffOrder;
     use crate::fd::filter::FilterCoefficients;
     use crate::fd::laws::Law;
+    use crate::fd::params::ActuatorObserver;
     use crate::fd::residuals::{Activity, ThresholdMode, observer_activity};
     use crate::fd::test_models::{Coupled3, DoubleIntegrator, rk4_step};
     use nalgebra::Vector3;
@@ -575,6 +647,9 @@ mod tests {
     fn test_params(law: Law, h: f64) -> FdParams<3> {
         FdParams {
             law,
+            actuator_observer: ActuatorObserver::Uio,
+            k_o: Vector3::new(20.0, 20.0, 20.0),
+            momentum_filter: false,
             h,
             lambda: Vector3::new(8.0, 9.0, 8.0),
             alpha: Vector3::new(20.0, 30.0, 20.0),
@@ -759,6 +834,45 @@ mod tests {
                 for i in 0..3 {
                     assert_eq!(activity_of(&o.fd, i), Activity::Active, "observer {i}");
                 }
+            }
+        }
+    }
+
+    /// The momentum observer in place of the UIO (`actuator_observer = 2`), r with and without
+    /// the filter (12): the same fault, code and detection as with the UIO; with the exact
+    /// model, Δτ̂ settles on the step.
+    #[test]
+    fn momentum_observer_identifies_and_isolates_the_actuator_fault() {
+        for law in [Law::SuperTwisting, Law::Suboptimal] {
+            for filtered in [false, true] {
+                let mut p = test_params(law, 2.5e-4);
+                p.actuator_observer = ActuatorObserver::Momentum;
+                p.momentum_filter = filtered;
+                let o = run(Coupled3::default(), p, actuator_2_fault, 5.0);
+                let latch = o.fd.latch().expect("a latched fault");
+                println!(
+                    "momentum observer, GOS {law:?}, filter (12) {filtered}: max |Δτ̂ − Δτ| in \
+                     the last 0.5 s = {:.2e} N m, fault-free max |Δτ̂| = {:.2e}; detected at \
+                     {:.3} s, code {}",
+                    o.dtau_err_end,
+                    o.fault_free_dtau,
+                    latch.t_fault,
+                    o.fd.fault_code()
+                );
+                assert!(o.fd.uio().is_none() && o.fd.momentum().is_some());
+                // Exact model: within 0.5 % of the 20 N m step.
+                assert!(o.dtau_err_end < 0.1, "{}", o.dtau_err_end);
+                assert_eq!(o.fd.fault_code(), 2);
+                // r itself would reach T_τ / |Δτ| = 15 % after −ln(0.85) / K_O = 8 ms, but
+                // p = B v̂ follows the fault's acceleration step only as fast as the
+                // differentiator's |v̈| ≤ L lets v̂ bend (measured 18–33 ms unfiltered).
+                assert!(
+                    (T_ON..T_ON + 0.05).contains(&latch.t_fault),
+                    "{}",
+                    latch.t_fault
+                );
+                assert!(o.fault_free_dtau < 3.0);
+                assert_no_false_alarm(&o.events, 0.05);
             }
         }
     }
@@ -958,7 +1072,7 @@ mod tests {
                                 .chain(d.rho_filtered().iter())
                                 .chain(d.q_hat().iter())
                                 .chain(d.qd_hat().iter())
-                                .chain(d.z2().iter())
+                                .chain(d.raw_dtau_hat().iter())
                                 .chain(d.rho().iter())
                                 .chain(d.v_hat().iter())
                             {

@@ -13,14 +13,54 @@ use super::gos::LocalFeedback;
 use super::laws::{Law, LawGains};
 use super::residuals::{LoadCoefficients, ThresholdMode};
 
+/// What produces the actuator fault estimate Δτ̂ and r_τ. As an integer parameter: 1 or 2
+/// ([`TryFrom<i32>`]). The GOS bank (sensor faults) runs with [`FdParams::law`] either way.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum ActuatorObserver {
+    /// The paper's unknown-input observer (4) with [`FdParams::law`]; Δτ̂ = F * B(q̄) z2 (14).
+    #[default]
+    Uio,
+    /// The generalized-momentum observer ([`super::momentum`]); Δτ̂ = r, or F * r with
+    /// [`FdParams::momentum_filter`].
+    Momentum,
+}
+
+impl TryFrom<i32> for ActuatorObserver {
+    type Error = i32;
+    fn try_from(v: i32) -> Result<Self, i32> {
+        match v {
+            1 => Ok(ActuatorObserver::Uio),
+            2 => Ok(ActuatorObserver::Momentum),
+            other => Err(other),
+        }
+    }
+}
+
+impl From<ActuatorObserver> for i32 {
+    fn from(o: ActuatorObserver) -> i32 {
+        match o {
+            ActuatorObserver::Uio => 1,
+            ActuatorObserver::Momentum => 2,
+        }
+    }
+}
+
 /// Parameters of the FD block. Vectors are per joint (index j = the paper's joint j + 1).
 ///
 /// There is no `Default`: the gains and thresholds belong to a plant, so a set is either the
 /// FMU's calibrated one for the default arm ([`crate::defaults::params`]) or written out in full.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct FdParams<const N: usize> {
-    /// Input law of all observers, UIO and GOS.
+    /// Input law of all sliding-mode observers, UIO and GOS.
     pub law: Law,
+    /// What estimates the actuator faults: the paper's UIO or the generalized-momentum
+    /// observer (baseline).
+    pub actuator_observer: ActuatorObserver,
+    /// Gains K_O,j > 0 of the momentum observer, ṙ = K_O (Δτ − r) \[1/s\].
+    pub k_o: Vector<N>,
+    /// With the momentum observer: Δτ̂ = F * r through the filter (12) instead of r (r is
+    /// already a first-order filter of Δτ; (12) adds its lag).
+    pub momentum_filter: bool,
     /// Internal integration step h of the observers and the differentiator \[s\]. Must divide the
     /// filter sample Ts = 1 ms into an integer number of steps.
     pub h: f64,
@@ -198,6 +238,7 @@ impl<const N: usize> FdParams<N> {
             positive("t_q", Some(j), self.t_q[j])?;
             positive("t_jump", Some(j), self.t_jump[j])?;
             positive("t_kink", Some(j), self.t_kink[j])?;
+            positive("k_o", Some(j), self.k_o[j])?;
             non_negative("c_g", Some(j), self.c_g[j])?;
             non_negative("c_b", Some(j), self.c_b[j])?;
             non_negative("t_rev", Some(j), self.t_rev[j])?;

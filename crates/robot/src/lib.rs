@@ -38,6 +38,21 @@ pub trait Manipulator<const N: usize> {
     /// Friction torques (viscous F_v q̇, plus smoothed Coulomb where the model has it).
     fn friction(&self, qd: &Vector<N>) -> Vector<N>;
 
+    /// Cᵀ(q, q̇) q̇, which the generalized-momentum observer needs: for p = B q̇,
+    /// ṗ = τ + Cᵀ q̇ − g − friction (Ḃ = C + Cᵀ). It equals ∂T/∂q = ½ q̇ᵀ (∂B/∂q_j) q̇, so it
+    /// does not depend on which factorisation C of the Coriolis terms is chosen.
+    fn coriolis_transpose_qd(&self, q: &Vector<N>, qd: &Vector<N>) -> Vector<N> {
+        self.coriolis(q, qd).transpose() * qd
+    }
+
+    /// (B(q), β(q, q̇)) with β = g(q) + friction(q̇) − Cᵀ(q, q̇) q̇, so that ṗ = τ − β for the
+    /// generalized momentum p = B q̇ (De Luca and Mattone's notation). Implementors override it
+    /// to share the trigonometry.
+    fn inertia_and_beta(&self, q: &Vector<N>, qd: &Vector<N>) -> (Matrix<N>, Vector<N>) {
+        let beta = self.gravity(q) + self.friction(qd) - self.coriolis_transpose_qd(q, qd);
+        (self.inertia(q), beta)
+    }
+
     /// n(q, q̇) = C(q, q̇) q̇ + g(q) + friction(q̇).
     fn n(&self, q: &Vector<N>, qd: &Vector<N>) -> Vector<N> {
         self.coriolis(q, qd) * qd + self.gravity(q) + self.friction(qd)

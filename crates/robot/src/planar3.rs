@@ -208,6 +208,34 @@ impl Planar3 {
     /// `coriolis_from(t, qd) * qd` to rounding (tests/planar3.rs).
     #[inline]
     fn coriolis_qd_from(&self, t: &Trig, qd: &Vector<3>) -> Vector<3> {
+        let (u, v) = self.partials_qd(t, qd);
+        let (a, b, c) = (qd[0], qd[1], qd[2]);
+        let qu = a * u[0] + b * u[1] + c * u[2];
+        let qv = a * v[0] + b * v[1] + c * v[2];
+        Vector3::new(
+            u[0] * b + v[0] * c,
+            u[1] * b + v[1] * c - 0.5 * qu,
+            u[2] * b + v[2] * c - 0.5 * qv,
+        )
+    }
+
+    /// Cᵀ(q, q̇) q̇ = ½ q̇ᵀ (∂B/∂q_j) q̇ = (0, ½ q̇ᵀu, ½ q̇ᵀv), with u, v of
+    /// [`Self::coriolis_qd_from`] (∂B/∂q₁ = 0).
+    #[inline]
+    fn coriolis_transpose_qd_from(&self, t: &Trig, qd: &Vector<3>) -> Vector<3> {
+        let (u, v) = self.partials_qd(t, qd);
+        let (a, b, c) = (qd[0], qd[1], qd[2]);
+        Vector3::new(
+            0.0,
+            0.5 * (a * u[0] + b * u[1] + c * u[2]),
+            0.5 * (a * v[0] + b * v[1] + c * v[2]),
+        )
+    }
+
+    /// u = (∂B/∂q₂) q̇ and v = (∂B/∂q₃) q̇, differentiating the cosines of
+    /// [`Self::inertia_from`].
+    #[inline]
+    fn partials_qd(&self, t: &Trig, qd: &Vector<3>) -> ([f64; 3], [f64; 3]) {
         let k = &self.k;
         let (h2, h23, h3) = (k.p2 * t.s2, k.p23 * t.s23, k.p3 * t.s3);
         let (a, b, c) = (qd[0], qd[1], qd[2]);
@@ -221,13 +249,7 @@ impl Planar3 {
             -((h23 + 2.0 * h3) * a + 2.0 * h3 * b + h3 * c),
             -((h23 + h3) * a + h3 * b),
         ];
-        let qu = a * u[0] + b * u[1] + c * u[2];
-        let qv = a * v[0] + b * v[1] + c * v[2];
-        Vector3::new(
-            u[0] * b + v[0] * c,
-            u[1] * b + v[1] * c - 0.5 * qu,
-            u[2] * b + v[2] * c - 0.5 * qv,
-        )
+        (u, v)
     }
 
     #[inline]
@@ -271,6 +293,17 @@ impl Manipulator<3> for Planar3 {
     fn inertia_and_n(&self, q: &Vector<3>, qd: &Vector<3>) -> (Matrix<3>, Vector<3>) {
         let t = Trig::new(q);
         (self.inertia_from(&t), self.n_from(&t, qd))
+    }
+
+    fn coriolis_transpose_qd(&self, q: &Vector<3>, qd: &Vector<3>) -> Vector<3> {
+        self.coriolis_transpose_qd_from(&Trig::new(q), qd)
+    }
+
+    fn inertia_and_beta(&self, q: &Vector<3>, qd: &Vector<3>) -> (Matrix<3>, Vector<3>) {
+        let t = Trig::new(q);
+        let beta =
+            self.gravity_from(&t) + self.friction(qd) - self.coriolis_transpose_qd_from(&t, qd);
+        (self.inertia_from(&t), beta)
     }
 }
 

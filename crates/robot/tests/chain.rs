@@ -210,6 +210,10 @@ fn rnea_crba_and_the_coriolis_forms_agree() {
         assert!(rel(&tau, &(b * qdd + c * qd + g)) < 1e-12);
         assert!(rel(&chain.coriolis_qd(&q, &qd), &(c * qd)) < 1e-12);
         assert!(rel(&chain.coriolis_transpose_qd(&q, &qd), &(c.transpose() * qd)) < 1e-12);
+        let (bb, beta) = chain.inertia_and_beta(&q, &qd);
+        assert_eq!(bb, chain.inertia(&q));
+        let beta_ref = g + chain.friction(&qd) - c.transpose() * qd;
+        assert!(rel(&beta, &beta_ref) < 1e-12);
         let bdot = chain.inertia_rate(&q, &qd);
         assert!(rel(&bdot, &(c + c.transpose())) < 1e-12);
         let h = 1e-5;

@@ -218,6 +218,34 @@ fn combined_and_separate_evaluations_agree() {
     }
 }
 
+/// Cᵀq̇ in closed form equals the Christoffel matrix's transpose times q̇, and the momentum
+/// observer's β = g + friction − Cᵀq̇ gives ṗ = τ − β: along a motion, d(B q̇)/dt by central
+/// differences equals B q̈ + Ḃ q̇ = τ − n + (C + Cᵀ) q̇.
+#[test]
+fn coriolis_transpose_and_beta_agree_with_the_matrix() {
+    let arm = Planar3::default();
+    let mut rng = SplitMix64(7);
+    for _ in 0..SAMPLES {
+        let (q, qd) = state(&mut rng);
+        let c = arm.coriolis(&q, &qd);
+        let ct = arm.coriolis_transpose_qd(&q, &qd);
+        let ct_ref = c.transpose() * qd;
+        assert!(
+            (ct - ct_ref).amax() <= 1e-12 * ct_ref.amax().max(1.0),
+            "{ct:?} vs {ct_ref:?}"
+        );
+        let (b, beta) = arm.inertia_and_beta(&q, &qd);
+        assert_eq!(b, arm.inertia(&q));
+        let beta_ref = arm.gravity(&q) + arm.friction(&qd) - ct_ref;
+        assert!((beta - beta_ref).amax() <= 1e-12 * beta_ref.amax());
+        // ṗ = Ḃ q̇ + B q̈ with q̈ = 0: Ḃ q̇ = (C + Cᵀ) q̇ by central differences of B along q̇.
+        let h = 1e-6;
+        let bdot_qd = (arm.inertia(&(q + qd * h)) - arm.inertia(&(q - qd * h))) * qd / (2.0 * h);
+        let bdot_ref = c * qd + ct;
+        assert!((bdot_qd - bdot_ref).amax() <= 1e-6 * bdot_ref.amax().max(1.0));
+    }
+}
+
 #[test]
 fn forward_dynamics_inverts_the_model() {
     let arm = Planar3::default();

@@ -361,7 +361,10 @@ impl<const N: usize> SerialChain<N> {
     /// ∂T/∂q = ½ q̇ᵀ (∂B/∂q_j) q̇. Moving q_j screws bodies j..N about S_j, which gives
     /// (Cᵀq̇)_j = (v_j × S_j)ᵀ Σ_{k ≥ j} I_k v_k: one velocity pass and one momentum sum.
     pub fn coriolis_transpose_qd(&self, q: &Vector<N>, qd: &Vector<N>) -> Vector<N> {
-        let fr = self.frames(q);
+        Self::coriolis_transpose_qd_from(&self.frames(q), qd)
+    }
+
+    fn coriolis_transpose_qd_from(fr: &Frames<N>, qd: &Vector<N>) -> Vector<N> {
         let mut v = [Motion::ZERO; N];
         let mut vi = Motion::ZERO;
         for i in 0..N {
@@ -494,6 +497,21 @@ impl<const N: usize> Manipulator<N> for SerialChain<N> {
         (
             Self::crba_from(&fr) + Matrix::from_diagonal(&self.rotor),
             Self::rnea_from(&fr, qd, None, self.g) + self.friction_of(qd),
+        )
+    }
+
+    /// [`SerialChain::coriolis_transpose_qd`] (the rotors' kr² J_m is constant: no term).
+    fn coriolis_transpose_qd(&self, q: &Vector<N>, qd: &Vector<N>) -> Vector<N> {
+        SerialChain::coriolis_transpose_qd(self, q, qd)
+    }
+
+    fn inertia_and_beta(&self, q: &Vector<N>, qd: &Vector<N>) -> (Matrix<N>, Vector<N>) {
+        let fr = self.frames(q);
+        let beta = self.gravity_from(&fr) + self.friction_of(qd)
+            - Self::coriolis_transpose_qd_from(&fr, qd);
+        (
+            Self::crba_from(&fr) + Matrix::from_diagonal(&self.rotor),
+            beta,
         )
     }
 }
