@@ -76,7 +76,7 @@ def parse(rows: dict[str, dict[str, str]]) -> list[dict]:
         d["diagnoser"] = diagnoser(d["actuator_observer"], r["law"])
         for k in ("detected", "correct", "false_alarm", "residual_after", "commissioned", "commission"):
             d[k] = None if r[k] == "" else r[k] == "1"
-        for k in ("size", "size_rel", "onset", "t_detect", "delay", "dtau_error", "fs", "ft", "before_k", "after_k",
+        for k in ("size", "size_rel", "onset", "t_detect", "delay", "isolation_delay", "dtau_error", "fs", "ft", "before_k", "after_k",
                   "model_error", "noise_scale", "amp_scale", "freq_scale", "ramp_time", "ident_err",
                   *[f"T_tau[{j}]" for j in (1, 2, 3)], *[f"T_q[{j}]" for j in (1, 2, 3)],
                   *[f"dtau_rms[{j}]" for j in (1, 2, 3)], *[f"before_tau[{j}]" for j in (1, 2, 3)]):
@@ -189,10 +189,12 @@ def comparison(ok: list[dict]) -> list[str]:
     lines = ["", "## Actuator observers compared", "",
              "Faulty runs, all profiles. *Smallest step*: the smallest |size| × the paper's fault from which every "
              f"larger step of the sweep is correctly isolated in ≥ {100 * ISOLATED_SHARE:.0f} % of its runs ('–': not "
-             "even the largest). Delays of the correctly isolated steps. Δτ̂ error: \\|mean − Δτ\\|/\\|Δτ\\| over the "
+             "even the largest). Delays of the correctly isolated steps: t_fault (the first residual, often the GOS's) "
+             "and the first time the injected code was latched. Δτ̂ error: \\|mean − Δτ\\|/\\|Δτ\\| over the "
              "last second of the actuator steps, median / p90.", "",
              "| kind | joint | diagnoser | runs | detected | correctly isolated | smallest step isolated (rate) | "
-             "delay p50 / p90 [ms] | Δτ̂ error, steps [%] |", "|---|---|---|---|---|---|---|---|---|"]
+             "t_fault − onset p50 / p90 [ms] | code latched − onset p50 / p90 [ms] | Δτ̂ error, steps [%] |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     for kind in ("actuator", "sensor"):
         for joint in (1, 2, 3):
             for d in who:
@@ -204,9 +206,12 @@ def comparison(ok: list[dict]) -> list[str]:
                 small = "–" if small is None else f"{'≤ ' if small[2] else ''}{small[0]:g} ({100 * small[1]:.0f} %)"
                 delays = [r["delay"] for r in steps if r["correct"] and r["delay"] is not None]
                 p = _percentiles(delays)
+                latched = _percentiles([r["isolation_delay"] for r in steps if r["correct"]
+                                        and r["isolation_delay"] is not None])
                 err = [r["dtau_error"] for r in steps if r["dtau_error"] is not None] if kind == "actuator" else []
                 lines.append(f"| {kind} | {joint} | {d} | {len(g)} | {_pct(sum(r['detected'] for r in g), len(g))} | "
                              f"{_pct(sum(r['correct'] for r in g), len(g))} | {small} | {p[0]} / {p[1]} | "
+                             f"{latched[0]} / {latched[1]} | "
                              f"{_median_p90(err, 100, '{:.1f}')} |")
     lines += ["", "Fault-free: the fault-free runs (false alarm: a residual raised after t_settle or a code latched; "
               "r_tau,j: Δτ̂_j above its threshold), and the RMS of Δτ̂_j over the fault-free part of every run (after "

@@ -13,7 +13,8 @@ limit in seconds, and defaults for every set of ``law`` and any scenario paramet
 
 ``runs = R`` repeats every grid point R times with fresh draws. ``law`` is always crossed and never
 drawn: each scenario runs with every listed law on the same plant, noise and fault (paired
-comparisons of the laws). ``plant = {...}`` and ``fd = {...}`` pass raw FMU parameters through.
+comparisons of the laws). ``plant = {...}`` and ``fd = {...}`` pass raw FMU parameters through
+(in ``[campaign]``: for every set, a set's own on top).
 
 The diagnoser (issue 14) is crossed the same way: ``actuator_observer`` (1 or "uio": the paper's
 UIO (4) with ``law``, the default; 2 or "momentum": the generalized-momentum observer, the GOS
@@ -272,7 +273,8 @@ def run_id(sc: dict) -> str:
 def expand(doc: dict) -> Campaign:
     """The campaign document (parsed TOML) as a list of scenario dicts, in file order."""
     head = doc.get("campaign", {})
-    unknown = set(head) - {"name", "seed", "law", "actuator_observer", "diagnosers", "plants", "run_timeout"} - set(PARAMETERS)
+    unknown = (set(head) - {"name", "seed", "law", "actuator_observer", "diagnosers", "plants", "plant", "fd", "run_timeout"}
+               - set(PARAMETERS))
     if unknown:
         raise CampaignError(f"[campaign]: unknown keys {sorted(unknown)}")
     run_timeout = head.get("run_timeout")
@@ -302,7 +304,7 @@ def expand(doc: dict) -> Campaign:
             raise CampaignError(f"set {s + 1}: plants = {pool!r}: a number of plants > 0")
         axes = {k: a for k, v in params.items() if (a := _axis(k, v)) is not None}
         runs = int(spec.get("runs", 1))
-        extra = {"plant": dict(spec.get("plant", {})), "fd": dict(spec.get("fd", {}))}
+        extra = {k: {**head.get(k, {}), **spec.get(k, {})} for k in ("plant", "fd")}
         for g, point in enumerate(itertools.product(*axes.values())):
             for r in range(runs):
                 rng = np.random.default_rng([seed, s, g, r])

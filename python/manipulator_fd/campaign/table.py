@@ -25,7 +25,7 @@ SCENARIO_COLUMNS = [
 ]
 RESULT_COLUMNS = [
     "status", "error", "code", "fault", "detected", "correct", "t_detect", "delay", "false_alarm",
-    "dtau_error", "fs", "ft", "residual_after",
+    "dtau_error", "fs", "ft", "residual_after", "isolation_delay",
     *[f"{w}_{r}[{j}]" for w in ("before", "after") for r in ("tau", "q") for j in (1, 2, 3)],
     "before_k", "after_k",
     # RMS of dtau_hat[j] over the fault-free part (after t_settle, before the onset): chattering

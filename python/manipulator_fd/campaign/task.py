@@ -244,6 +244,10 @@ def evaluate_run(run, sc: dict, base: Scenario, fd_path: str, fd_params: dict | 
     onset = base.t_fault if math.isfinite(base.t_fault) else math.inf
     flags = np.column_stack([run[v] for v in vector("r_tau") + vector("r_q")])
     row["residual_after"] = bool(flags[run.t > onset].any()) if math.isfinite(onset) else None
+    # When the injected fault's code was first latched: Table II's isolation, where t_fault is the
+    # first residual (often the GOS's, whichever actuator observer runs).
+    hit = np.nonzero((run["fault"] == base.code) & (run.t >= onset))[0] if math.isfinite(onset) else []
+    row["isolation_delay"] = float(run.t[hit[0]] - onset) if len(hit) else None
     # r_tau compares with T_tau_eff (T_tau in threshold mode 1, T_tau + the configuration's bound in 2).
     t_tau_eff = run.stack("T_tau_eff")
     for name, window in (("before", (t_settle, onset)), ("after", (onset, math.inf))):
