@@ -110,7 +110,7 @@ class ResidualMaxima:
     """Per-window maxima of the residuals normalised by their thresholds, from which the flags at
     any threshold scale factor k (thresholds k T_tau, k T_q) can be bounded without re-running.
 
-    tau[j] = max |dtau_hat_j| / T_tau_j: r_tau_j is raised at scale k somewhere in the window iff
+    tau[j] = max |dtau_hat_j| / T_tau_eff,j (T_tau_j if not recorded): r_tau_j is raised at scale k somewhere in the window iff
     k < tau[j] (exact). For the sensor residuals let A_i = max_{k != i} |rho_k^(i)| / T_q,k be
     observer i's activity: r_q,i is raised at scale k at a sample iff A_i < k < min_{l != i} A_l
     (observer i quiet (20), the others active (19)). q[i] = the largest min_{l != i} A_l over the
@@ -132,7 +132,11 @@ def residual_maxima(run: Run, t_from: float, t_to: float, t_tau, t_q) -> Residua
     if not w.any():
         return None
     t_tau, t_q = np.asarray(t_tau, float), np.asarray(t_q, float)
-    tau = np.array([np.abs(run[f"dtau_hat[{j}]"][w]).max() / t_tau[j - 1] for j in (1, 2, 3)])
+    # r_tau compares with T_tau_eff (threshold mode 2 adds the model-error bound to T_tau): where
+    # it was recorded, normalise by it sample by sample.
+    eff = [run.signals.get(f"T_tau_eff[{j}]") for j in (1, 2, 3)]
+    tau = np.array([np.max(np.abs(run[f"dtau_hat[{j}]"][w]) / (t_tau[j - 1] if e is None else e[w]))
+                    for j, e in zip((1, 2, 3), eff)])
     act = np.column_stack([
         np.max(np.column_stack([np.abs(run[f"rho[{i},{k}]"][w]) / t_q[k - 1] for k in (1, 2, 3) if k != i]), axis=1)
         for i in (1, 2, 3)
