@@ -4,7 +4,7 @@
 
 use fmi2::log::LogSink;
 use fmi2::{InstanceContext, Logger, Model};
-use manipulator_fd::fd::{Diagnoser, FdParams, Law};
+use manipulator_fd::fd::{ActuatorObserver, Diagnoser, FdParams, Law};
 use manipulator_fd::fmu::ManipulatorFd;
 use manipulator_plant::Plant;
 use manipulator_plant::fault::FaultKind;
@@ -72,11 +72,25 @@ pub fn default_params(law: Law, h: f64) -> (Planar3, FdParams<3>) {
     (d.model().clone(), params)
 }
 
-/// A diagnoser with the FMU's defaults (law, h replaced) started on the first sample of `rec`.
-pub fn diagnoser(law: Law, h: f64, rec: &[Sample]) -> Diagnoser<3, Planar3> {
-    let (model, params) = default_params(law, h);
+/// A diagnoser with the FMU's defaults (law, actuator observer, h replaced) started on the
+/// first sample of `rec`.
+pub fn diagnoser(
+    law: Law,
+    observer: ActuatorObserver,
+    h: f64,
+    rec: &[Sample],
+) -> Diagnoser<3, Planar3> {
+    let (model, mut params) = default_params(law, h);
+    params.actuator_observer = observer;
     Diagnoser::new(model, params, &rec[0].q_meas, 0.0).expect("valid parameters")
 }
+
+/// The actuator observers with their bench names (the UIO's name is the law's alone, as before
+/// the momentum observer existed).
+pub const OBSERVERS: [(ActuatorObserver, &str); 2] = [
+    (ActuatorObserver::Uio, ""),
+    (ActuatorObserver::Momentum, "momentum+"),
+];
 
 /// The laws with their bench names.
 pub const LAWS: [(Law, &str); 2] = [
