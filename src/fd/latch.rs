@@ -50,7 +50,10 @@
 //!    episode that latched it (until every residual has been 0 for the filter's settling time),
 //!    when the net evidence (+1 for each sample resolved to the new row, −1 for each resolved to
 //!    the latched one) exceeds `t_replace`: sensor j → actuator j (an actuator fault whose r_τ_j
-//!    rose late), unknown → any row (in any episode); actuator j or several actuators → several
+//!    rose late), actuator j → actuator k (a single fault on k whose onset transient raised
+//!    r_τ_j alone first, through the coupling of B: a unanimous latch then names j within
+//!    t_confirm, while r_τ = e_k holds for as long as the fault lasts; measured with the
+//!    super-twisting law on commissioned plants), unknown → any row (in any episode); actuator j or several actuators → several
 //!    actuators containing them (under actuator_faults_only) needs only `t_confirm`, since there
 //!    every raised r_τ_k is a fault on k and a unanimous latch of the first one must not hide
 //!    the second for t_replace. A sensor fault's later
@@ -288,6 +291,9 @@ impl<const N: usize> Latcher<N> {
             (_, Isolation::None | Isolation::Unknown) => false,
             (Isolation::Unknown, _) => true,
             (Isolation::Sensor(j), Isolation::Actuator(k)) => j == k,
+            // A single fault: an actuator k ≠ j with t_replace of net evidence is the better
+            // explanation, the latch of j a coupling transient at the onset.
+            (Isolation::Actuator(j), Isolation::Actuator(k)) => j != k,
             (Isolation::Actuator(j), Isolation::SeveralActuators(m)) => m & (1 << j) != 0,
             (Isolation::SeveralActuators(m), Isolation::SeveralActuators(n)) => {
                 n != m && n & m == m
@@ -710,6 +716,46 @@ mod tests {
     }
 
     #[test]
+    fn a_coupling_transient_latched_first_is_replaced_by_the_faulty_actuator() {
+        // Actuator 2 at a quarter of the paper's size with super-twisting on a commissioned
+        // plant, as measured: at the onset the coupling of B raises r_τ1 alone for 50 ms
+        // (unanimous: actuator 1 at once), then r_τ = e2 for as long as the fault lasts, with
+        // the GOS pattern of sensor 2 on and off (ambiguous (e2, e2): actuator 2 past
+        // t_persist, 0 as in the FD's defaults).
+        let s = LatchSamples {
+            persist: 0,
+            ..samples()
+        };
+        let segments = [(0b001, 0, 50), (0b010, 0b010, 300), (0b010, 0, 500)];
+        let (codes, changes) = feed(&mut Latcher::new(), &s, &mut 0, &segments);
+        assert_eq!(codes, [1, 1, 2]);
+        let isolated: Vec<_> = changes
+            .iter()
+            .filter_map(|c| match c {
+                Change::Isolated(l) => Some((l.isolation, l.t_fault, l.t_isolated)),
+                _ => None,
+            })
+            .collect();
+        // Replaced once its net evidence exceeds t_replace = 700 samples: at the 701st sample
+        // of actuator 2 after the 50 of actuator 1 (t in s, 1 ms samples), t_fault kept from
+        // the first flag.
+        assert_eq!(isolated.len(), 2);
+        assert_eq!(isolated[1].0, Isolation::Actuator(1));
+        assert_eq!(isolated[1].1, isolated[0].1);
+        assert!((isolated[1].2 - 0.751).abs() < 1e-9, "{}", isolated[1].2);
+        // A real actuator-1 fault with r_τ2 raised alone now and then keeps its latch.
+        let segments = [
+            (0b001, 0, 50),
+            (0b010, 0, 300),
+            (0b001, 0, 300),
+            (0b010, 0, 300),
+            (0b011, 0, 1000),
+        ];
+        let (codes, _) = feed(&mut Latcher::new(), &s, &mut 0, &segments);
+        assert_eq!(codes, [1, 1, 1, 1, 1]);
+    }
+
+    #[test]
     fn a_later_episode_does_not_refine() {
         // Sensor 2 latched on its jump; the residuals clear for longer than the filter's
         // settling time; later the arm moves to where the gravity error of the wrong q̄_2
@@ -818,6 +864,8 @@ mod tests {
         assert!(!Latcher::<N>::refines(Sensor(1), Actuator(2)));
         assert!(!Latcher::<N>::refines(Sensor(1), Sensor(2)));
         assert!(!Latcher::<N>::refines(Actuator(1), Sensor(1)));
+        assert!(Latcher::<N>::refines(Actuator(0), Actuator(1)));
+        assert!(!Latcher::<N>::refines(Actuator(1), Actuator(1)));
         assert!(Latcher::<N>::refines(Actuator(0), SeveralActuators(0b101)));
         assert!(!Latcher::<N>::refines(Actuator(1), SeveralActuators(0b101)));
         assert!(Latcher::<N>::refines(
