@@ -39,8 +39,20 @@ local PD (18), rho_i^(i) = Kp e_i + Kd e_dot_i, and the chosen law on the others
 super-twisting on the position error e_j, suboptimal on sigma = e_dot_j + beta e_j integrating
 rho_dot (DESIGN readings 4, 5). e_dot = v_hat - chi2 with v_hat from the differentiator.
 
-The four model evaluations of a step (UIO at (q_bar, chi2), GOS i at (chi1^(i), chi2^(i))) are
-done as one batch of shape (4, 3).
+With actuator_observer = 2 the generalized-momentum observer of De Luca and Mattone (DESIGN's
+"Beyond the paper", the contract of issue 14) takes the UIO's place, written from the contract,
+not from the Rust code: p = B(q) qd, r = K_O [p - p(0) - int (tau + C^T qd - g - F(qd) + r) ds],
+r' = K_O (dtau - r) for the exact model. C^T(q, qd) qd is built from the same dB/dq as C qd:
+(C^T qd)_j = 1/2 qd^T (dB/dq_j) qd. On each internal step, with v_hat the differentiator's
+velocity of the step: p = B(q_bar) v_hat, w = tau - (g(q_bar) + F(v_hat) - C^T(q_bar, v_hat) v_hat);
+the first step stores p, w and leaves r = 0; every later one takes u = (p - p_prev) / h
+- (w + w_prev) / 2 and r <- a r + (1 - a) u, a = exp(-K_O h). dtau_hat is the sample's mean of r
+(r after each step), through the filter (12) when momentum_filter is true; (13) and threshold
+mode 2 as above (B(q_bar), g(q_bar)). The UIO does not run: q_hat = q_bar, qd_hat = v_hat of the
+last step. The GOS is unchanged.
+
+The four model evaluations of a step (UIO at (q_bar, chi2) or the momentum observer at
+(q_bar, v_hat), GOS i at (chi1^(i), chi2^(i))) are done as one batch of shape (4, 3).
 """
 
 from __future__ import annotations
@@ -92,12 +104,16 @@ class Params:
     c_b: np.ndarray
     T_rev: np.ndarray
     v_rev: float
+    actuator_observer: int
+    K_O: np.ndarray
+    momentum_filter: bool
 
     VECTORS = ("l", "lc", "m", "I", "Jm", "kr", "Fv", "Fc", "lambda", "alpha", "U_M", "z_max", "T_tau", "T_q", "c_g", "c_b",
-               "T_rev")
+               "T_rev", "K_O")
     SCALARS = ("internal_step", "coulomb_velocity", "g", "alpha_star", "beta", "Kp", "Kd", "diff_L",
                "filter_a", "filter_b", "t_settle", "v_rev")
-    INTEGERS = ("law", "diff_order", "threshold_mode")
+    INTEGERS = ("law", "diff_order", "threshold_mode", "actuator_observer")
+    BOOLEANS = ("momentum_filter",)
 
     @classmethod
     def from_values(cls, values: dict) -> "Params":
@@ -110,6 +126,10 @@ class Params:
             kw[name] = float(values[name])
         for name in cls.INTEGERS:
             kw[name] = int(values[name])
+        for name in cls.BOOLEANS:
+            # A modelDescription start value is the string "true" / "false".
+            value = values[name]
+            kw[name] = value.strip() == "true" if isinstance(value, str) else bool(value)
         return cls(**kw)
 
     @classmethod
@@ -152,7 +172,9 @@ class Arm:
 
     def inertia_matrix(self, q):
         c, s = self._links(q)
-        J = self.jacobians(c, s)
+        return self._inertia(self.jacobians(c, s))
+
+    def _inertia(self, J):
         B = np.einsum("i,bixj,bixk->bjk", self.mass, J, J)
         # J_O,i = [1 (j <= i), 0 (j > i)] (planar: every joint up to i turns link i).
         JO = self.lower.T  # JO[i, j] = 1 if j <= i
@@ -163,8 +185,10 @@ class Arm:
     def d_inertia(self, q):
         """dB/dq_k, shape (batch, k, 3, 3)."""
         c, s = self._links(q)
-        J = self.jacobians(c, s)
-        k = q.shape[0]
+        return self._d_inertia(c, s, self.jacobians(c, s))
+
+    def _d_inertia(self, c, s, J):
+        k = c.shape[0]
         # Second derivatives of p_ci: d^2 u(theta_m) / dq_j dq_n = -(cos, sin)(theta_m) for
         # j, n <= m.
         H = np.zeros((k, N, 2, N, N))  # H[b, i, x, j, n]
@@ -181,17 +205,41 @@ class Arm:
         return dB + np.swapaxes(dB, 2, 3)
 
     def coriolis_times_qd(self, q, qd):
+        return self._c_qd(self.d_inertia(q), qd)
+
+    @staticmethod
+    def _c_qd(dB, qd):
         """C(q, qd) qd: (C qd)_i = sum_jk (dB_ij/dq_k - 1/2 dB_jk/dq_i) qd_j qd_k."""
-        dB = self.d_inertia(q)  # [b, k, i, j] = dB_ij / dq_k
+        # dB[b, k, i, j] = dB_ij / dq_k
         term1 = np.einsum("bkij,bj,bk->bi", dB, qd, qd)
         term2 = np.einsum("bijk,bj,bk->bi", dB, qd, qd)
         return term1 - 0.5 * term2
 
+    def coriolis_transpose_times_qd(self, q, qd):
+        return self._ct_qd(self.d_inertia(q), qd)
+
+    @staticmethod
+    def _ct_qd(dB, qd):
+        """C(q, qd)^T qd with C of the Christoffel symbols: (C^T qd)_j = sum_ik c_ijk qd_i qd_k,
+        c_ijk = 1/2 (dB_ij/dq_k + dB_ik/dq_j - dB_jk/dq_i); the first and last terms cancel by
+        the symmetry of B, leaving 1/2 qd^T (dB/dq_j) qd = dT/dq_j, T = 1/2 qd^T B qd."""
+        # dB[b, j, i, k] = dB_ik / dq_j
+        return 0.5 * np.einsum("bjik,bi,bk->bj", dB, qd, qd)
+
     def gravity(self, q):
+        c, s = self._links(q)
+        return self._gravity(self.jacobians(c, s))
+
+    def _gravity(self, J):
         """g(q) = dU/dq with U = sum_i m_i g y_ci."""
+        return self.grav * np.einsum("i,bij->bj", self.mass, J[:, :, 1, :])
+
+    def evaluate(self, q, qd):
+        """(B, C qd, C^T qd, g) at a batch of (q, qd), from one evaluation of the Jacobians."""
         c, s = self._links(q)
         J = self.jacobians(c, s)
-        return self.grav * np.einsum("i,bij->bj", self.mass, J[:, :, 1, :])
+        dB = self._d_inertia(c, s, J)
+        return self._inertia(J), self._c_qd(dB, qd), self._ct_qd(dB, qd), self._gravity(J)
 
     def friction(self, qd):
         return self.fv * qd + self.fc * np.tanh(qd / self.vc)
@@ -234,6 +282,38 @@ class Differentiator:
         return v_hat
 
 
+class MomentumObserver:
+    """De Luca & Mattone's generalized-momentum observer on the measured position (contract of
+    issue 14): p = B(q) qd, r = K_O [p - p(0) - int (tau + C^T qd - g - F(qd) + r) ds], so that
+    r' = K_O (dtau - r) with the exact model, since p' = B qdd + (C + C^T) qd = tau + dtau - beta,
+    beta = g + F - C^T qd.
+
+    Discretised on the internal step h as the contract fixes it: with v_hat the step's velocity,
+    p = B(q_bar) v_hat and w = tau - beta(q_bar, v_hat); u = (p - p_prev) / h - (w + w_prev) / 2
+    (p' by a difference, the integral by the trapezoid), then the exact zero-order-hold solution
+    of r' = K_O (u - r) over h: r <- a r + (1 - a) u, a = exp(-K_O h). The first step only
+    stores p, w (r stays 0).
+    """
+
+    def __init__(self, arm: "Arm", K_O, h: float):
+        self.arm, self.h = arm, h
+        self.a = np.exp(-np.asarray(K_O, dtype=float) * h)
+        self.r = np.zeros(N)
+        self.p_prev = None
+        self.w_prev = None
+
+    def step(self, tau, v_hat, B, ct_qd, g):
+        """One step h on the model at (q_bar, v_hat): B(q_bar), C^T(q_bar, v_hat) v_hat, g(q_bar);
+        returns r after the step."""
+        p = B @ v_hat
+        w = tau - (g + self.arm.friction(v_hat) - ct_qd)
+        if self.p_prev is not None:
+            u = (p - self.p_prev) / self.h - 0.5 * (w + self.w_prev)
+            self.r = self.a * self.r + (1.0 - self.a) * u
+        self.p_prev, self.w_prev = p, w
+        return self.r
+
+
 class FilterBank:
     """The filter (12) on an array signal: y[k] = b x[k] + a (y[k-1] + ... + y[k-5])."""
 
@@ -257,7 +337,9 @@ class NumpyFD:
 
     Observers are stacked as rows of (4, 3) arrays: row 0 the actuator UIO, row 1 + i GOS observer
     i. Component i of GOS observer i (the `local` mask) runs the local PD (18), every other entry
-    the law.
+    the law. With actuator_observer = 2 the generalized-momentum observer replaces the UIO: row 0
+    is never advanced (nor is its law's state), q_hat = q_bar and qd_hat = v_hat of the last step,
+    and dtau_hat is the sample's mean of r, filtered by (12) with momentum_filter.
     """
 
     def __init__(self, p: Params, q0):
@@ -266,12 +348,23 @@ class NumpyFD:
         self.h = p.internal_step
         self.m = int(round(TS / self.h))
         q0 = np.asarray(q0, dtype=float)
+        self.uio = p.actuator_observer == 1
+        if p.actuator_observer not in (1, 2):
+            raise ValueError(f"actuator_observer {p.actuator_observer}")
+        # The observers that run: rows 0..3 with the UIO, rows 1..3 (the GOS) without it.
+        self.rows = slice(0 if self.uio else 1, N + 1)
+        self.momentum = None if self.uio else MomentumObserver(self.arm, p.K_O, self.h)
+        self.q_bar = q0.copy()
+        self.v_hat = np.zeros(N)
+        self.sum_r = np.zeros(N)
+        self.dtau = np.zeros(N)
         self.chi1 = np.tile(q0, (N + 1, 1))
         self.chi2 = np.zeros((N + 1, N))
         self.diff = Differentiator(p.diff_order, p.diff_L, q0)
         self.local = np.zeros((N + 1, N), dtype=bool)
         self.local[1:] = np.eye(N, dtype=bool)
         self.law_mask = ~self.local
+        self.law_mask[0] = self.uio
         # Suboptimal state per entry: integrator, sigma''_M, previous sigma, direction (+1, -1, 0).
         self.z2_int = np.zeros((N + 1, N))
         self.sigma_m = np.zeros((N + 1, N))
@@ -329,17 +422,27 @@ class NumpyFD:
         z1 = np.where(self.local, 0.0, z1)
         z2 = np.where(self.local, p.Kp * e + p.Kd * e_dot, z2)
         # Model: the UIO at the measured position, each GOS observer at its own estimate.
+        # Row 0 is the model at (q_bar, chi2) for the UIO, at (q_bar, v_hat) for the momentum
+        # observer.
+        rows = self.rows
         q_eval = self.chi1.copy()
         q_eval[0] = q_bar
-        B = self.arm.inertia_matrix(q_eval)
-        rhs = tau[None, :] - self.arm.n(q_eval, self.chi2)
-        f_hat = np.linalg.solve(B, rhs[..., None])[..., 0]
-        self.chi1 = self.chi1 + h * (self.chi2 + z1)
-        self.chi2 = self.chi2 + h * (f_hat + z2)
-        self.sum_bz2 += B[0] @ z2[0]
+        qd_eval = self.chi2.copy()
+        if not self.uio:
+            qd_eval[0] = v_hat
+        B, c_qd, ct_qd, g = self.arm.evaluate(q_eval, qd_eval)
+        rhs = tau[None, :] - (c_qd + g + self.arm.friction(qd_eval))[rows]
+        f_hat = np.linalg.solve(B[rows], rhs[..., None])[..., 0]
+        self.chi1[rows] = self.chi1[rows] + h * (self.chi2[rows] + z1[rows])
+        self.chi2[rows] = self.chi2[rows] + h * (f_hat + z2[rows])
         self.sum_rho += z2[1:]
+        if self.uio:
+            self.sum_bz2 += B[0] @ z2[0]
+        else:
+            self.sum_r += self.momentum.step(tau, v_hat, B[0], ct_qd[0], g[0])
+        self.q_bar, self.v_hat = q_bar, v_hat
         if p.threshold_mode == 2:
-            g = self.arm.gravity(q_eval)[0]
+            g = g[0]
             inertial = B[0] @ self.diff.z2
             self.sum_load += (p.c_g * np.abs(g) + p.c_b * np.abs(inertial)
                               + p.T_rev * np.exp(-np.abs(v_hat) / p.v_rev))
@@ -349,9 +452,16 @@ class NumpyFD:
 
     def _complete_sample(self):
         p = self.p
-        dtau = self.filter_dtau.step(self.sum_bz2 / self.m)
+        if self.uio:
+            self.dtau = self.filter_dtau.step(self.sum_bz2 / self.m)
+        elif p.momentum_filter:
+            self.dtau = self.filter_dtau.step(self.sum_r / self.m)
+        else:
+            self.dtau = self.sum_r / self.m
+        dtau = self.dtau
         rho = self.filter_rho.step(self.sum_rho / self.m)
         self.sum_bz2 = np.zeros(N)
+        self.sum_r = np.zeros(N)
         self.sum_rho = np.zeros((N, N))
         if p.threshold_mode == 2:
             self.t_tau_eff = p.T_tau + self.filter_load.step(self.sum_load / self.m)
@@ -378,7 +488,7 @@ class NumpyFD:
     # -- outputs under the FMU's names -----------------------------------------------------------
     @property
     def dtau_hat(self):
-        return self.filter_dtau.output
+        return self.dtau
 
     @property
     def rho_filtered(self):
@@ -387,11 +497,11 @@ class NumpyFD:
 
     @property
     def q_hat(self):
-        return self.chi1[0]
+        return self.chi1[0] if self.uio else self.q_bar
 
     @property
     def qd_hat(self):
-        return self.chi2[0]
+        return self.chi2[0] if self.uio else self.v_hat
 
     def outputs(self) -> dict:
         out = {}

@@ -44,7 +44,21 @@ SENSOR_3 = (4.5, np.deg2rad(11.0))
 CONFIGURATION = {"threshold_mode": 2, **{f"c_g[{i}]": c for i, c in zip((1, 2, 3), (0.02, 0.03, 0.05))},
                  **{f"c_b[{i}]": c for i, c in zip((1, 2, 3), (0.05, 0.05, 0.1))},
                  **{f"T_rev[{i}]": c for i, c in zip((1, 2, 3), (2.0, 1.0, 0.1))}}
-MODES = {"fixed": {}, "configuration": CONFIGURATION}
+MOMENTUM = {"actuator_observer": 2}
+#: UIO: both laws in both threshold modes; generalized momentum: each law with r unfiltered and
+#: filtered, each of these once in each threshold mode.
+CASES = [
+    pytest.param({"law": 1}, id="uio-super_twisting-fixed"),
+    pytest.param({"law": 1, **CONFIGURATION}, id="uio-super_twisting-configuration"),
+    pytest.param({"law": 2}, id="uio-suboptimal-fixed"),
+    pytest.param({"law": 2, **CONFIGURATION}, id="uio-suboptimal-configuration"),
+    pytest.param({**MOMENTUM, "law": 1, "momentum_filter": False}, id="momentum-super_twisting-unfiltered-fixed"),
+    pytest.param({**MOMENTUM, "law": 1, "momentum_filter": True, **CONFIGURATION},
+                 id="momentum-super_twisting-filtered-configuration"),
+    pytest.param({**MOMENTUM, "law": 2, "momentum_filter": False, **CONFIGURATION},
+                 id="momentum-suboptimal-unfiltered-configuration"),
+    pytest.param({**MOMENTUM, "law": 2, "momentum_filter": True}, id="momentum-suboptimal-filtered-fixed"),
+]
 
 
 def sensor_fault(t, plant, fd):
@@ -61,10 +75,8 @@ def numpy_bools(fd: NumpyFD) -> np.ndarray:
     return np.concatenate([fd.r_tau, fd.r_q])
 
 
-@pytest.mark.parametrize("mode", list(MODES))
-@pytest.mark.parametrize("law", [1, 2], ids=["super_twisting", "suboptimal"])
-def test_fmu_matches_numpy(plant_fmu, fd_fmu, law, mode):
-    fd_params = {"law": law, **MODES[mode]}
+@pytest.mark.parametrize("fd_params", CASES)
+def test_fmu_matches_numpy(plant_fmu, fd_fmu, fd_params):
     run = simulate(plant_fmu, fd_fmu, t_end=T_END, plant_params=PLANT, fd_params=fd_params,
                    inputs=sensor_fault)
     tau, q_meas = run.stack("tau"), run.stack("q_meas")
@@ -117,7 +129,9 @@ def test_fmu_matches_numpy(plant_fmu, fd_fmu, law, mode):
     err = np.abs(got_r - exp_r)
     rel = err / np.where(scale > 0, scale, 1.0)
     worst = np.argmax(rel.max(axis=0))
-    print(f"\nlaw {law}: {n} samples, {n * m} internal steps; worst relative error "
+    label = ", ".join(f"{k} {fd_params[k]}" for k in ("actuator_observer", "law", "momentum_filter", "threshold_mode")
+                      if k in fd_params)
+    print(f"\n{label}: {n} samples, {n * m} internal steps; worst relative error "
           f"{rel.max():.2e} on {REALS[worst]}, "
           + ", ".join(f"{REALS[c]} {rel[:, c].max():.1e}" for c in (0, 1, 3, 12, 15, 18)))
     for c, name in enumerate(REALS):
@@ -139,7 +153,7 @@ def test_fmu_matches_numpy(plant_fmu, fd_fmu, law, mode):
             f"flags differ away from the thresholds at steps {np.nonzero((flips & ~near).any(axis=1))[0][:10]}"
     # The run must exercise the flags: both faults raise residuals.
     assert exp_b[:, :3].any() and exp_b[:, 3:].any(), "the run raised no residual"
-    if mode == "configuration":
+    if params.threshold_mode == 2:
         # The threshold moved with the configuration (by several N.m on joint 1).
         bound = exp_r[:, 18:21] - params.T_tau
         assert bound[:, 0].max() - bound[:, 0].min() > 1.0, bound[:, 0].max()

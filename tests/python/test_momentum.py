@@ -1,0 +1,86 @@
+"""The generalized-momentum observer (actuator_observer = 2) identifies an actuator step.
+
+With the exact model (the FD's nominal is the plant's default arm) and exact measurements (plant
+noise_std = 0, quant_step = 0: no resolver quantisation), r obeys r' = K_O (dtau - r), so after a
+step of dtau its 1 s mean is dtau. The FD runs coupled with the plant through the master, its
+reference held (q_amp = 0): the arm is at rest before the fault and again once the controller has
+absorbed it.
+
+Measured (NumPy oracle, the default K_O = 50 1/s, 1 s mean 2 s after a step at 1 s): on the arm at
+rest 0.03 % on joint 2, 0.05 % on joint 3, |mean| <= 1e-3 N.m on joint 1. On the default moving
+trajectory the 1 s means are off by 0.02-1.31 % on joint 2 and up to 0.45 N.m on the healthy
+joint 1, depending on the window: the differentiator's v_hat lags tau (which is exact and
+current), and r's mean over a window carries B (v_hat - qd) at its two ends; with the plant's
+true velocity in place of v_hat the error is 0.04 %. So the test holds the arm still, where the
+observer's own accuracy is what is measured.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from fmpy import read_model_description
+
+from manipulator_fd.master import simulate
+
+#: The paper's actuator faults on joints 2 and 3 [N.m], together from T_ON.
+FAULT = np.array([0.0, -20.0, -10.0])
+T_ON = 1.0
+#: Exact measurements, reference held at q_offset.
+EXACT_AT_REST = {**{f"noise_std[{i}]": 0.0 for i in (1, 2, 3)},
+                 **{f"quant_step[{i}]": 0.0 for i in (1, 2, 3)},
+                 **{f"q_amp[{i}]": 0.0 for i in (1, 2, 3)}}
+
+
+def actuator_step(t, plant, fd):
+    plant.set_many({f"dtau[{i + 1}]": (FAULT[i] if t >= T_ON - 1e-9 else 0.0) for i in range(3)})
+
+
+def test_momentum_observer_identifies_an_actuator_step(plant_fmu, fd_fmu):
+    k_o = min(float(v.start) for v in read_model_description(fd_fmu).modelVariables if v.name.startswith("K_O["))
+    # r's step response is within 1e-4 of dtau from 9.2 / K_O after the onset, then 1 s of mean.
+    t_end = T_ON + 9.2 / k_o + 1.0
+    run = simulate(plant_fmu, fd_fmu, t_end=t_end, plant_params=EXACT_AT_REST,
+                   fd_params={"actuator_observer": 2}, inputs=actuator_step)
+    assert np.allclose(run.stack("dtau_applied")[-1], FAULT)
+    last = run.t > t_end - 1.0 + 1e-9
+    mean = run.stack("dtau_hat")[last].mean(axis=0)
+    print(f"\nK_O {k_o}, t_end {t_end:.3f} s: mean dtau_hat over the last second {mean}")
+    faulty = FAULT != 0
+    assert np.all(np.abs(mean[faulty] - FAULT[faulty]) < 0.005 * np.abs(FAULT[faulty])), mean
+    # The healthy joint stays at 0 within the same 0.5 % of the smaller fault.
+    assert np.all(np.abs(mean[~faulty]) < 0.005 * np.abs(FAULT[faulty]).min()), mean
+
+
+def test_numpy_oracle_momentum_observer_on_its_own_model(fd_fmu):
+    """The oracle's observer (numpy_fd.py) on an exact trajectory of its own model: tau is what
+    the model needs for q(t) = q0 + A sin(w t) minus dtau, the velocity is exact, so r -> dtau up
+    to the O(h^2) of the discretisation (measured 2.1e-5 N.m at h = 0.25 ms); and C^T qd = dT/dq,
+    T = 1/2 qd^T B qd, by central differences (measured 4e-8 of 6)."""
+    from numpy_fd import Arm, MomentumObserver, Params
+
+    p = Params.from_model_description(read_model_description(fd_fmu))
+    arm, h = Arm(p), p.internal_step
+    rng = np.random.default_rng(1)
+    q, qd = rng.normal(size=(5, 3)), rng.normal(size=(5, 3))
+    eps = 1e-6
+
+    def kinetic(q_):
+        return 0.5 * np.einsum("bi,bij,bj->b", qd, arm.inertia_matrix(q_), qd)
+
+    dT = np.stack([(kinetic(q + eps * e) - kinetic(q - eps * e)) / (2 * eps) for e in np.eye(3)], axis=1)
+    assert np.allclose(arm.coriolis_transpose_times_qd(q, qd), dT, rtol=0, atol=1e-6)
+
+    dtau = np.array([-5.0, -20.0, -10.0])
+    q0, amp, omega = np.array([0.3, -0.5, 0.8]), np.array([0.4, 0.5, 0.6]), 2 * np.pi * np.array([0.5, 0.7, 1.1])
+    observer = MomentumObserver(arm, np.full(3, 50.0), h)
+    r = []
+    for t in np.arange(int(round(1.0 / h))) * h:
+        q_t = (q0 + amp * np.sin(omega * t))[None]
+        qd_t = (amp * omega * np.cos(omega * t))[None]
+        qdd_t = -amp * omega ** 2 * np.sin(omega * t)
+        B, c_qd, ct_qd, g = arm.evaluate(q_t, qd_t)
+        tau = B[0] @ qdd_t + c_qd[0] + g[0] + arm.friction(qd_t[0]) - dtau
+        r.append(observer.step(tau, qd_t[0], B[0], ct_qd[0], g[0]).copy())
+    r = np.array(r)
+    assert np.abs(r[len(r) // 2:] - dtau).max() < 1e-3
