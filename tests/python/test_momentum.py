@@ -2,30 +2,29 @@
 
 With the exact model (the FD's nominal is the plant's default arm) and exact measurements (plant
 noise_std = 0, quant_step = 0: no resolver quantisation), r obeys r' = K_O (dtau - r), so after a
-step of dtau its 1 s mean is dtau. The FD runs coupled with the plant through the master, its
-reference held (q_amp = 0): the arm is at rest before the fault and again once the controller has
-absorbed it.
+step of dtau its mean over a later second is dtau. The FD runs coupled with the plant through the
+master, the reference held (q_amp = 0): the arm is at rest before the fault and again once the
+controller has absorbed it.
 
-Measured (NumPy oracle, the default K_O = 50 1/s, 1 s mean 2 s after a step at 1 s): on the arm at
-rest 0.03 % on joint 2, 0.05 % on joint 3, |mean| <= 1e-3 N.m on joint 1. On the default moving
-trajectory the 1 s means are off by 0.02-1.31 % on joint 2 and up to 0.45 N.m on the healthy
-joint 1, depending on the window: the differentiator's v_hat lags tau (which is exact and
-current), and r's mean over a window carries B (v_hat - qd) at its two ends; with the plant's
-true velocity in place of v_hat the error is 0.04 %. So the test holds the arm still, where the
-observer's own accuracy is what is measured.
+Measured at commit 68bdd30 (the FMU, default K_O = 20 1/s, r unfiltered, steps of -20 and -10 N.m
+on joints 2 and 3 at 1 s, mean over (2, 3] s): errors of 0.03 % on joint 2 and 0.05 % on joint 3,
+1e-3 N.m on the healthy joint 1, so the 0.5 % bound has a margin of 10. On the default moving
+trajectory the same 1 s means are off by up to 1.27 % on joint 2 and 0.44 N.m on joint 1 (windows
+ending at 3, 4, 5, 6, 7 s): the differentiator's v_hat lags tau, and the mean of r over a window
+carries B (v_hat - qd) at its two ends (in NumPy with the plant's true velocity in place of v_hat:
+0.04 %). That is the velocity estimate's error, not the observer's, hence the arm at rest.
 """
 
 from __future__ import annotations
 
 import numpy as np
-import pytest
 from fmpy import read_model_description
 
 from manipulator_fd.master import simulate
 
 #: The paper's actuator faults on joints 2 and 3 [N.m], together from T_ON.
 FAULT = np.array([0.0, -20.0, -10.0])
-T_ON = 1.0
+T_ON, T_END = 1.0, 3.0
 #: Exact measurements, reference held at q_offset.
 EXACT_AT_REST = {**{f"noise_std[{i}]": 0.0 for i in (1, 2, 3)},
                  **{f"quant_step[{i}]": 0.0 for i in (1, 2, 3)},
@@ -37,18 +36,15 @@ def actuator_step(t, plant, fd):
 
 
 def test_momentum_observer_identifies_an_actuator_step(plant_fmu, fd_fmu):
-    k_o = min(float(v.start) for v in read_model_description(fd_fmu).modelVariables if v.name.startswith("K_O["))
-    # r's step response is within 1e-4 of dtau from 9.2 / K_O after the onset, then 1 s of mean.
-    t_end = T_ON + 9.2 / k_o + 1.0
-    run = simulate(plant_fmu, fd_fmu, t_end=t_end, plant_params=EXACT_AT_REST,
+    run = simulate(plant_fmu, fd_fmu, t_end=T_END, plant_params=EXACT_AT_REST,
                    fd_params={"actuator_observer": 2}, inputs=actuator_step)
     assert np.allclose(run.stack("dtau_applied")[-1], FAULT)
-    last = run.t > t_end - 1.0 + 1e-9
-    mean = run.stack("dtau_hat")[last].mean(axis=0)
-    print(f"\nK_O {k_o}, t_end {t_end:.3f} s: mean dtau_hat over the last second {mean}")
+    last_second = run.t > T_END - 1.0 + 1e-9
+    mean = run.stack("dtau_hat")[last_second].mean(axis=0)
+    print(f"\nmean dtau_hat over the last second {mean}")
     faulty = FAULT != 0
     assert np.all(np.abs(mean[faulty] - FAULT[faulty]) < 0.005 * np.abs(FAULT[faulty])), mean
-    # The healthy joint stays at 0 within the same 0.5 % of the smaller fault.
+    # The healthy joint stays at 0 within 0.5 % of the smaller fault.
     assert np.all(np.abs(mean[~faulty]) < 0.005 * np.abs(FAULT[faulty]).min()), mean
 
 
