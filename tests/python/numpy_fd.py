@@ -44,12 +44,13 @@ With actuator_observer = 2 the generalized-momentum observer of De Luca and Matt
 not from the Rust code: p = B(q) qd, r = K_O [p - p(0) - int (tau + C^T qd - g - F(qd) + r) ds],
 r' = K_O (dtau - r) for the exact model. C^T(q, qd) qd is built from the same dB/dq as C qd:
 (C^T qd)_j = 1/2 qd^T (dB/dq_j) qd. On each internal step, with v_hat the differentiator's
-velocity of the step: p = B(q_bar) v_hat, w = tau - (g(q_bar) + F(v_hat) - C^T(q_bar, v_hat) v_hat);
-the first step stores p, w and leaves r = 0; every later one takes u = (p - p_prev) / h
-- (w + w_prev) / 2 and r <- a r + (1 - a) u, a = exp(-K_O h). dtau_hat is the sample's mean of r
-(r after each step), through the filter (12) when momentum_filter is true; (13) and threshold
-mode 2 as above (B(q_bar), g(q_bar)). The UIO does not run: q_hat = q_bar, qd_hat = v_hat of the
-last step. The GOS is unchanged.
+velocity of the step: p = B(q_bar) v_hat, beta = g(q_bar) + F(v_hat) - C^T(q_bar, v_hat) v_hat;
+the first step stores p, beta, tau and leaves r = 0; every later one takes u = (p - p_prev) / h
+- tau_prev + (beta + beta_prev) / 2 (tau zero-order held: the tau of a step acts over the coming
+one; beta by the trapezoid) and r <- a r + (1 - a) u, a = exp(-K_O h). dtau_hat is the sample's
+mean of r (r after each step), through the filter (12) when momentum_filter is true; (13) and
+threshold mode 2 as above (B(q_bar), g(q_bar)). The UIO does not run: q_hat = q_bar, qd_hat =
+v_hat of the last step. The GOS is unchanged.
 
 The four model evaluations of a step (UIO at (q_bar, chi2) or the momentum observer at
 (q_bar, v_hat), GOS i at (chi1^(i), chi2^(i))) are done as one batch of shape (4, 3).
@@ -289,28 +290,28 @@ class MomentumObserver:
     beta = g + F - C^T qd.
 
     Discretised on the internal step h as the contract fixes it: with v_hat the step's velocity,
-    p = B(q_bar) v_hat and w = tau - beta(q_bar, v_hat); u = (p - p_prev) / h - (w + w_prev) / 2
-    (p' by a difference, the integral by the trapezoid), then the exact zero-order-hold solution
-    of r' = K_O (u - r) over h: r <- a r + (1 - a) u, a = exp(-K_O h). The first step only
-    stores p, w (r stays 0).
+    p = B(q_bar) v_hat and beta = beta(q_bar, v_hat). tau is zero-order held: the tau given to a
+    step acts over the coming step, so the increment of p over the step just ended was driven by
+    the previous step's tau; beta by the trapezoid: u = (p - p_prev) / h - tau_prev + (beta +
+    beta_prev) / 2. Then the exact zero-order-hold solution of r' = K_O (u - r) over h:
+    r <- a r + (1 - a) u, a = exp(-K_O h). The first step only stores p, beta, tau (r stays 0).
     """
 
     def __init__(self, arm: "Arm", K_O, h: float):
         self.arm, self.h = arm, h
         self.a = np.exp(-np.asarray(K_O, dtype=float) * h)
         self.r = np.zeros(N)
-        self.p_prev = None
-        self.w_prev = None
+        self.p_prev = self.beta_prev = self.tau_prev = None
 
     def step(self, tau, v_hat, B, ct_qd, g):
         """One step h on the model at (q_bar, v_hat): B(q_bar), C^T(q_bar, v_hat) v_hat, g(q_bar);
         returns r after the step."""
         p = B @ v_hat
-        w = tau - (g + self.arm.friction(v_hat) - ct_qd)
+        beta = g + self.arm.friction(v_hat) - ct_qd
         if self.p_prev is not None:
-            u = (p - self.p_prev) / self.h - 0.5 * (w + self.w_prev)
+            u = (p - self.p_prev) / self.h - self.tau_prev + 0.5 * (beta + self.beta_prev)
             self.r = self.a * self.r + (1.0 - self.a) * u
-        self.p_prev, self.w_prev = p, w
+        self.p_prev, self.beta_prev, self.tau_prev = p, beta, np.array(tau, dtype=float)
         return self.r
 
 

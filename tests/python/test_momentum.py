@@ -49,10 +49,14 @@ def test_momentum_observer_identifies_an_actuator_step(plant_fmu, fd_fmu):
 
 
 def test_numpy_oracle_momentum_observer_on_its_own_model(fd_fmu):
-    """The oracle's observer (numpy_fd.py) on an exact trajectory of its own model: tau is what
-    the model needs for q(t) = q0 + A sin(w t) minus dtau, the velocity is exact, so r -> dtau up
-    to the O(h^2) of the discretisation (measured 2.1e-5 N.m at h = 0.25 ms); and C^T qd = dT/dq,
-    T = 1/2 qd^T B qd, by central differences (measured 4e-8 of 6)."""
+    """The oracle's observer (numpy_fd.py) on an exact trajectory of its own model,
+    q(t) = q0 + A sin(w t) with its exact velocity: the tau given at t_j is the mean over the coming
+    step [t_j, t_j + h] of the torque the model needs, minus dtau, as a zero-order-held torque
+    acts (the mean by the trapezoid, like the observer's beta, so that the Coulomb term's
+    reversals, sharper than h, cancel); so r -> dtau up to the O(h^2) of the quadrature
+    (measured 7.3e-5 N.m from 0.25 s at h = 0.25 ms, mostly what is left of the step response,
+    20 e^(-12.5) = 7.5e-5; with the current step's tau in place of the previous one's: 0.25 N.m).
+    And C^T qd = dT/dq, T = 1/2 qd^T B qd, by central differences (measured 4e-8 of 6)."""
     from numpy_fd import Arm, MomentumObserver, Params
 
     p = Params.from_model_description(read_model_description(fd_fmu))
@@ -69,14 +73,23 @@ def test_numpy_oracle_momentum_observer_on_its_own_model(fd_fmu):
 
     dtau = np.array([-5.0, -20.0, -10.0])
     q0, amp, omega = np.array([0.3, -0.5, 0.8]), np.array([0.4, 0.5, 0.6]), 2 * np.pi * np.array([0.5, 0.7, 1.1])
+
+    def state(t):
+        return (q0 + amp * np.sin(omega * t))[None], (amp * omega * np.cos(omega * t))[None]
+
+    def needed(t):
+        q_t, qd_t = state(t)
+        B, c_qd, _, g = arm.evaluate(q_t, qd_t)
+        return B[0] @ (-amp * omega ** 2 * np.sin(omega * t)) + c_qd[0] + g[0] + arm.friction(qd_t[0])
+
     observer = MomentumObserver(arm, np.full(3, 50.0), h)
     r = []
-    for t in np.arange(int(round(1.0 / h))) * h:
-        q_t = (q0 + amp * np.sin(omega * t))[None]
-        qd_t = (amp * omega * np.cos(omega * t))[None]
-        qdd_t = -amp * omega ** 2 * np.sin(omega * t)
-        B, c_qd, ct_qd, g = arm.evaluate(q_t, qd_t)
-        tau = B[0] @ qdd_t + c_qd[0] + g[0] + arm.friction(qd_t[0]) - dtau
+    for t in np.arange(int(round(0.5 / h))) * h:
+        tau = (needed(t) + needed(t + h)) / 2 - dtau
+        q_t, qd_t = state(t)
+        B, _, ct_qd, g = arm.evaluate(q_t, qd_t)
         r.append(observer.step(tau, qd_t[0], B[0], ct_qd[0], g[0]).copy())
     r = np.array(r)
+    # From 0.25 s the step response's e^(-K_O t) is below 4e-6 of dtau.
+    print(f"\nmax |r - dtau| from 0.25 s: {np.abs(r[len(r) // 2:] - dtau).max():.2e}")
     assert np.abs(r[len(r) // 2:] - dtau).max() < 1e-3

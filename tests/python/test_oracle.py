@@ -20,14 +20,13 @@ T_tau_eff (compared like the other reals) move with the configuration. With the 
 observer q_hat = q_bar and qd_hat = v_hat (the differentiator), dtau_hat its r, unfiltered and
 through (12) (momentum_filter).
 
-Measured at commit 68bdd30 (6 s, 24 000 internal steps per case, about 5-8 s per case): the UIO
-at most 7.5e-14 relative (rho[2,2], suboptimal; last-bit differences of the model evaluation and
-of the Cholesky vs LU solve, which the sliding-mode laws do not amplify on this run), no flag
-differs. The momentum cases do not agree: the FMU integrates tau over a step as the previous
-step's value, the contract as the trapezoid (see TAU_QUADRATURE), up to 1.7e-2 relative on
-dtau_hat (0.16 N.m); everything else (rho, q_hat, qd_hat, T_tau_eff) agrees to 1e-14, and with
-the FMU's tau- put into the oracle so does dtau_hat (9.5e-15). They are strict xfails until one
-side follows the other.
+Measured at commit 68bdd30 (6 s, 24 000 internal steps per case, 5-8 s per case on a shared
+machine): the UIO at most 7.5e-14 relative (rho[2,2], suboptimal; last-bit differences of the
+model evaluation and of the Cholesky vs LU solve, which the sliding-mode laws do not amplify on
+this run); the momentum observer at most 9.5e-15 on dtau_hat (7.5e-14 on rho[2,2] of its GOS);
+no flag differs. The oracle sees the discretisation: with the trapezoid on tau of an earlier
+version of the contract, (tau + tau_prev) / 2 in place of tau_prev, dtau_hat is off by up to
+1.7e-2 relative (0.16 N.m).
 
 The FMU replay is also checked bit-identical to the master's own 1 ms recording of the FD
 outputs: the FMU gives the same results however the importer cuts time.
@@ -56,14 +55,6 @@ CONFIGURATION = {"threshold_mode": 2, **{f"c_g[{i}]": c for i, c in zip((1, 2, 3
                  **{f"c_b[{i}]": c for i, c in zip((1, 2, 3), (0.05, 0.05, 0.1))},
                  **{f"T_rev[{i}]": c for i, c in zip((1, 2, 3), (2.0, 1.0, 0.1))}}
 MOMENTUM = {"actuator_observer": 2}
-#: The FMU at commit 68bdd30 integrates tau over a step as the previous step's value (u = (p - p-)/h
-#: - tau- + (beta + beta-)/2, its src/fmu_doc.md), the contract of issue 14 (and this oracle) by
-#: the trapezoid (tau + tau-)/2, so they differ at the first step of every sample, by
-#: (tau[k] - tau[k-1])/2: up to 0.16 N.m on dtau_hat[1], 1.7 % of its range on this run. With tau-
-#: in numpy_fd.MomentumObserver the four cases agree to 1e-14. Strict: the mark goes once one side
-#: follows the other.
-TAU_QUADRATURE = pytest.mark.xfail(strict=True, raises=AssertionError, reason=(
-    "FMU integrates tau as tau- (previous step), the contract as (tau + tau-)/2: up to 0.16 N.m on dtau_hat"))
 #: UIO: both laws in both threshold modes; generalized momentum: each law with r unfiltered and
 #: filtered, each of these once in each threshold mode.
 CASES = [
@@ -71,14 +62,12 @@ CASES = [
     pytest.param({"law": 1, **CONFIGURATION}, id="uio-super_twisting-configuration"),
     pytest.param({"law": 2}, id="uio-suboptimal-fixed"),
     pytest.param({"law": 2, **CONFIGURATION}, id="uio-suboptimal-configuration"),
-    pytest.param({**MOMENTUM, "law": 1, "momentum_filter": False}, id="momentum-super_twisting-unfiltered-fixed",
-                 marks=TAU_QUADRATURE),
+    pytest.param({**MOMENTUM, "law": 1, "momentum_filter": False}, id="momentum-super_twisting-unfiltered-fixed"),
     pytest.param({**MOMENTUM, "law": 1, "momentum_filter": True, **CONFIGURATION},
-                 id="momentum-super_twisting-filtered-configuration", marks=TAU_QUADRATURE),
+                 id="momentum-super_twisting-filtered-configuration"),
     pytest.param({**MOMENTUM, "law": 2, "momentum_filter": False, **CONFIGURATION},
-                 id="momentum-suboptimal-unfiltered-configuration", marks=TAU_QUADRATURE),
-    pytest.param({**MOMENTUM, "law": 2, "momentum_filter": True}, id="momentum-suboptimal-filtered-fixed",
-                 marks=TAU_QUADRATURE),
+                 id="momentum-suboptimal-unfiltered-configuration"),
+    pytest.param({**MOMENTUM, "law": 2, "momentum_filter": True}, id="momentum-suboptimal-filtered-fixed"),
 ]
 
 
