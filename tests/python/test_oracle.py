@@ -1,22 +1,32 @@
-"""The FD FMU against the independent NumPy implementation (numpy_fd.py), for both laws.
+"""The FD FMU against the independent NumPy implementation (numpy_fd.py): the UIO for both laws,
+and the generalized-momentum observer (actuator_observer = 2) beside the GOS of each law.
 
 The inputs (tau, q_meas at every 1 ms communication point) are recorded from a coupled fault run
 of the FMPy master (python/manipulator_fd/master.py): the default plant with the paper's
 -20 N.m actuator-2 fault at 3 s and a +11 deg sensor-3 fault (the plant's dq input) from 4.5 s.
 They are fed to a fresh FD FMU through FMPy, stepped on the FD's own internal step h (so every
 output is compared after every internal step), and to NumPy; every parameter of both comes from
-the FMU's modelDescription start values (the FMU's defaults), the law being the only one set.
+the FMU's modelDescription start values (the FMU's defaults), except those the case sets (law,
+threshold mode 2's coefficients, actuator_observer, momentum_filter).
 
 Compared: q_hat, qd_hat, dtau_hat, rho[i,j] within 1e-9 relative to the signal's largest
 magnitude over the run (|fmu - numpy| <= 1e-9 * max_t |numpy|; a pointwise relative error means
 nothing where a signal crosses 0), and the residual flags r_tau, r_q exactly, except at samples
 where the filtered value lies within that same tolerance of its threshold (a flag is a
 comparison of a float with its threshold, so it can flip with the last bits; the test bounds
-where that may happen). Measured: at most a few 1e-14 relative (last-bit differences of the
-model evaluation and of the Cholesky vs LU solve, which the sliding-mode laws do not amplify on
-this run); no flag differs. Not compared: `fault` and `t_fault` (the latch logic is not part of
+where that may happen). Not compared: `fault` and `t_fault` (the latch logic is not part of
 the oracle). Both threshold modes: fixed T_tau, and threshold_mode 2 with coefficients that make
-T_tau_eff (compared like the other reals) move with the configuration.
+T_tau_eff (compared like the other reals) move with the configuration. With the momentum
+observer q_hat = q_bar and qd_hat = v_hat (the differentiator), dtau_hat its r, unfiltered and
+through (12) (momentum_filter).
+
+Measured at commit 68bdd30 (6 s, 24 000 internal steps per case, 5-8 s per case on a shared
+machine): the UIO at most 7.5e-14 relative (rho[2,2], suboptimal; last-bit differences of the
+model evaluation and of the Cholesky vs LU solve, which the sliding-mode laws do not amplify on
+this run); the momentum observer at most 9.5e-15 on dtau_hat (7.5e-14 on rho[2,2] of its GOS);
+no flag differs. The oracle sees the discretisation: with the trapezoid on tau of an earlier
+version of the contract, (tau + tau_prev) / 2 in place of tau_prev, dtau_hat is off by up to
+1.7e-2 relative (0.16 N.m).
 
 The FMU replay is also checked bit-identical to the master's own 1 ms recording of the FD
 outputs: the FMU gives the same results however the importer cuts time.
@@ -44,7 +54,21 @@ SENSOR_3 = (4.5, np.deg2rad(11.0))
 CONFIGURATION = {"threshold_mode": 2, **{f"c_g[{i}]": c for i, c in zip((1, 2, 3), (0.02, 0.03, 0.05))},
                  **{f"c_b[{i}]": c for i, c in zip((1, 2, 3), (0.05, 0.05, 0.1))},
                  **{f"T_rev[{i}]": c for i, c in zip((1, 2, 3), (2.0, 1.0, 0.1))}}
-MODES = {"fixed": {}, "configuration": CONFIGURATION}
+MOMENTUM = {"actuator_observer": 2}
+#: UIO: both laws in both threshold modes; generalized momentum: each law with r unfiltered and
+#: filtered, each of these once in each threshold mode.
+CASES = [
+    pytest.param({"law": 1}, id="uio-super_twisting-fixed"),
+    pytest.param({"law": 1, **CONFIGURATION}, id="uio-super_twisting-configuration"),
+    pytest.param({"law": 2}, id="uio-suboptimal-fixed"),
+    pytest.param({"law": 2, **CONFIGURATION}, id="uio-suboptimal-configuration"),
+    pytest.param({**MOMENTUM, "law": 1, "momentum_filter": False}, id="momentum-super_twisting-unfiltered-fixed"),
+    pytest.param({**MOMENTUM, "law": 1, "momentum_filter": True, **CONFIGURATION},
+                 id="momentum-super_twisting-filtered-configuration"),
+    pytest.param({**MOMENTUM, "law": 2, "momentum_filter": False, **CONFIGURATION},
+                 id="momentum-suboptimal-unfiltered-configuration"),
+    pytest.param({**MOMENTUM, "law": 2, "momentum_filter": True}, id="momentum-suboptimal-filtered-fixed"),
+]
 
 
 def sensor_fault(t, plant, fd):
@@ -61,10 +85,8 @@ def numpy_bools(fd: NumpyFD) -> np.ndarray:
     return np.concatenate([fd.r_tau, fd.r_q])
 
 
-@pytest.mark.parametrize("mode", list(MODES))
-@pytest.mark.parametrize("law", [1, 2], ids=["super_twisting", "suboptimal"])
-def test_fmu_matches_numpy(plant_fmu, fd_fmu, law, mode):
-    fd_params = {"law": law, **MODES[mode]}
+@pytest.mark.parametrize("fd_params", CASES)
+def test_fmu_matches_numpy(plant_fmu, fd_fmu, fd_params):
     run = simulate(plant_fmu, fd_fmu, t_end=T_END, plant_params=PLANT, fd_params=fd_params,
                    inputs=sensor_fault)
     tau, q_meas = run.stack("tau"), run.stack("q_meas")
@@ -117,7 +139,9 @@ def test_fmu_matches_numpy(plant_fmu, fd_fmu, law, mode):
     err = np.abs(got_r - exp_r)
     rel = err / np.where(scale > 0, scale, 1.0)
     worst = np.argmax(rel.max(axis=0))
-    print(f"\nlaw {law}: {n} samples, {n * m} internal steps; worst relative error "
+    label = ", ".join(f"{k} {fd_params[k]}" for k in ("actuator_observer", "law", "momentum_filter", "threshold_mode")
+                      if k in fd_params)
+    print(f"\n{label}: {n} samples, {n * m} internal steps; worst relative error "
           f"{rel.max():.2e} on {REALS[worst]}, "
           + ", ".join(f"{REALS[c]} {rel[:, c].max():.1e}" for c in (0, 1, 3, 12, 15, 18)))
     for c, name in enumerate(REALS):
@@ -139,7 +163,7 @@ def test_fmu_matches_numpy(plant_fmu, fd_fmu, law, mode):
             f"flags differ away from the thresholds at steps {np.nonzero((flips & ~near).any(axis=1))[0][:10]}"
     # The run must exercise the flags: both faults raise residuals.
     assert exp_b[:, :3].any() and exp_b[:, 3:].any(), "the run raised no residual"
-    if mode == "configuration":
+    if params.threshold_mode == 2:
         # The threshold moved with the configuration (by several N.m on joint 1).
         bound = exp_r[:, 18:21] - params.T_tau
         assert bound[:, 0].max() - bound[:, 0].min() > 1.0, bound[:, 0].max()
