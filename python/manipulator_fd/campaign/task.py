@@ -248,10 +248,8 @@ def evaluate_run(run, sc: dict, base: Scenario, fd_path: str, fd_params: dict | 
     # first residual (often the GOS's, whichever actuator observer runs).
     hit = np.nonzero((run["fault"] == base.code) & (run.t >= onset))[0] if math.isfinite(onset) else []
     row["isolation_delay"] = float(run.t[hit[0]] - onset) if len(hit) else None
-    # r_tau compares with T_tau_eff (T_tau in threshold mode 1, T_tau + the configuration's bound in 2).
-    t_tau_eff = run.stack("T_tau_eff")
     for name, window in (("before", (t_settle, onset)), ("after", (onset, math.inf))):
-        m = residual_maxima(run, *window, t_tau_eff, t_q)
+        m = residual_maxima(run, *window, t_tau, t_q)
         for j in (1, 2, 3):
             row[f"{name}_tau[{j}]"] = None if m is None else float(m.tau[j - 1])
             row[f"{name}_q[{j}]"] = None if m is None else float(m.q[j - 1])
