@@ -1,8 +1,8 @@
 """Δτ̂ of one actuator fault for the three diagnosers on one figure (issue 14; like Figs. 4-5).
 
     PYTHONPATH=python .venv/bin/python scripts/observers_figure.py [--seed 7] [--joint 1]
-           [--size-rel 0.5] [--onset 4] [--t-end 7] [--commission-laws own|both] [--dist dist]
-           [--out out/observers]
+           [--size-rel 0.5] [--onset 4] [--t-end 7] [--t-settle 1.5] [--commission-laws own|both]
+           [--dist dist] [--out out/observers]
 
 One plant drawn with identify.drawn_plant(seed) (m, lc, I, Jm, Fv, Fc each ±20 %), 60 s of its
 excitation trajectory recorded once (default noise); the FD commissioned on that log for each
@@ -10,7 +10,8 @@ diagnoser: the UIO with super-twisting, the UIO with the suboptimal law, the gen
 observer (GOS suboptimal); with ``--commission-laws own`` each with the thresholds of its own law
 (``commission --law``), with ``both`` one set for both laws per observer (as campaigns do by
 default). Then the same fault run (actuator `joint`, `size-rel` × the paper's fault, a step at
-`onset`, noise seed 1, default trajectory) through the master with each, and one figure: Δτ and
+`onset`, noise seed 1, default trajectory, residuals from `t-settle`, past the reference's fade-in
+as in campaigns/comparison.toml) through the master with each, and one figure: Δτ and
 Δτ̂_j of the three on every joint, ± T_tau_eff of the faulty joint. Writes
 OUT/observers_dtau_hat.png and prints the latched code, t_fault − onset and Δτ̂'s mean over the
 last second per diagnoser.
@@ -45,6 +46,7 @@ def main(argv=None) -> int:
     ap.add_argument("--size-rel", type=float, default=0.5, help="x the paper's fault of that joint (default 0.5)")
     ap.add_argument("--onset", type=float, default=4.0)
     ap.add_argument("--t-end", type=float, default=7.0)
+    ap.add_argument("--t-settle", type=float, default=1.5, help="the FD's t_settle in the fault run (default 1.5 s)")
     ap.add_argument("--commission-laws", choices=("own", "both"), default="own")
     ap.add_argument("--dist", default="dist")
     ap.add_argument("--out", default=os.path.join("out", "observers"))
@@ -61,7 +63,7 @@ def main(argv=None) -> int:
         name = diagnoser(observer, law)
         own = LAWS[law] if args.commission_laws == "own" else None
         fd_params, _, _ = com.commission(log, fd_fmu, law=own, actuator_observer=observer)
-        fd_params = {**fd_params, "law": LAWS[law]}
+        fd_params = {**fd_params, "law": LAWS[law], "t_settle": args.t_settle}
         sets[name] = fd_params
         runs[name] = simulate(plant_fmu, fd_fmu, args.t_end, plant_params={**plant, **fault}, fd_params=fd_params)
 
@@ -97,7 +99,7 @@ def main(argv=None) -> int:
         code = int(run["fault"][-1])
         delay = float(run["t_fault"][-1]) - args.onset if code else float("nan")
         mean = float(np.mean(run[f"dtau_hat[{j}]"][last]))
-        before = (run.t > 1.0) & (run.t < args.onset)
+        before = (run.t > args.t_settle) & (run.t < args.onset)
         rms = float(np.sqrt(np.mean(run[f"dtau_hat[{j}]"][before] ** 2)))
         print(f"{name:<26} code {code}  t_fault - onset {1e3 * delay:6.0f} ms  mean dtau_hat_{j} over the last second "
               f"{mean:8.3f} N.m ({100 * abs(mean - value) / abs(value):.1f} % off)  RMS before the onset {rms:.3f} N.m  "

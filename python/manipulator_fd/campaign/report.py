@@ -153,8 +153,8 @@ def _commissioning(recs) -> list[str]:
     return lines
 
 def size_label(rel: float) -> float:
-    """|size_rel| rounded to 0.05 (a sweep's grid values 0.1, 0.2, ... stay themselves)."""
-    return round(0.05 * round(abs(rel) / 0.05), 3)
+    """|size_rel| rounded to 0.01 (a sweep's grid values 0.02, 0.1, 0.25, ... stay themselves)."""
+    return round(abs(rel), 2)
 
 
 def smallest_isolated(runs, share: float = ISOLATED_SHARE):
@@ -344,8 +344,10 @@ def plots(recs: list[dict], out: str, thresholds: dict | None = None) -> list[st
             for law in diagnosers(ok):
                 g = [r for r in faulty if r["kind"] == kind and r["joint"] == joint and r["diagnoser"] == law and r["profile"] == "step"]
                 bins = defaultdict(list)
+                # A sweep's grid sizes as they are; drawn sizes binned by PLOT_EDGES.
+                grid = len({size_label(r["size_rel"]) for r in g}) <= 16
                 for r in g:
-                    bins[int(np.searchsorted(PLOT_EDGES, abs(r["size_rel"])))].append(r)
+                    bins[size_label(r["size_rel"]) if grid else int(np.searchsorted(PLOT_EDGES, abs(r["size_rel"])))].append(r)
                 if not bins:
                     continue
                 keys = sorted(bins)
@@ -355,6 +357,7 @@ def plots(recs: list[dict], out: str, thresholds: dict | None = None) -> list[st
             if kind == "actuator" and thresholds:
                 ax.axvline(thresholds["T_tau"][joint - 1], color="grey", lw=0.8, ls=":", label="T_tau")
             ax.set_title(f"{kind} {joint}")
+            ax.set_xscale("log")  # size sweeps span 0.02-1.5 x the paper's fault
             ax.set_xlabel("|fault| [N.m]" if kind == "actuator" else "|fault| [deg]")
             ax.set_ylim(-0.05, 1.05)
             ax.grid(alpha=0.3)
