@@ -8,7 +8,10 @@
 1. Identification of the base parameters from LOG.csv (``manipulator_fd.identify``), mapped to the
    FD's own parameter names.
 2. Replay of the log's τ and q̄ into ManipulatorFD.fmu (``--fd``) with the identified model: the FD
-   needs no plant. The thresholds are ``margin`` × the largest fault-free residual after t_settle
+   needs no plant; with ``--noise-margin k`` > 1 (default 1), also a replay with white noise added
+   to q̄ so that its sensor noise is k × the log's (thresholds that still hold when the noise grows,
+   at a price in small faults: docs/calibration.md). The
+   thresholds are ``margin`` × the largest fault-free residual after t_settle over both replays
    (``calibrate.residual_maxima``: |Δτ̂_j| for T_tau, |ρ_k^(i)|, k ≠ i, for T_q), as the defaults
    are calibrated (docs/calibration.md).
 3. ``--out``: one JSON object of FD start values, the identified model and T_tau[1..3], T_q[1..3],
@@ -78,6 +81,31 @@ def kink_thresholds(log: ident.Log, t_settle: float, margin: float = KINK_MARGIN
     raises no q_kink before), at least KINK_FLOOR}."""
     s = kink_statistic(log.q_meas)[int(round(t_settle / ident.TS)):]
     return {f"T_kink[{j + 1}]": float(max(margin * s[:, j].max(), KINK_FLOOR)) for j in range(3)}
+#: With NOISE_MARGIN k > 1 the residual thresholds hold for up to k x the log's sensor noise: the
+#: log is also replayed with white noise added to q_meas (its own noise estimated by
+#: `sensor_noise`) so that its std is k x the log's, and the thresholds cover both replays. The
+#: default is the log alone: k = 2 raised T_tau by up to 1.5x (joint 2, super-twisting) and lost a
+#: sensor-3 ramp of the paper's size (latched as actuator 3), while without it super-twisting at
+#: noise x 2 raised r_tau1 for one sample in 3 of 10 runs of 600 s (docs/calibration.md).
+NOISE_MARGIN = 1.0
+#: Seed of the added noise (the thresholds are a deterministic function of the log).
+NOISE_SEED = 20261218
+
+
+def sensor_noise(q_meas: np.ndarray) -> np.ndarray:
+    """Per joint, the std of the white sensor noise of q_meas at 1 kHz: the third difference of
+    white noise has variance 20 sigma^2, and the arm's own motion adds nothing measurable to it at
+    1 kHz (its third difference is the jerk times Ts^3)."""
+    return np.diff(np.asarray(q_meas, float), n=3, axis=0).std(axis=0) / np.sqrt(20.0)
+
+
+def noisier(log: ident.Log, factor: float, seed: int = NOISE_SEED) -> ident.Log:
+    """`log` with white noise added to q_meas so that its noise std is `factor` x the log's."""
+    sigma = sensor_noise(log.q_meas) * np.sqrt(max(factor * factor - 1.0, 0.0))
+    extra = np.random.default_rng(seed).standard_normal(log.q_meas.shape) * sigma
+    return ident.Log(t=log.t, tau=log.tau, q_meas=log.q_meas + extra)
+
+
 #: Default length of the recorded excitation [s].
 DURATION = ident.EXCITATION_DURATION
 
@@ -125,24 +153,29 @@ def configuration_fit(dtau: np.ndarray, features: np.ndarray, margin: float = MA
     return out
 
 
-def thresholds(fd_fmu: str, log: ident.Log, fd_params: dict, laws, margin: float = MARGIN, mode: int = 1):
-    """{law name: (max |dtau_hat|, max |rho|)} of the FD with `fd_params` replaying `log`, and the
-    thresholds margin × their maxima over `laws` ({"T_tau[1]": ..., "T_q[3]": ...}); with `mode`
-    2, T_tau and the coefficients of threshold mode 2 from `configuration_fit` over `laws`."""
+def thresholds(fd_fmu: str, log: ident.Log, fd_params: dict, laws, margin: float = MARGIN, mode: int = 1,
+               noise_margin: float = NOISE_MARGIN):
+    """{law name: (max |dtau_hat|, max |rho|)} of the FD with `fd_params` replaying `log` (and, with
+    `noise_margin` > 1, `noisier(log, noise_margin)`), and the thresholds margin × their maxima over
+    `laws` and both replays ({"T_tau[1]": ..., "T_q[3]": ...}); with `mode` 2, T_tau and the
+    coefficients of threshold mode 2 from `configuration_fit` over `laws` and both replays."""
     t_settle = float(fd_params.get("t_settle", fd_start(fd_fmu, "t_settle")))
+    logs = [log] + ([noisier(log, noise_margin)] if noise_margin > 1.0 else [])
     maxima, dtau, feats = {}, [], []
     for law in laws:
-        first = _unit(LOAD_COEFFICIENTS[0]) if mode == 2 else {}
-        run = replay(fd_fmu, log.tau, log.q_meas, {**fd_params, **first, "law": LAWS[law]})
-        maxima[law] = residual_maxima(run, t_settle)
-        if mode == 2:
-            after = run.t > t_settle
-            f = [run.stack("T_tau_eff")[after] - _T_PROBE]
-            for name in LOAD_COEFFICIENTS[1:]:
-                again = replay(fd_fmu, log.tau, log.q_meas, {**fd_params, **_unit(name), "law": LAWS[law]})
-                f.append(again.stack("T_tau_eff")[after] - _T_PROBE)
-            dtau.append(run.stack("dtau_hat")[after])
-            feats.append(np.stack(f, axis=2))
+        for lg in logs:
+            first = _unit(LOAD_COEFFICIENTS[0]) if mode == 2 else {}
+            run = replay(fd_fmu, lg.tau, lg.q_meas, {**fd_params, **first, "law": LAWS[law]})
+            m = residual_maxima(run, t_settle)
+            maxima[law] = m if law not in maxima else tuple(np.maximum(a, b) for a, b in zip(maxima[law], m))
+            if mode == 2:
+                after = run.t > t_settle
+                f = [run.stack("T_tau_eff")[after] - _T_PROBE]
+                for name in LOAD_COEFFICIENTS[1:]:
+                    again = replay(fd_fmu, lg.tau, lg.q_meas, {**fd_params, **_unit(name), "law": LAWS[law]})
+                    f.append(again.stack("T_tau_eff")[after] - _T_PROBE)
+                dtau.append(run.stack("dtau_hat")[after])
+                feats.append(np.stack(f, axis=2))
     tau = np.max([m[0] for m in maxima.values()], axis=0)
     rho = np.max([m[1] for m in maxima.values()], axis=0)
     out = {f"T_tau[{i + 1}]": float(margin * tau[i]) for i in range(3)}
@@ -158,12 +191,14 @@ def thresholds(fd_fmu: str, log: ident.Log, fd_params: dict, laws, margin: float
 
 
 def commission(log: ident.Log, fd_fmu: str, law: int | None = None, margin: float = MARGIN,
-               data_sheet: dict | None = None, verbose: bool = False, mode: int = 2, actuator_observer: int = 1):
+               data_sheet: dict | None = None, verbose: bool = False, mode: int = 2, actuator_observer: int = 1,
+               noise_margin: float = NOISE_MARGIN):
     """(FD start values: the identified model and the thresholds, the Identification, the residual
     maxima per law). `law` 1 or 2: its thresholds and ``law`` in the output; None: both laws'
     larger. `mode` 2 (the default): the thresholds of threshold mode 2 (`thresholds`); 1 fixed
     T_tau. `actuator_observer` 2: the thresholds of the momentum observer, and
-    ``actuator_observer`` in the output."""
+    ``actuator_observer`` in the output. The residual thresholds hold up to `noise_margin` x the
+    log's sensor noise (`thresholds`); T_kink is set on the log's own noise."""
     if actuator_observer not in (1, 2):
         raise ValueError(f"actuator_observer = {actuator_observer!r}: 1 (UIO) or 2 (generalized momentum)")
     result = ident.identify(log, data_sheet)
@@ -171,7 +206,7 @@ def commission(log: ident.Log, fd_fmu: str, law: int | None = None, margin: floa
         print(result.summary())
     laws = [name for name, code in LAWS.items() if law is None or code == law]
     observer = {} if actuator_observer == 1 else {"actuator_observer": actuator_observer}
-    maxima, limits = thresholds(fd_fmu, log, {**result.fd_params, **observer}, laws, margin, mode)
+    maxima, limits = thresholds(fd_fmu, log, {**result.fd_params, **observer}, laws, margin, mode, noise_margin)
     t_settle = float(result.fd_params.get("t_settle", fd_start(fd_fmu, "t_settle")))
     out = {**result.fd_params, **limits, **kink_thresholds(log, t_settle), **observer}
     if law is not None:
@@ -182,7 +217,7 @@ def commission(log: ident.Log, fd_fmu: str, law: int | None = None, margin: floa
             print("actuator observer 2 (generalized momentum): T_tau of its Δτ̂; T_q of the GOS")
         for name, (tau, rho) in maxima.items():
             print(f"{name:<15} fault-free max |dtau_hat| = {fmt(tau, 3)} N.m   max |rho| = {fmt(rho, 4)} rad/s2 "
-                  f"(after t_settle, replaying the log)")
+                  f"(after t_settle, replaying the log" + (f" and with its noise x {noise_margin:g})" if noise_margin > 1 else ")"))
         print(f"x {margin}: T_tau = {fmt([limits[f'T_tau[{i}]'] for i in (1, 2, 3)], 3)} N.m   "
               f"T_q = {fmt([limits[f'T_q[{i}]'] for i in (1, 2, 3)], 4)} rad/s2"
               + ("" if law is not None else "   (the larger of the two laws)"))
@@ -203,6 +238,8 @@ def main(argv=None):
     ap.add_argument("--margin", type=float, default=MARGIN, help=f"threshold = margin x fault-free maximum (default {MARGIN})")
     ap.add_argument("--threshold-mode", type=int, choices=(1, 2), default=2,
                     help="1 fixed T_tau, 2 thresholds that follow the configuration, fitted (default)")
+    ap.add_argument("--noise-margin", type=float, default=NOISE_MARGIN,
+                    help=f"thresholds hold up to this x the log's sensor noise (default {NOISE_MARGIN:g}; 1: the log alone)")
     ap.add_argument("--fd", default=os.path.join("dist", "ManipulatorFD.fmu"), help="the FD FMU to calibrate")
     ap.add_argument("--data-sheet", metavar="JSON", help="FD parameters known from the data sheet (see identify)")
     ap.add_argument("--report", metavar="DIR", help="the identification's report (torque_fit.png, identification.txt)")
@@ -219,7 +256,8 @@ def main(argv=None):
         log = ident.read_log(args.log)
         sheet = ident.load_json(args.data_sheet) if args.data_sheet else None
         out, result, _ = commission(log, args.fd, args.law, args.margin, sheet, verbose=True,
-                                    mode=args.threshold_mode, actuator_observer=args.actuator_observer)
+                                    mode=args.threshold_mode, actuator_observer=args.actuator_observer,
+                                    noise_margin=args.noise_margin)
     except ident.IdentificationError as e:
         print(f"commission: {e}", file=sys.stderr)
         return 2

@@ -63,6 +63,19 @@ def test_the_output_is_the_identified_model_and_margin_times_the_replayed_maxima
     assert np.all(np.array([out[f"T_tau[{i}]"] for i in (1, 2, 3)]) < 0.6 * np.array(DEFAULT_T_TAU))
 
 
+@pytest.mark.timeout(60)
+def test_the_noise_margin_replay_doubles_the_logs_sensor_noise(excitation_log):
+    """With --noise-margin 2 the thresholds cover a second replay whose q_meas noise is twice the
+    log's: the estimate reads the plant's noise std (5e-6 rad) from the log, and the noisier copy's
+    noise is twice it (tolerances: the estimator's spread over 60 000 samples, ~0.5 %)."""
+    log = idf.read_log(excitation_log)
+    sigma = com.sensor_noise(log.q_meas)
+    assert sigma == pytest.approx([5e-6] * 3, rel=0.05)
+    noisier = com.noisier(log, 2.0)
+    assert com.sensor_noise(noisier.q_meas) == pytest.approx(2.0 * sigma, rel=0.03)
+    assert np.array_equal(noisier.tau, log.tau)
+
+
 def diagnose(plant_fmu, fd_fmu, plant, fd_params, law, t_end, fault=None):
     return simulate(plant_fmu, fd_fmu, t_end, plant_params={**plant, **(fault or {})},
                     fd_params={**fd_params, "law": law})
