@@ -269,40 +269,35 @@ where
         self.t = t;
     }
 
-    /// Change parameters while running. The structural ones, `law`, `h` and `diff_order`, cannot change (the
-    /// observer states belong to them): error named after them. Everything else takes effect at
-    /// the next step; the state is kept.
+    /// Change parameters while running. The structural ones, `law`, `actuator_observer`, `h`
+    /// and `diff_order`, cannot change (the observer states belong to them): error named after
+    /// the first that differs. Everything else takes effect at the next step; the state is kept.
     pub fn set_params(&mut self, params: FdParams<N>) -> Result<(), FdParamError> {
         params.validate()?;
-        if params.law != self.params.law {
+        let old = &self.params;
+        let structural = [
+            (
+                "law",
+                params.law != old.law,
+                f64::from(i32::from(params.law)),
+            ),
+            (
+                "actuator_observer",
+                params.actuator_observer != old.actuator_observer,
+                f64::from(i32::from(params.actuator_observer)),
+            ),
+            ("h", params.h != old.h, params.h),
+            (
+                "diff_order",
+                params.diff_order != old.diff_order,
+                f64::from(i32::from(params.diff_order)),
+            ),
+        ];
+        if let Some(&(name, _, value)) = structural.iter().find(|(_, changed, _)| *changed) {
             return Err(FdParamError {
-                name: "law",
+                name,
                 index: None,
-                value: f64::from(i32::from(params.law)),
-                requirement: "cannot change after the start",
-            });
-        }
-        if params.actuator_observer != self.params.actuator_observer {
-            return Err(FdParamError {
-                name: "actuator_observer",
-                index: None,
-                value: f64::from(i32::from(params.actuator_observer)),
-                requirement: "cannot change after the start",
-            });
-        }
-        if params.h != self.params.h {
-            return Err(FdParamError {
-                name: "h",
-                index: None,
-                value: params.h,
-                requirement: "cannot change after the start",
-            });
-        }
-        if params.diff_order != self.params.diff_order {
-            return Err(FdParamError {
-                name: "diff_order",
-                index: None,
-                value: f64::from(i32::from(params.diff_order)),
+                value,
                 requirement: "cannot change after the start",
             });
         }
@@ -1159,6 +1154,12 @@ mod tests {
         p.h = 5e-4;
         assert_eq!(fd.set_params(p.clone()).unwrap_err().name, "h");
         p.h = 1e-3;
+        p.actuator_observer = ActuatorObserver::Momentum;
+        let e = fd.set_params(p.clone()).unwrap_err();
+        assert_eq!((e.name, e.value), ("actuator_observer", 2.0));
+        p.actuator_observer = ActuatorObserver::Uio;
+        p.k_o[0] = 50.0;
+        assert_eq!(fd.set_params(p.clone()), Ok(()));
         p.t_q[2] = -1.0;
         assert_eq!(fd.set_params(p).unwrap_err().name, "t_q");
         assert_eq!(fd.params().t_q[2], 1.5);
