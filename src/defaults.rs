@@ -354,6 +354,50 @@ pub fn params() -> FdParams<N> {
     }
 }
 
+/// [`params`] extended to `M` joints: joint j takes the values of joint ((j − 1) mod 3) + 1.
+/// Not a calibration of any M-joint arm (its gains and thresholds belong to the 3-link one): it
+/// exercises the N-joint code paths, for the cost against N (benches/chain.rs) and the
+/// no-allocation tests.
+pub fn params_extended<const M: usize>() -> FdParams<M> {
+    let p = params();
+    let ext = |v: &Vector<N>| Vector::<M>::from_fn(|j, _| v[j % N]);
+    FdParams {
+        law: p.law,
+        actuator_observer: p.actuator_observer,
+        k_o: ext(&p.k_o),
+        momentum_filter: p.momentum_filter,
+        h: p.h,
+        lambda: ext(&p.lambda),
+        alpha: ext(&p.alpha),
+        u_m: ext(&p.u_m),
+        alpha_star: p.alpha_star,
+        beta: p.beta,
+        z_max: ext(&p.z_max),
+        kp: p.kp,
+        kd: p.kd,
+        diff_order: p.diff_order,
+        diff_l: p.diff_l,
+        filter_a: p.filter_a,
+        filter_b: p.filter_b,
+        t_tau: ext(&p.t_tau),
+        threshold_mode: p.threshold_mode,
+        c_g: ext(&p.c_g),
+        c_b: ext(&p.c_b),
+        t_rev: ext(&p.t_rev),
+        v_rev: p.v_rev,
+        t_q: ext(&p.t_q),
+        t_jump: ext(&p.t_jump),
+        t_kink: ext(&p.t_kink),
+        t_settle: p.t_settle,
+        t_confirm: p.t_confirm,
+        t_window: p.t_window,
+        t_persist: p.t_persist,
+        t_replace: p.t_replace,
+        t_kink_memory: p.t_kink_memory,
+        actuator_faults_only: p.actuator_faults_only,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -22,17 +22,22 @@ const BOUND: std::time::Duration = std::time::Duration::from_secs(300);
 
 #[test]
 fn ten_thousand_plant_and_fd_steps_allocate_nothing() {
-    coupled_steps_allocate_nothing(1);
+    coupled_steps_allocate_nothing(1, 1);
 }
 
 #[test]
 fn the_thresholds_that_follow_the_configuration_allocate_nothing() {
-    coupled_steps_allocate_nothing(2);
+    coupled_steps_allocate_nothing(2, 1);
+}
+
+#[test]
+fn the_momentum_observer_allocates_nothing() {
+    coupled_steps_allocate_nothing(1, 2);
 }
 
 /// 10 000 coupled 1 ms steps with the FD's `threshold_mode` (with every coefficient of mode 2
-/// non-zero).
-fn coupled_steps_allocate_nothing(threshold_mode: i32) {
+/// non-zero) and `actuator_observer`.
+fn coupled_steps_allocate_nothing(threshold_mode: i32, actuator_observer: i32) {
     let _bound = deadline::bound(BOUND);
     let sink = LogSink::silent();
     let mut log = Logger::new(&sink);
@@ -59,10 +64,15 @@ fn coupled_steps_allocate_nothing(threshold_mode: i32) {
         "q_meas[3]",
     ];
     let mut fd = ManipulatorFd::new(&ctx);
-    if let Some(v) = fd_vars.iter().find(|v| v.name == "threshold_mode")
-        && let fmi2::Kind::Integer { set: Some(set), .. } = v.kind
-    {
-        set(&mut fd, v.index, threshold_mode);
+    for (name, x) in [
+        ("threshold_mode", threshold_mode),
+        ("actuator_observer", actuator_observer),
+    ] {
+        if let Some(v) = fd_vars.iter().find(|v| v.name == name)
+            && let fmi2::Kind::Integer { set: Some(set), .. } = v.kind
+        {
+            set(&mut fd, v.index, x);
+        }
     }
     for (name, x) in [("c_g[1]", 0.005), ("c_b[2]", 0.05), ("T_rev[3]", 0.1)] {
         set(&mut fd, name, x);
@@ -102,6 +112,51 @@ fn coupled_steps_allocate_nothing(threshold_mode: i32) {
         1,
         "and the -50 N.m fault on actuator 1 at 5 s was isolated"
     );
+}
+
+/// The FD block for a 7-joint serial chain (from URDF text; the loading allocates, once): 10 000
+/// samples of a moving arm allocate nothing, with either law and either actuator observer.
+#[test]
+fn a_seven_joint_diagnoser_allocates_nothing() {
+    use manipulator_fd::defaults::params_extended;
+    use manipulator_fd::fd::{ActuatorObserver, Diagnoser, Law};
+    use robot::{SerialChain, Vector};
+    let _bound = deadline::bound(BOUND);
+    let mut urdf = String::from(r#"<robot name="arm7"><link name="l0"/>"#);
+    for (i, axis) in [
+        "0 0 1", "0 1 0", "0 0 1", "0 -1 0", "0 0 1", "0 1 0", "0 0 1",
+    ]
+    .iter()
+    .enumerate()
+    {
+        urdf += &format!(
+            r#"<joint name="j{k}" type="revolute"><parent link="l{i}"/><child link="l{k}"/>
+               <origin xyz="0.01 0.02 0.15"/><axis xyz="{axis}"/></joint>
+               <link name="l{k}"><inertial><origin xyz="0 0.01 0.07"/><mass value="2"/>
+               <inertia ixx="0.02" ixy="0" ixz="0" iyy="0.02" iyz="0" izz="0.01"/></inertial></link>"#,
+            k = i + 1
+        );
+    }
+    urdf += "</robot>";
+    let chain: SerialChain<7> = SerialChain::from_urdf_str(&urdf, None).unwrap();
+    for law in [Law::SuperTwisting, Law::Suboptimal] {
+        for observer in [ActuatorObserver::Uio, ActuatorObserver::Momentum] {
+            let mut p = params_extended::<7>();
+            (p.law, p.actuator_observer) = (law, observer);
+            let h = p.h;
+            let q = |t: f64| Vector::<7>::from_fn(|j, _| 0.3 * robot::math::sin(t + j as f64));
+            let mut fd = Diagnoser::new(chain.clone(), p, &q(0.0), 0.0).unwrap();
+            let tau = Vector::<7>::from_fn(|j, _| 5.0 - j as f64);
+            let before = allocations();
+            for k in 0..10_000 {
+                let t = k as f64 * 1e-3;
+                for i in 0..(1e-3 / h).round() as usize {
+                    std::hint::black_box(fd.step(t + i as f64 * h, &tau, &q(t)));
+                }
+            }
+            assert_eq!(allocations() - before, 0, "{law:?}, {observer:?}");
+        }
+    }
 }
 
 #[test]

@@ -14,6 +14,7 @@ mod spatial;
 mod urdf;
 
 use nalgebra::{Matrix3, Vector3};
+use serde::{Deserialize, Serialize};
 
 pub use error::ChainError;
 #[cfg(feature = "urdf")]
@@ -23,7 +24,7 @@ use crate::{Manipulator, Matrix, Vector, math};
 use spatial::{Force, Inertia, Motion};
 
 /// The motion a joint allows about (revolute) or along (prismatic) its axis.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum JointKind {
     /// Rotation by q \[rad\] about the axis (URDF `revolute` and `continuous`).
     Revolute,
@@ -33,7 +34,7 @@ pub enum JointKind {
 
 /// One moving joint of a chain and the body it moves (its child link with every link fixed to
 /// it merged in), with the drive data URDF does not carry.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ChainJoint {
     /// Joint name (the URDF's).
     pub name: String,
@@ -84,7 +85,12 @@ struct Body {
 /// The rigid-body algorithms ([`Self::crba`], [`Self::rnea`], [`Self::generalized_gravity`],
 /// [`Self::coriolis_qd`], [`Self::coriolis_transpose_qd`]) leave the rotors and friction out,
 /// like Pinocchio's with no armature; the [`Manipulator`] methods add them.
-#[derive(Clone, Debug, PartialEq)]
+///
+/// Serialized as what [`Self::new`] takes (name, joints, g, v_c) and rebuilt through it on
+/// deserialization, so a snapshot (an FMU state, the diagnoser's) can never hold a chain that
+/// `new` would refuse.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(into = "ChainData", try_from = "ChainData")]
 pub struct SerialChain<const N: usize> {
     name: String,
     joints: [ChainJoint; N],
@@ -96,6 +102,38 @@ pub struct SerialChain<const N: usize> {
     tau_max: Vector<N>,
     g: f64,
     coulomb_velocity: f64,
+}
+
+/// The serialized form of a [`SerialChain`]: the arguments of [`SerialChain::new`].
+#[derive(Serialize, Deserialize)]
+struct ChainData {
+    name: String,
+    joints: Vec<ChainJoint>,
+    g: f64,
+    coulomb_velocity: f64,
+}
+
+impl<const N: usize> From<SerialChain<N>> for ChainData {
+    fn from(c: SerialChain<N>) -> Self {
+        Self {
+            name: c.name,
+            joints: c.joints.into(),
+            g: c.g,
+            coulomb_velocity: c.coulomb_velocity,
+        }
+    }
+}
+
+impl<const N: usize> TryFrom<ChainData> for SerialChain<N> {
+    type Error = ChainError;
+    fn try_from(d: ChainData) -> Result<Self, ChainError> {
+        let found = d.joints.len();
+        let joints: [ChainJoint; N] = d.joints.try_into().map_err(|_| ChainError::JointCount {
+            found,
+            supported: N,
+        })?;
+        Self::new(d.name, joints, d.g, d.coulomb_velocity)
+    }
 }
 
 /// What one forward pass over q gives every algorithm: joint motion subspaces S_i and body
