@@ -410,3 +410,17 @@ fn malformed_input_is_rejected_by_name() {
         r#"kinematic loop: link "link2" is the child of both joint "j2" and joint "back""#
     );
 }
+
+/// A chain serializes as the arguments of `SerialChain::new` (postcard, the FMU states' format)
+/// and reads back equal, bit for bit; read back for another N it is the JointCount error.
+#[test]
+fn a_chain_round_trips_through_its_serialized_form() {
+    let chain = arm4(true);
+    let bytes = postcard::to_allocvec(&chain).unwrap();
+    let back: SerialChain<4> = postcard::from_bytes(&bytes).unwrap();
+    assert_eq!(back, chain);
+    let q = Vector::<4>::from_fn(|i, _| 0.2 * i as f64 - 0.3);
+    assert_eq!(back.inertia(&q), chain.inertia(&q));
+    let wrong = postcard::from_bytes::<SerialChain<3>>(&bytes).unwrap_err();
+    assert!(matches!(wrong, postcard::Error::SerdeDeCustom), "{wrong:?}");
+}

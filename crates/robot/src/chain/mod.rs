@@ -177,7 +177,11 @@ impl<const N: usize> SerialChain<N> {
                     joint: j.name.clone(),
                 });
             }
-            j.axis /= norm;
+            // A unit axis stays as it is, so that `new` is idempotent (a deserialized chain is
+            // rebuilt through it bit for bit).
+            if (norm - 1.0).abs() > 4.0 * f64::EPSILON {
+                j.axis /= norm;
+            }
             let finite = j
                 .rotation
                 .iter()
