@@ -114,8 +114,10 @@ fn coupled_steps_allocate_nothing(threshold_mode: i32, actuator_observer: i32) {
     );
 }
 
-/// The FD block for a 7-joint serial chain (from URDF text; the loading allocates, once): 10 000
-/// samples of a moving arm allocate nothing, with either law and either actuator observer.
+/// The FD block for a 7-joint serial chain (from URDF text; the loading allocates, once): 2 000
+/// samples of a moving arm (past t_settle, so residuals and latch run too) allocate nothing, with
+/// either law and either actuator observer; h = 1 ms, since this debug build of a 7-joint step is
+/// slow (10 000 samples at the default h = 0.25 ms ran past the 300 s bound).
 #[test]
 fn a_seven_joint_diagnoser_allocates_nothing() {
     use manipulator_fd::defaults::params_extended;
@@ -142,13 +144,13 @@ fn a_seven_joint_diagnoser_allocates_nothing() {
     for law in [Law::SuperTwisting, Law::Suboptimal] {
         for observer in [ActuatorObserver::Uio, ActuatorObserver::Momentum] {
             let mut p = params_extended::<7>();
-            (p.law, p.actuator_observer) = (law, observer);
+            (p.law, p.actuator_observer, p.h) = (law, observer, 1e-3);
             let h = p.h;
             let q = |t: f64| Vector::<7>::from_fn(|j, _| 0.3 * robot::math::sin(t + j as f64));
             let mut fd = Diagnoser::new(chain.clone(), p, &q(0.0), 0.0).unwrap();
             let tau = Vector::<7>::from_fn(|j, _| 5.0 - j as f64);
             let before = allocations();
-            for k in 0..10_000 {
+            for k in 0..2_000 {
                 let t = k as f64 * 1e-3;
                 for i in 0..(1e-3 / h).round() as usize {
                     std::hint::black_box(fd.step(t + i as f64 * h, &tau, &q(t)));
