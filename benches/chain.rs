@@ -17,28 +17,11 @@ use robot::{Manipulator, Planar3, SerialChain, Vector};
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 
-const TS: f64 = 1e-3;
+#[path = "../crates/robot/tests/common/arm_urdf.rs"]
+mod arm_urdf;
+use arm_urdf::arm_urdf;
 
-/// A generated N-joint arm: revolute joints with alternating axes, 0.15 m apart, lighter outwards.
-fn arm_urdf(n: usize) -> String {
-    let axes = [
-        "0 0 1", "0 1 0", "0 0 1", "0 -1 0", "0 0 1", "0 1 0", "0 0 1",
-    ];
-    let mut s = format!(r#"<robot name="arm{n}"><link name="l0"/>"#);
-    for i in 0..n {
-        s += &format!(
-            r#"<joint name="j{k}" type="revolute"><parent link="l{i}"/><child link="l{k}"/>
-               <origin xyz="0.01 0.02 0.15" rpy="0.1 0 0.2"/><axis xyz="{axis}"/>
-               <limit lower="-3" upper="3" effort="80" velocity="2"/></joint>
-               <link name="l{k}"><inertial><origin xyz="0 0.01 0.07"/><mass value="{m}"/>
-               <inertia ixx="0.02" ixy="0.001" ixz="0" iyy="0.02" iyz="0" izz="0.01"/></inertial></link>"#,
-            k = i + 1,
-            axis = axes[i % axes.len()],
-            m = 3.0 - 0.3 * i as f64,
-        );
-    }
-    s + "</robot>"
-}
+const TS: f64 = 1e-3;
 
 fn side_file(n: usize) -> String {
     (1..=n)

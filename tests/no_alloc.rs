@@ -17,6 +17,10 @@ use counting_alloc::allocations;
 #[path = "common/deadline.rs"]
 mod deadline;
 
+#[path = "../crates/robot/tests/common/arm_urdf.rs"]
+mod arm_urdf;
+use arm_urdf::arm_urdf;
+
 /// Wall-clock bound of each test: 10 000 coupled steps take seconds in the debug build.
 const BOUND: std::time::Duration = std::time::Duration::from_secs(300);
 
@@ -124,23 +128,7 @@ fn a_seven_joint_diagnoser_allocates_nothing() {
     use manipulator_fd::fd::{ActuatorObserver, Diagnoser, Law};
     use robot::{SerialChain, Vector};
     let _bound = deadline::bound(BOUND);
-    let mut urdf = String::from(r#"<robot name="arm7"><link name="l0"/>"#);
-    for (i, axis) in [
-        "0 0 1", "0 1 0", "0 0 1", "0 -1 0", "0 0 1", "0 1 0", "0 0 1",
-    ]
-    .iter()
-    .enumerate()
-    {
-        urdf += &format!(
-            r#"<joint name="j{k}" type="revolute"><parent link="l{i}"/><child link="l{k}"/>
-               <origin xyz="0.01 0.02 0.15"/><axis xyz="{axis}"/></joint>
-               <link name="l{k}"><inertial><origin xyz="0 0.01 0.07"/><mass value="2"/>
-               <inertia ixx="0.02" ixy="0" ixz="0" iyy="0.02" iyz="0" izz="0.01"/></inertial></link>"#,
-            k = i + 1
-        );
-    }
-    urdf += "</robot>";
-    let chain: SerialChain<7> = SerialChain::from_urdf_str(&urdf, None).unwrap();
+    let chain: SerialChain<7> = SerialChain::from_urdf_str(&arm_urdf(7), None).unwrap();
     for law in [Law::SuperTwisting, Law::Suboptimal] {
         for observer in [ActuatorObserver::Uio, ActuatorObserver::Momentum] {
             let mut p = params_extended::<7>();

@@ -5,33 +5,16 @@
 mod counting_alloc;
 use counting_alloc::allocations;
 
-use robot::{Manipulator, SerialChain, Vector};
+#[path = "common/arm_urdf.rs"]
+mod arm_urdf;
+use arm_urdf::arm_urdf;
 
-/// Seven revolute joints with alternating axes and offsets, like a 7-axis arm, and a fixed tool.
-fn arm7_urdf() -> String {
-    let axes = [
-        "0 0 1", "0 1 0", "0 0 1", "0 -1 0", "0 0 1", "0 1 0", "0 0 1",
-    ];
-    let mut s = String::from(r#"<robot name="arm7"><link name="l0"/>"#);
-    for (i, axis) in axes.iter().enumerate() {
-        s += &format!(
-            r#"<joint name="j{n}" type="revolute"><parent link="l{i}"/><child link="l{n}"/>
-               <origin xyz="0.01 0.02 0.15" rpy="0.1 0 0.2"/><axis xyz="{axis}"/>
-               <limit lower="-3" upper="3" effort="80" velocity="2"/></joint>
-               <link name="l{n}"><inertial><origin xyz="0 0.01 0.07"/><mass value="{m}"/>
-               <inertia ixx="0.02" ixy="0.001" ixz="0" iyy="0.02" iyz="0" izz="0.01"/></inertial></link>"#,
-            n = i + 1,
-            m = 3.0 - 0.3 * i as f64,
-        );
-    }
-    s += r#"<joint name="tool" type="fixed"><parent link="l7"/><child link="tcp"/></joint><link name="tcp"/></robot>"#;
-    s
-}
+use robot::{Manipulator, SerialChain, Vector};
 
 #[test]
 fn the_algorithms_do_not_allocate() {
     let side = "[joints.j1]\njm = 1e-4\nkr = 100\nfc = 2\n";
-    let chain: SerialChain<7> = SerialChain::from_urdf_str(&arm7_urdf(), Some(side)).unwrap();
+    let chain: SerialChain<7> = SerialChain::from_urdf_str(&arm_urdf(7), Some(side)).unwrap();
     let q = Vector::<7>::from_fn(|i, _| 0.3 * i as f64 - 1.0);
     let qd = Vector::<7>::from_fn(|i, _| 0.5 - 0.2 * i as f64);
     let tau = Vector::<7>::from_fn(|i, _| 10.0 - i as f64);
