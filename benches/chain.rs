@@ -17,11 +17,12 @@ use robot::{Manipulator, Planar3, SerialChain, Vector};
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 
+mod common;
+use common::TS;
+
 #[path = "../crates/robot/tests/common/arm_urdf.rs"]
 mod arm_urdf;
 use arm_urdf::arm_urdf;
-
-const TS: f64 = 1e-3;
 
 fn side_file(n: usize) -> String {
     (1..=n)
@@ -149,10 +150,7 @@ fn cost_against_n(c: &mut Criterion) {
 
 criterion_group! {
     name = benches;
-    config = Criterion::default()
-        .warm_up_time(Duration::from_secs(1))
-        .measurement_time(Duration::from_secs(3))
-        .sample_size(50);
+    config = common::config();
     targets = cost_against_n
 }
 criterion_main!(benches);

@@ -5,7 +5,7 @@ use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use fmi2::log::LogSink;
 use fmi2::{Logger, Model};
 use std::hint::black_box;
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 mod common;
 use common::TS;
@@ -45,10 +45,7 @@ fn plant_step(c: &mut Criterion) {
 
 criterion_group! {
     name = benches;
-    config = Criterion::default()
-        .warm_up_time(Duration::from_secs(1))
-        .measurement_time(Duration::from_secs(3))
-        .sample_size(50);
+    config = common::config();
     targets = plant_step
 }
 criterion_main!(benches);

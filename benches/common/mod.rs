@@ -97,3 +97,12 @@ pub const LAWS: [(Law, &str); 2] = [
     (Law::SuperTwisting, "super_twisting"),
     (Law::Suboptimal, "suboptimal"),
 ];
+
+/// The criterion settings of the FD, plant, ABI and chain benchmarks: 1 s warm-up, 3 s of
+/// measurement, 50 samples.
+pub fn config() -> criterion::Criterion {
+    criterion::Criterion::default()
+        .warm_up_time(std::time::Duration::from_secs(1))
+        .measurement_time(std::time::Duration::from_secs(3))
+        .sample_size(50)
+}
