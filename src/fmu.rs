@@ -492,6 +492,22 @@ pub fn table<M: Embeds<FdModel<N, P>>, const N: usize, P: FdArm<N>>() -> Vec<Var
         |m, _| m.embedded().params.momentum_filter,
     )
     .parameter(|m, _, x| m.embedded_mut().params.momentum_filter = x);
+    t.boolean(
+        "st_extrapolate_q",
+        Shape::Scalar,
+        "Super-twisting UIO (law = 1; beyond the paper): between samples, compare with q_meas extrapolated along qd_hat of the sample's start instead of q_meas held (a held q_meas biases dtau_hat with the velocity). commission sets it",
+        |m, _| m.embedded().params.st_extrapolate_q,
+    )
+    .parameter(|m, _, x| m.embedded_mut().params.st_extrapolate_q = x);
+    t.real(
+        "st_chatter_cutoff",
+        Shape::Scalar,
+        "Super-twisting UIO (law = 1; beyond the paper): cut-off of a second-order Butterworth low-pass on B z2 before the filter (12), against the chattering it lets through; 0 = none. commission sets it",
+        |m, _| m.embedded().params.st_chatter_cutoff,
+    )
+    .parameter(|m, _, x| m.embedded_mut().params.st_chatter_cutoff = x)
+    .unit("Hz")
+    .range(0.0, 499.0);
     t.real(
         "internal_step",
         Shape::Scalar,

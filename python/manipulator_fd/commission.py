@@ -26,6 +26,9 @@ the output also holds ``actuator_observer`` = 2. T_q and T_kink come from the GO
 UIO (the GOS does not depend on the actuator observer). The FMU's default T_tau is one vector for
 both observers: set the ones of the observer you run.
 
+The super-twisting UIO runs with ``st_extrapolate_q`` and ``st_chatter_cutoff`` (ST_SAMPLING) in the
+replays and in the output; ``--paper-sampling`` leaves them off (the FD's defaults).
+
 ``--threshold-mode 2`` (the default; 1 writes fixed T_tau): thresholds that follow the configuration (the FD's ``threshold_mode`` 2,
 T_tau_eff = T_tau + F*(c_g |g(q_bar)| + c_b |B(q_bar) v'| + T_rev exp(-|v|/v_rev))). The replay
 records the filtered features (the FD's own T_tau_eff with one unit coefficient at a time) and
@@ -90,6 +93,12 @@ def kink_thresholds(log: ident.Log, t_settle: float, margin: float = KINK_MARGIN
 NOISE_MARGIN = 1.0
 #: Seed of the added noise (the thresholds are a deterministic function of the log).
 NOISE_SEED = 20261218
+#: The super-twisting UIO's sampling refinements that `commission` turns on (FD parameters; law 1
+#: only, the suboptimal law is unchanged by them): q_meas extrapolated between samples along qd_hat,
+#: and a 30 Hz Butterworth on B z2 before the filter (12). On held-out +-20 % plants they take the
+#: super-twisting Delta tau_hat error on a 0.2 x step from 4-15 % to below 1.2 % and its fault-free
+#: floor on joint 1 from about 7 to 1.5 N.m (docs/calibration.md); ``--paper-sampling`` leaves them off.
+ST_SAMPLING = {"st_extrapolate_q": True, "st_chatter_cutoff": 30.0}
 
 
 def sensor_noise(q_meas: np.ndarray) -> np.ndarray:
@@ -192,13 +201,14 @@ def thresholds(fd_fmu: str, log: ident.Log, fd_params: dict, laws, margin: float
 
 def commission(log: ident.Log, fd_fmu: str, law: int | None = None, margin: float = MARGIN,
                data_sheet: dict | None = None, verbose: bool = False, mode: int = 2, actuator_observer: int = 1,
-               noise_margin: float = NOISE_MARGIN):
+               noise_margin: float = NOISE_MARGIN, st_sampling: bool = True):
     """(FD start values: the identified model and the thresholds, the Identification, the residual
     maxima per law). `law` 1 or 2: its thresholds and ``law`` in the output; None: both laws'
     larger. `mode` 2 (the default): the thresholds of threshold mode 2 (`thresholds`); 1 fixed
     T_tau. `actuator_observer` 2: the thresholds of the momentum observer, and
     ``actuator_observer`` in the output. The residual thresholds hold up to `noise_margin` x the
-    log's sensor noise (`thresholds`); T_kink is set on the log's own noise."""
+    log's sensor noise (`thresholds`); T_kink is set on the log's own noise. `st_sampling`: the
+    replays and the output use the super-twisting refinements ST_SAMPLING."""
     if actuator_observer not in (1, 2):
         raise ValueError(f"actuator_observer = {actuator_observer!r}: 1 (UIO) or 2 (generalized momentum)")
     result = ident.identify(log, data_sheet)
@@ -206,9 +216,11 @@ def commission(log: ident.Log, fd_fmu: str, law: int | None = None, margin: floa
         print(result.summary())
     laws = [name for name, code in LAWS.items() if law is None or code == law]
     observer = {} if actuator_observer == 1 else {"actuator_observer": actuator_observer}
-    maxima, limits = thresholds(fd_fmu, log, {**result.fd_params, **observer}, laws, margin, mode, noise_margin)
+    sampling = ST_SAMPLING if st_sampling else {}
+    maxima, limits = thresholds(fd_fmu, log, {**result.fd_params, **observer, **sampling}, laws, margin, mode,
+                                noise_margin)
     t_settle = float(result.fd_params.get("t_settle", fd_start(fd_fmu, "t_settle")))
-    out = {**result.fd_params, **limits, **kink_thresholds(log, t_settle), **observer}
+    out = {**result.fd_params, **limits, **kink_thresholds(log, t_settle), **observer, **sampling}
     if law is not None:
         out["law"] = int(law)
     if verbose:
@@ -240,6 +252,8 @@ def main(argv=None):
                     help="1 fixed T_tau, 2 thresholds that follow the configuration, fitted (default)")
     ap.add_argument("--noise-margin", type=float, default=NOISE_MARGIN,
                     help=f"thresholds hold up to this x the log's sensor noise (default {NOISE_MARGIN:g}; 1: the log alone)")
+    ap.add_argument("--paper-sampling", action="store_true",
+                    help="leave the super-twisting refinements off (st_extrapolate_q, st_chatter_cutoff; ST_SAMPLING)")
     ap.add_argument("--fd", default=os.path.join("dist", "ManipulatorFD.fmu"), help="the FD FMU to calibrate")
     ap.add_argument("--data-sheet", metavar="JSON", help="FD parameters known from the data sheet (see identify)")
     ap.add_argument("--report", metavar="DIR", help="the identification's report (torque_fit.png, identification.txt)")
@@ -257,7 +271,7 @@ def main(argv=None):
         sheet = ident.load_json(args.data_sheet) if args.data_sheet else None
         out, result, _ = commission(log, args.fd, args.law, args.margin, sheet, verbose=True,
                                     mode=args.threshold_mode, actuator_observer=args.actuator_observer,
-                                    noise_margin=args.noise_margin)
+                                    noise_margin=args.noise_margin, st_sampling=not args.paper_sampling)
     except ident.IdentificationError as e:
         print(f"commission: {e}", file=sys.stderr)
         return 2

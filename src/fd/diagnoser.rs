@@ -21,7 +21,7 @@ use serde::{Deserialize, Serialize};
 use super::ObserverInputs;
 use super::differentiator::Differentiator;
 use super::dynamics::InertiaFactor;
-use super::filter::{MatrixFilter, TS, VectorFilter};
+use super::filter::{ChatterFilter, MatrixFilter, TS, VectorFilter};
 use super::gos::GosBank;
 use super::isolation::{Isolation, isolate};
 use super::kink::KinkDetector;
@@ -168,6 +168,8 @@ pub struct Diagnoser<const N: usize, R> {
     actuator: ActuatorEstimator<N>,
     gos: GosBank<N>,
     acc: SampleAccumulator<N>,
+    /// The super-twisting UIO's pre-filter of B(q̄) z2 before (12) (`st_chatter_cutoff`).
+    chatter_filter: ChatterFilter<N>,
     /// F * B(q̄) z2 = Δτ̂ (14) (and F * r with the filtered momentum observer).
     dtau_filter: VectorFilter<N>,
     /// Δτ̂ of the last sample.
@@ -237,6 +239,7 @@ where
             actuator: ActuatorEstimator::new(&params, q0),
             gos: GosBank::new(params.law, q0),
             acc: SampleAccumulator::new(),
+            chatter_filter: ChatterFilter::new(params.chatter_cutoff()),
             dtau_filter: VectorFilter::new(filter),
             dtau_hat: Vector::zeros(),
             rho_filter: MatrixFilter::new(filter),
@@ -305,6 +308,7 @@ where
         if let ActuatorEstimator::Momentum { decay, .. } = &mut self.actuator {
             *decay = momentum::decay(&params.k_o, params.h);
         }
+        self.chatter_filter.set_cutoff(params.chatter_cutoff());
         self.dtau_filter.set_coefficients(params.filter());
         self.rho_filter.set_coefficients(params.filter());
         self.load_filter.set_coefficients(params.filter());
@@ -367,7 +371,19 @@ where
             ActuatorEstimator::Uio(uio) => {
                 // B(q̄) and n̂(q̄, χ̂2) from one evaluation (one trigonometry of q̄).
                 let (b, n_hat) = self.model.inertia_and_n(q_meas, uio.chi2());
-                uio.step(&InertiaFactor::new(&b), &n_hat, inputs, &gains, h);
+                // st_extrapolate_q: q̄ between samples along χ̂2 of the sample's start, so e1
+                // carries no sawtooth of q̇ Ts (FdParams::st_extrapolate_q).
+                let q_between;
+                let uio_inputs = if self.params.extrapolates_q() {
+                    q_between = self.q_sample + self.chi2_sample * (f64::from(self.acc.steps) * h);
+                    ObserverInputs {
+                        q_bar: &q_between,
+                        ..inputs
+                    }
+                } else {
+                    inputs
+                };
+                uio.step(&InertiaFactor::new(&b), &n_hat, uio_inputs, &gains, h);
                 self.raw_dtau = b * uio.z2();
                 b
             }
@@ -408,7 +424,11 @@ where
         let (raw_dtau, rho, load) = self.acc.take_means();
         self.dtau_hat = match self.actuator {
             ActuatorEstimator::Momentum { .. } if !self.params.momentum_filter => raw_dtau,
-            _ => self.dtau_filter.step(&raw_dtau),
+            ActuatorEstimator::Momentum { .. } => self.dtau_filter.step(&raw_dtau),
+            ActuatorEstimator::Uio(_) => {
+                let smoothed = self.chatter_filter.step(&raw_dtau);
+                self.dtau_filter.step(&smoothed)
+            }
         };
         let dtau_hat = &self.dtau_hat;
         let rho_filtered = self.rho_filter.step(&rho);
@@ -645,6 +665,8 @@ mod tests {
             actuator_observer: ActuatorObserver::Uio,
             k_o: Vector3::new(20.0, 20.0, 20.0),
             momentum_filter: false,
+            st_extrapolate_q: false,
+            st_chatter_cutoff: 0.0,
             h,
             lambda: Vector3::new(8.0, 9.0, 8.0),
             alpha: Vector3::new(20.0, 30.0, 20.0),
@@ -831,6 +853,53 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// `st_extrapolate_q` and `st_chatter_cutoff` on the super-twisting UIO (exact model, no
+    /// noise): the fault-free floor of Δτ̂ drops from 0.42 to 0.009 N m and its error on the
+    /// fault from 0.58 to 0.12 N m (measured); with the suboptimal law they change nothing
+    /// (they act with law 1 only).
+    #[test]
+    fn super_twisting_sampling_refinements_lower_the_floor_of_dtau_hat() {
+        let refined = |law| FdParams {
+            st_extrapolate_q: true,
+            st_chatter_cutoff: 30.0,
+            ..test_params(law, 2.5e-4)
+        };
+        let plain = run(
+            Coupled3::default(),
+            test_params(Law::SuperTwisting, 2.5e-4),
+            actuator_2_fault,
+            5.0,
+        );
+        let better = run(
+            Coupled3::default(),
+            refined(Law::SuperTwisting),
+            actuator_2_fault,
+            5.0,
+        );
+        println!(
+            "super-twisting, fault-free max |Δτ̂| {:.3} -> {:.3} N m, max |Δτ̂ − Δτ| over the \
+             last 0.5 s {:.3} -> {:.3} N m",
+            plain.fault_free_dtau, better.fault_free_dtau, plain.dtau_err_end, better.dtau_err_end
+        );
+        assert!(better.fault_free_dtau < 0.5 * plain.fault_free_dtau);
+        assert!(better.dtau_err_end < 0.5 * plain.dtau_err_end);
+        assert_eq!(better.fd.fault_code(), 2);
+        let so = run(
+            Coupled3::default(),
+            test_params(Law::Suboptimal, 2.5e-4),
+            actuator_2_fault,
+            5.0,
+        );
+        let so_refined = run(
+            Coupled3::default(),
+            refined(Law::Suboptimal),
+            actuator_2_fault,
+            5.0,
+        );
+        assert_eq!(so.fd.dtau_hat(), so_refined.fd.dtau_hat());
+        assert_eq!(so.fd.rho_filtered(), so_refined.fd.rho_filtered());
     }
 
     /// The momentum observer in place of the UIO (`actuator_observer = 2`), r with and without

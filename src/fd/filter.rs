@@ -123,6 +123,75 @@ impl<const R: usize, const C: usize> Filter12<R, C> {
     }
 }
 
+/// The pre-filter of the super-twisting UIO's injection (beyond the paper, parameter
+/// `st_chatter_cutoff`): a second-order Butterworth low-pass at f_c on the 1 ms sample means of
+/// B(q̄) z2, before the filter (12).
+///
+/// Why: the super-twisting z2 = α sign σ' is a bang-bang signal of amplitude B α (about
+/// 150 N·m on joint 1 with the default gains), and (12) passes b ≈ 0.02 of its input at once (its
+/// gain at 500 Hz is b / (1 + a) ≈ 0.016), so F * B z2 keeps a ripple of a few N·m at
+/// 100–500 Hz, and the thresholds must sit above it. At f_c = 30 Hz the pre-filter takes
+/// 250 Hz down by 41 dB and adds a group delay of √2 / (2π f_c) ≈ 7.5 ms to (12)'s 156 ms.
+/// Discretised by the bilinear transform with the cut-off prewarped; unity gain at DC, so (14)
+/// still identifies a constant fault exactly. f_c = 0 passes the input through.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ChatterFilter<const N: usize> {
+    /// (b0, b1, b2, a1, a2) of y[k] = b0 x[k] + b1 x[k−1] + b2 x[k−2] − a1 y[k−1] − a2 y[k−2];
+    /// `None`: pass-through.
+    coeffs: Option<[f64; 5]>,
+    /// x[k−1], x[k−2].
+    x: [SMatrix<f64, N, 1>; 2],
+    /// y[k−1], y[k−2].
+    y: [SMatrix<f64, N, 1>; 2],
+}
+
+impl<const N: usize> ChatterFilter<N> {
+    /// A filter at rest with cut-off `cutoff` \[Hz\] at the sample Ts; 0 passes through. The
+    /// caller checks 0 ≤ `cutoff` < 1 / (2 Ts) ([`FdParams::validate`](super::FdParams::validate)).
+    pub fn new(cutoff: f64) -> Self {
+        Self {
+            coeffs: Self::coefficients(cutoff),
+            x: [SMatrix::zeros(); 2],
+            y: [SMatrix::zeros(); 2],
+        }
+    }
+
+    fn coefficients(cutoff: f64) -> Option<[f64; 5]> {
+        if cutoff <= 0.0 {
+            return None;
+        }
+        let k = robot::math::tan(std::f64::consts::PI * cutoff * TS);
+        let (k2, r2) = (k * k, std::f64::consts::SQRT_2);
+        let norm = 1.0 / (1.0 + r2 * k + k2);
+        let b0 = k2 * norm;
+        Some([
+            b0,
+            2.0 * b0,
+            b0,
+            2.0 * (k2 - 1.0) * norm,
+            (1.0 - r2 * k + k2) * norm,
+        ])
+    }
+
+    /// Change the cut-off, keeping the past samples.
+    pub fn set_cutoff(&mut self, cutoff: f64) {
+        self.coeffs = Self::coefficients(cutoff);
+    }
+
+    /// One 1 ms sample. Returns y[k] (x[k] itself when the filter passes through).
+    pub fn step(&mut self, x: &SMatrix<f64, N, 1>) -> SMatrix<f64, N, 1> {
+        let Some([b0, b1, b2, a1, a2]) = self.coeffs else {
+            return *x;
+        };
+        let [x1, x2] = self.x;
+        let [y1, y2] = self.y;
+        let y = x * b0 + x1 * b1 + x2 * b2 - y1 * a1 - y2 * a2;
+        self.x = [*x, x1];
+        self.y = [y, y1];
+        y
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -215,5 +284,58 @@ mod tests {
                 assert!((ye - xe * ys).abs() <= 1e-14 * xe.abs().max(1.0));
             }
         }
+    }
+
+    /// Gain of the chatter pre-filter for a sinusoid of `f` Hz, measured on its steady state.
+    fn chatter_gain(cutoff: f64, f: f64) -> f64 {
+        let mut c = ChatterFilter::<1>::new(cutoff);
+        let mut peak = 0.0f64;
+        for k in 0..4000 {
+            let x = math::sin(2.0 * std::f64::consts::PI * f * k as f64 * TS);
+            let y = c.step(&Vector1::new(x))[0];
+            if k >= 2000 {
+                peak = peak.max(y.abs());
+            }
+        }
+        peak
+    }
+
+    #[test]
+    fn chatter_filter_is_a_unity_gain_butterworth_low_pass() {
+        // The 50 Hz design at 1 kHz as SciPy's butter(2, 50, fs=1000) gives it.
+        let c = ChatterFilter::<1>::coefficients(50.0).unwrap();
+        let want = [
+            0.020083365564211232,
+            0.040166731128422464,
+            0.020083365564211232,
+            -1.5610180758007182,
+            0.6413515380575631,
+        ];
+        for (a, b) in c.iter().zip(want) {
+            assert!((a - b).abs() < 1e-15, "{c:?}");
+        }
+        let mut f = ChatterFilter::<1>::new(30.0);
+        let mut y = 0.0;
+        for _ in 0..2000 {
+            y = f.step(&Vector1::new(1.0))[0];
+        }
+        assert!((y - 1.0).abs() < 1e-12, "DC gain: {y}");
+        // −3 dB at the cut-off, 1/√2; far above it the second order falls 40 dB per decade.
+        assert!((chatter_gain(30.0, 30.0) - std::f64::consts::FRAC_1_SQRT_2).abs() < 0.01);
+        assert!(
+            chatter_gain(30.0, 250.0) < 0.015,
+            "{}",
+            chatter_gain(30.0, 250.0)
+        );
+        assert!(chatter_gain(30.0, 2.0) > 0.999);
+    }
+
+    #[test]
+    fn chatter_filter_at_zero_passes_through() {
+        let mut f = ChatterFilter::<2>::new(0.0);
+        let x = nalgebra::Vector2::new(3.0, -7.5);
+        assert_eq!(f.step(&x), x);
+        f.set_cutoff(30.0);
+        assert_ne!(f.step(&x), x);
     }
 }

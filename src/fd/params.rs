@@ -61,6 +61,17 @@ pub struct FdParams<const N: usize> {
     /// With the momentum observer: Δτ̂ = F * r through the filter (12) instead of r (r is
     /// already a first-order filter of Δτ; (12) adds its lag).
     pub momentum_filter: bool,
+    /// Super-twisting UIO (law 1 only; beyond the paper): between two samples the UIO compares
+    /// χ̂1 with q̄ extrapolated along χ̂2 of the sample's start, q̄(t_k) + χ̂2(t_k) (t − t_k),
+    /// instead of the held q̄(t_k). Held, e1 carries a sawtooth of q̇ Ts per sample, so the
+    /// share of internal steps with sign e1 > 0, and with it the sample mean of z2 = α sign e1,
+    /// follows the velocity instead of the unknown input: a slow error of Δτ̂ that peaks at the
+    /// reversals (docs/calibration.md).
+    pub st_extrapolate_q: bool,
+    /// Super-twisting UIO (law 1 only; beyond the paper): cut-off f_c of the
+    /// [`ChatterFilter`](super::filter::ChatterFilter) on B(q̄) z2 before the filter (12)
+    /// \[Hz\]; 0 = none. In [0, 500).
+    pub st_chatter_cutoff: f64,
     /// Internal integration step h of the observers and the differentiator \[s\]. Must divide the
     /// filter sample Ts = 1 ms into an integer number of steps.
     pub h: f64,
@@ -253,6 +264,15 @@ impl<const N: usize> FdParams<N> {
         }
         positive("v_rev", None, self.v_rev)?;
         check(
+            self.st_chatter_cutoff.is_finite()
+                && self.st_chatter_cutoff >= 0.0
+                && self.st_chatter_cutoff < 0.5 / TS,
+            "st_chatter_cutoff",
+            None,
+            self.st_chatter_cutoff,
+            "must be in [0, 500) Hz (below the Nyquist frequency of the 1 ms sample)",
+        )?;
+        check(
             self.alpha_star.is_finite() && self.alpha_star > 0.0 && self.alpha_star < 3.0,
             "alpha_star",
             None,
@@ -341,6 +361,21 @@ impl<const N: usize> FdParams<N> {
         }
     }
 
+    /// Whether the UIO sees q̄ extrapolated between samples: `st_extrapolate_q` with law 1.
+    pub fn extrapolates_q(&self) -> bool {
+        self.st_extrapolate_q && self.law == Law::SuperTwisting
+    }
+
+    /// The cut-off of the UIO's chatter pre-filter in effect \[Hz\]: `st_chatter_cutoff` with
+    /// law 1, 0 (none) with law 2.
+    pub fn chatter_cutoff(&self) -> f64 {
+        if self.law == Law::SuperTwisting {
+            self.st_chatter_cutoff
+        } else {
+            0.0
+        }
+    }
+
     /// The filter (12) coefficients.
     pub fn filter(&self) -> FilterCoefficients {
         FilterCoefficients {
@@ -389,11 +424,13 @@ mod tests {
         );
 
         type Spoil = fn(&mut FdParams<3>);
-        let cases: [(Spoil, &str); 22] = [
+        let cases: [(Spoil, &str); 24] = [
             (|p| p.c_g[0] = -0.1, "c_g"),
             (|p| p.c_b[2] = f64::NAN, "c_b"),
             (|p| p.t_rev[1] = f64::INFINITY, "t_rev"),
             (|p| p.v_rev = 0.0, "v_rev"),
+            (|p| p.st_chatter_cutoff = 500.0, "st_chatter_cutoff"),
+            (|p| p.st_chatter_cutoff = -1.0, "st_chatter_cutoff"),
             (
                 |p| {
                     p.diff_order = DiffOrder::First;

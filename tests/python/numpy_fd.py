@@ -52,6 +52,13 @@ mean of r (r after each step), through the filter (12) when momentum_filter is t
 threshold mode 2 as above (B(q_bar), g(q_bar)). The UIO does not run: q_hat = q_bar, qd_hat =
 v_hat of the last step. The GOS is unchanged.
 
+The super-twisting refinements (law 1, UIO only; beyond the paper, src/fmu_doc.md): with
+st_extrapolate_q the UIO's position error at step s of a sample is q_bar + chi2_0 s h - chi1, where
+chi2_0 is the UIO's chi2 at the sample's first step (the model stays evaluated at q_bar); with
+st_chatter_cutoff = f_c > 0 the sample mean of B(q_bar) z2 goes through a second-order
+Butterworth low-pass at f_c (SciPy's design at fs = 1 kHz, direct form) before the filter (12).
+With law 2 both are ignored.
+
 The four model evaluations of a step (UIO at (q_bar, chi2) or the momentum observer at
 (q_bar, v_hat), GOS i at (chi1^(i), chi2^(i))) are done as one batch of shape (4, 3).
 """
@@ -61,6 +68,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.signal import butter
 
 TS = 1e-3
 N = 3
@@ -108,13 +116,15 @@ class Params:
     actuator_observer: int
     K_O: np.ndarray
     momentum_filter: bool
+    st_extrapolate_q: bool
+    st_chatter_cutoff: float
 
     VECTORS = ("l", "lc", "m", "I", "Jm", "kr", "Fv", "Fc", "lambda", "alpha", "U_M", "z_max", "T_tau", "T_q", "c_g", "c_b",
                "T_rev", "K_O")
     SCALARS = ("internal_step", "coulomb_velocity", "g", "alpha_star", "beta", "Kp", "Kd", "diff_L",
-               "filter_a", "filter_b", "t_settle", "v_rev")
+               "filter_a", "filter_b", "t_settle", "v_rev", "st_chatter_cutoff")
     INTEGERS = ("law", "diff_order", "threshold_mode", "actuator_observer")
-    BOOLEANS = ("momentum_filter",)
+    BOOLEANS = ("momentum_filter", "st_extrapolate_q")
 
     @classmethod
     def from_values(cls, values: dict) -> "Params":
@@ -333,6 +343,22 @@ class FilterBank:
         return self.past[0]
 
 
+class Butterworth2:
+    """Second-order Butterworth low-pass at `cutoff` Hz on a vector signal at 1 kHz (direct form)."""
+
+    def __init__(self, cutoff: float):
+        self.b, self.a = butter(2, cutoff, fs=1.0 / TS)
+        self.x = [np.zeros(N), np.zeros(N)]
+        self.y = [np.zeros(N), np.zeros(N)]
+
+    def step(self, x):
+        (b0, b1, b2), (_, a1, a2) = self.b, self.a
+        y = b0 * x + b1 * self.x[0] + b2 * self.x[1] - a1 * self.y[0] - a2 * self.y[1]
+        self.x = [x, self.x[0]]
+        self.y = [y, self.y[0]]
+        return y
+
+
 class NumpyFD:
     """The FD block: UIO (4), GOS bank (15)-(18), filters (12), residuals (13), (19)-(21).
 
@@ -378,6 +404,10 @@ class NumpyFD:
         self.t_tau_eff = np.array(p.T_tau, dtype=float)
         self.sum_bz2 = np.zeros(N)
         self.sum_rho = np.zeros((N, N))
+        st = p.law == SUPER_TWISTING and self.uio
+        self.extrapolate = st and p.st_extrapolate_q
+        self.chatter = Butterworth2(p.st_chatter_cutoff) if st and p.st_chatter_cutoff > 0 else None
+        self.chi2_0 = np.zeros(N)
         self.steps_in_sample = 0
         self.samples = 0
         self.settle_samples = int(np.ceil(p.t_settle / TS - 1e-6))
@@ -418,6 +448,10 @@ class NumpyFD:
         q_bar = np.asarray(q_bar, dtype=float)
         v_hat = self.diff.step(q_bar, h)
         e = q_bar - self.chi1
+        if self.extrapolate:
+            if self.steps_in_sample == 0:
+                self.chi2_0 = self.chi2[0].copy()
+            e[0] = q_bar + self.chi2_0 * (self.steps_in_sample * h) - self.chi1[0]
         e_dot = v_hat - self.chi2
         z1, z2 = self._law(e, e_dot)
         z1 = np.where(self.local, 0.0, z1)
@@ -454,7 +488,8 @@ class NumpyFD:
     def _complete_sample(self):
         p = self.p
         if self.uio:
-            self.dtau = self.filter_dtau.step(self.sum_bz2 / self.m)
+            bz2 = self.sum_bz2 / self.m
+            self.dtau = self.filter_dtau.step(self.chatter.step(bz2) if self.chatter else bz2)
         elif p.momentum_filter:
             self.dtau = self.filter_dtau.step(self.sum_r / self.m)
         else:

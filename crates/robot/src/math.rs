@@ -30,6 +30,12 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     libm::sincos(x)
 }
 
+/// Tangent of `x` (radians).
+#[inline]
+pub fn tan(x: f64) -> f64 {
+    libm::tan(x)
+}
+
 /// Hyperbolic tangent of `x`.
 #[inline]
 pub fn tanh(x: f64) -> f64 {
@@ -96,6 +102,7 @@ mod tests {
                 "{x}"
             );
             assert!(ulps(tanh(x), x.tanh()) <= 4, "{x}");
+            assert!(ulps(tan(x * 0.2), (x * 0.2).tan()) <= 2, "{x}");
             assert!(ulps(cbrt(x), x.cbrt()) <= 1, "{x}");
             assert!(ulps(exp(x * 0.1), (x * 0.1).exp()) <= 1, "{x}");
             assert!(ulps(ln(x.abs()), x.abs().ln()) <= 1, "{x}");
