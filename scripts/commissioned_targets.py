@@ -2,7 +2,7 @@
 
     PYTHONPATH=python .venv/bin/python scripts/commissioned_targets.py [--draws 10] [--first 1]
            [--fault-free 600] [--no-faults] [--only TEXT] [--dist dist] [--fd FMU] [--laws 1,2]
-           [--json OUT.json]
+           [--noise-margin 1] [--json OUT.json]
 
 For each draw (identify.drawn_plant(seed): m, lc, I, Jm, Fv, Fc each off by an independent uniform
 +-20 %): 60 s of trajectory = 2 with the plant's noise, commissioned (both laws, one threshold
@@ -162,6 +162,8 @@ def main(argv=None):
     ap.add_argument("--no-faults", action="store_true", help="only the fault-free runs")
     ap.add_argument("--nominal", action="store_true",
                     help="the 'before': diagnose with the FD's defaults (nominal model and thresholds), no commissioning")
+    ap.add_argument("--noise-margin", type=float, default=com.NOISE_MARGIN,
+                    help="commission's --noise-margin: thresholds that hold up to k x the log's sensor noise")
     ap.add_argument("--json", help="write every result row as JSON")
     args = ap.parse_args(argv)
     plant_fmu = os.path.join(args.dist, "ManipulatorPlant.fmu")
@@ -174,7 +176,7 @@ def main(argv=None):
         for seed in range(args.first, args.first + args.draws):
             plant = idf.drawn_plant(seed)
             path = idf.record_excitation(plant_fmu, os.path.join(tmp, f"draw{seed}.csv"), plant)
-            out, result, _ = com.commission(idf.read_log(path), fd_fmu)
+            out, result, _ = com.commission(idf.read_log(path), fd_fmu, noise_margin=args.noise_margin)
             truth = idf.base_parameters({**idf.DATA_SHEET, **plant})
             base_err = float(np.max(np.abs(result.base - truth) / np.abs(truth)))
             if args.nominal:

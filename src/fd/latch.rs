@@ -162,8 +162,17 @@ impl<const N: usize> Evidence<N> {
     }
 
     /// The one row with evidence, if no other row has any and it has at least `confirm`.
-    fn unanimous(&self, confirm: u64) -> Option<Isolation> {
-        let mut with_evidence = self.rows().filter(|&(_, n)| n > 0);
+    /// Under `actuator_faults_only`, evidence for actuators that "several actuators" contains
+    /// does not dissent from it: simultaneous faults raise their r_τ one after the other.
+    fn unanimous(&self, confirm: u64, actuator_faults_only: bool) -> Option<Isolation> {
+        let (mask, count) = self.several;
+        let contained = |row: Isolation| match row {
+            Isolation::Actuator(j) => actuator_faults_only && mask & (1 << j) != 0,
+            _ => false,
+        };
+        let mut with_evidence = self
+            .rows()
+            .filter(|&(row, n)| n > 0 && !(count >= confirm && contained(row)));
         match (with_evidence.next(), with_evidence.next()) {
             (Some((row, n)), None) if n >= confirm => Some(row),
             _ => None,
@@ -434,7 +443,10 @@ impl<const N: usize> Latcher<N> {
         // sensor-j pattern of an episode younger than t_persist without a jump); mixed
         // evidence waits for the window's end.
         let settled = self.episode_jumps != 0 || self.episode_age > s.persist;
-        let unanimous = w.evidence.unanimous(s.confirm).filter(|_| settled);
+        let unanimous = w
+            .evidence
+            .unanimous(s.confirm, s.actuator_faults_only)
+            .filter(|_| settled);
         if w.samples < s.window && unanimous.is_none() {
             return None;
         }
@@ -696,6 +708,27 @@ mod tests {
         // A single actuator never replaces "several".
         let (codes, _) = feed(&mut l, &s, &mut 1700, &[(0b001, 0, 2000)]);
         assert_eq!(codes, [7]);
+        // Simultaneous, as a commissioned FD sees −40 and −8 N·m on joints 1 and 3: an r_q
+        // flicker opens the window, r_τ3 rises 3 samples later, r_τ1 9 samples after that.
+        // Actuator 3 alone is contained in the mask: no dissent, so 7 after t_confirm of the
+        // mask, not at the window's end (t_persist = 0 as in the FMU's defaults: unanimous
+        // evidence is settled at once).
+        let s = LatchSamples { persist: 0, ..s };
+        let mut l = Latcher::new();
+        let (codes, changes) = feed(
+            &mut l,
+            &s,
+            &mut 0,
+            &[(0, 0b100, 3), (0b100, 0, 9), (0b101, 0, 10)],
+        );
+        assert_eq!(codes, [0, 0, 7]);
+        assert!(
+            matches!(changes.last(), Some(Change::Isolated(l)) if (l.t_fault - 0.001).abs() < 1e-12 && (l.t_isolated - 0.022).abs() < 1e-12),
+            "{changes:?}"
+        );
+        // Without actuator_faults_only the same r_τ patterns fit no row but actuator 3.
+        let (codes, _) = run(&[(0, 0b100, 3), (0b100, 0, 9), (0b101, 0, 10)]);
+        assert_eq!(codes, [0, 0, 0]);
     }
 
     #[test]

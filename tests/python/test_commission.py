@@ -21,6 +21,11 @@ from manipulator_fd.master import replay, simulate
 
 ROOT = Path(__file__).resolve().parents[2]
 T_SETTLE = 1.0
+#: The diagnosis runs start their residuals at 1.5 s: the default trajectory fades its reference in
+#: over t_ramp = 1 s, and its acceleration step at 1 s is a transient the excitation log has not
+#: got (with fixed thresholds set by the suboptimal law's floor it raised r_tau2 for 5 samples
+#: at 1.044 s; docs/calibration.md, "t_settle = 1 s").
+T_DIAGNOSE = 1.5
 THRESHOLDS = [f"T_{x}[{i}]" for x in ("tau", "q", "kink") for i in (1, 2, 3)]
 #: The FMU's default thresholds, calibrated for the nominal model with +-10 % errors.
 DEFAULT_T_TAU = [41.93, 14.21, 1.06]
@@ -47,8 +52,9 @@ def commissioned(excitation_log, fd_fmu):
 @pytest.mark.timeout(120)
 def test_the_output_is_the_identified_model_and_margin_times_the_replayed_maxima(commissioned, excitation_log):
     out, result, maxima = commissioned
-    assert set(out) == set(idf.MODEL_NAMES) | set(THRESHOLDS)
+    assert set(out) == set(idf.MODEL_NAMES) | set(THRESHOLDS) | set(com.ST_SAMPLING)
     assert {k: out[k] for k in idf.MODEL_NAMES} == result.fd_params
+    assert {k: out[k] for k in com.ST_SAMPLING} == {"st_extrapolate_q": True, "st_chatter_cutoff": 30.0}
     tau = np.max([m[0] for m in maxima.values()], axis=0)
     rho = np.max([m[1] for m in maxima.values()], axis=0)
     assert [out[f"T_tau[{i}]"] for i in (1, 2, 3)] == pytest.approx(com.MARGIN * tau, rel=1e-12)
@@ -78,7 +84,7 @@ def test_the_noise_margin_replay_doubles_the_logs_sensor_noise(excitation_log):
 
 def diagnose(plant_fmu, fd_fmu, plant, fd_params, law, t_end, fault=None):
     return simulate(plant_fmu, fd_fmu, t_end, plant_params={**plant, **(fault or {})},
-                    fd_params={**fd_params, "law": law})
+                    fd_params={**fd_params, "law": law, "t_settle": T_DIAGNOSE})
 
 
 @pytest.mark.timeout(120)
@@ -87,10 +93,10 @@ def test_the_commissioned_fd_raises_no_alarm_fault_free_on_the_default_trajector
                                                                                   commissioned, law):
     out = commissioned[0]
     run = diagnose(plant_fmu, fd_fmu, drawn_plant, out, law, 20.0)
-    after = run.t > T_SETTLE
+    after = run.t > T_DIAGNOSE
     flags = np.column_stack([run[f"r_tau[{i}]"] for i in (1, 2, 3)] + [run[f"r_q[{i}]"] for i in (1, 2, 3)])
     assert not flags[after].any() and not run["fault"].any()
-    tau, rho = residual_maxima(run, T_SETTLE)
+    tau, rho = residual_maxima(run, T_DIAGNOSE)
     # Thresholds calibrated on the excitation hold on trajectory 1 with room (measured ratios
     # 1.3 or more).
     assert np.all(tau < np.array([out[f"T_tau[{i}]"] for i in (1, 2, 3)]) / 1.1)
@@ -122,7 +128,7 @@ def fault_runs(plant_fmu, fd_fmu, drawn_plant, commissioned):
 @pytest.mark.parametrize("name", list(FAULTS))
 def test_the_commissioned_fd_detects_a_small_fault_without_false_alarm(fault_runs, law, name):
     run = fault_runs[(law, name)]
-    before = (run.t > T_SETTLE) & (run.t < T_FAULT)
+    before = (run.t > T_DIAGNOSE) & (run.t < T_FAULT)
     assert not run["fault"][before].any()
     latched = np.nonzero(run["fault"] != 0)[0]
     assert latched.size and run["fault"][-1] != 0, "not detected"
@@ -140,10 +146,28 @@ def test_the_commissioned_fd_isolates_a_small_fault(fault_runs, law, name):
     run, code = fault_runs[(law, name)], FAULTS[name][1]
     assert run["fault"][-1] == code
     if FAULTS[name][0]["fault_kind"] == 1:
-        # Δτ̂ of the faulty joint within 25 % of the step over the last second.
+        # Δτ̂ of the faulty joint within 5 % of the step over the last second (issue 13's target;
+        # measured 0.1-0.6 %: super-twisting with its refinements, suboptimal as it is).
         last = run.t > run.t[-1] - 1.0
         value = FAULTS[name][0]["fault_value"]
-        assert abs(np.mean(run["dtau_hat[2]"][last]) - value) < 0.25 * abs(value)
+        error = abs(np.mean(run["dtau_hat[2]"][last]) - value) / abs(value)
+        print(f"law {law} {name}: identification error {100 * error:.2f} %")
+        assert error < 0.05
+
+
+@pytest.mark.timeout(120)
+def test_the_super_twisting_refinements_lower_the_commissioned_floor(commissioned, excitation_log, fd_fmu):
+    """The excitation log replayed into the commissioned super-twisting FD with and without
+    st_extrapolate_q and st_chatter_cutoff: without them the floor after t_settle is the chattering
+    of z2 and the velocity-dependent bias of a held q_meas (measured 6.3-8.7 N.m on joint 1 on
+    +-20 % plants); with them it falls several-fold (measured here: printed)."""
+    out = commissioned[0]
+    log = idf.read_log(excitation_log)
+    plain = {**out, "law": 1, "st_extrapolate_q": False, "st_chatter_cutoff": 0.0}
+    floor = {label: residual_maxima(replay(fd_fmu, log.tau, log.q_meas, params), T_SETTLE)[0]
+             for label, params in (("paper", plain), ("refined", {**out, "law": 1}))}
+    print(f"super-twisting, fault-free max |dtau_hat| on the log: {floor['paper']} -> {floor['refined']} N.m")
+    assert np.all(floor["refined"] < 0.5 * floor["paper"])
 
 
 @pytest.mark.timeout(120)
@@ -159,7 +183,8 @@ def test_the_command_records_the_plant_and_writes_one_law(plant_fmu, fd_fmu, dra
     values = json.loads(out.read_text())
     # The default threshold mode 2 and its coefficients.
     mode_2 = {"threshold_mode"} | {f"{c}[{i}]" for c in com.LOAD_COEFFICIENTS for i in (1, 2, 3)}
-    assert values["law"] == 1 and set(values) == set(idf.MODEL_NAMES) | set(THRESHOLDS) | {"law"} | mode_2
+    assert values["law"] == 1 and set(values) == (set(idf.MODEL_NAMES) | set(THRESHOLDS) | {"law"} | mode_2
+                                                  | set(com.ST_SAMPLING))
     assert values["threshold_mode"] == 2
     # A log the identification refuses: exit status 2 and the reason, no file.
     p = subprocess.run(cmd[:4] + ["--out", str(tmp_path / "none.json"), "--fd", fd_fmu, "--plant", plant_fmu,

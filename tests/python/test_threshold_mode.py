@@ -59,9 +59,12 @@ def test_the_fit_recovers_an_envelope_and_bounds_every_sample():
 
 MODE_2 = ["threshold_mode"] + [f"{c}[{i}]" for c in com.LOAD_COEFFICIENTS for i in (1, 2, 3)]
 T_FAULT = 4.0
-#: An actuator-1 step of 0.08 x the paper's -50 N.m (super-twisting): below the fixed T_tau1 of the
-#: commissioned drawn plant (10-11 N.m), above its mode-2 threshold away from the reversals.
-STEP_1 = -4.0
+#: An actuator-1 step of 0.05 x the paper's -50 N.m (super-twisting): below the fixed T_tau1 of the
+#: commissioned drawn plant (3.5 N.m, set by the suboptimal law's floor: the super-twisting
+#: refinements took its own from 9 to 1.4 N.m), above its mode-2 threshold away from the
+#: reversals (constant part 0.0, T_rev 2.3 N.m). Measured: -3 N.m is isolated in both modes,
+#: -2 N.m in neither.
+STEP_1 = -2.5
 
 
 @pytest.fixture(scope="module")
@@ -79,8 +82,8 @@ def both_modes(excitation_log, fd_fmu):
 def test_commissioning_writes_the_fitted_mode(both_modes):
     fixed, out = both_modes
     assert out["threshold_mode"] == 2 and set(out) == set(fixed) | set(MODE_2)
-    # The reversal allowance carries joint 1's floor: its constant part is a fraction of the
-    # fixed threshold (on held-out draws 1.2-2.6 N.m before the headroom x 1.25, against 9.5-11.7).
+    # The reversal allowance carries joint 1's floor (the suboptimal law's, at the reversals): its
+    # constant part is a fraction of the fixed threshold (here 0.0 against 3.5 N.m).
     assert out["T_tau[1]"] < 0.5 * fixed["T_tau[1]"] and out["T_rev[1]"] > 0
 
 
