@@ -8,7 +8,7 @@
 1. Identification of the base parameters from LOG.csv (``manipulator_fd.identify``), mapped to the
    FD's own parameter names.
 2. Replay of the log's τ and q̄ into ManipulatorFD.fmu (``--fd``) with the identified model: the FD
-   needs no plant; with ``--noise-margin k`` > 1 (default 1), also a replay with white noise added
+   needs no plant; with ``--noise-margin k`` > 1 (default 2), also a replay with white noise added
    to q̄ so that its sensor noise is k × the log's (thresholds that still hold when the noise grows,
    at a price in small faults: docs/calibration.md). The
    thresholds are ``margin`` × the largest fault-free residual after t_settle over both replays
@@ -87,10 +87,11 @@ def kink_thresholds(log: ident.Log, t_settle: float, margin: float = KINK_MARGIN
 #: With NOISE_MARGIN k > 1 the residual thresholds hold for up to k x the log's sensor noise: the
 #: log is also replayed with white noise added to q_meas (its own noise estimated by
 #: `sensor_noise`) so that its std is k x the log's, and the thresholds cover both replays. The
-#: default is the log alone: k = 2 raised T_tau by up to 1.5x (joint 2, super-twisting) and lost a
-#: sensor-3 ramp of the paper's size (latched as actuator 3), while without it super-twisting at
-#: noise x 2 raised r_tau1 for one sample in 3 of 10 runs of 600 s (docs/calibration.md).
-NOISE_MARGIN = 1.0
+#: default is 2. Since the super-twisting refinements (ST_SAMPLING) the one threshold set is the
+#: suboptimal law's, whose floor grows with the noise (joint 1: 2.9 to 3.5-4.5 N.m over 600 s at
+#: noise x 2); with k = 1 it raised r_tau in 12 of 20 runs of 600 s (2 at the log's own noise) on
+#: drawn plants 1-10 (docs/calibration.md).
+NOISE_MARGIN = 2.0
 #: Seed of the added noise (the thresholds are a deterministic function of the log).
 NOISE_SEED = 20261218
 #: The super-twisting UIO's sampling refinements that `commission` turns on (FD parameters; law 1
@@ -126,9 +127,10 @@ def fd_start(fd_fmu: str, name: str) -> float:
 
 #: Extra factor on the fitted thresholds of mode 2. The fit is tight on the excitation log (the
 #: bound touches margin x |dtau_hat| at its peaks), and the default trajectory's reversals reach
-#: higher: at margin alone 1 of 5 held-out plants raised r_tau fault-free (max |dtau_hat| /
-#: T_tau_eff 1.04, docs/calibration.md); the fixed thresholds have ~1.2x of such room.
-CONFIGURATION_HEADROOM = 1.25
+#: higher, the more so over 10 minutes: with 1.25 (and NOISE_MARGIN 2) the suboptimal law's max
+#: |dtau_hat| / T_tau_eff over 600 s at noise x 2 reached 1.28 on drawn plant 1 (1.00 with 1.6);
+#: 2.0 leaves it 20 % of room (tuned on drawn plants 1-5, docs/calibration.md).
+CONFIGURATION_HEADROOM = 2.0
 #: The coefficients of threshold mode 2 besides T_tau, in the order of `configuration_fit`.
 LOAD_COEFFICIENTS = ("c_g", "c_b", "T_rev")
 #: T_tau of the feature replays: the smallest the FD accepts is > 0; subtracted again [N.m].
@@ -163,7 +165,7 @@ def configuration_fit(dtau: np.ndarray, features: np.ndarray, margin: float = MA
 
 
 def thresholds(fd_fmu: str, log: ident.Log, fd_params: dict, laws, margin: float = MARGIN, mode: int = 1,
-               noise_margin: float = NOISE_MARGIN):
+               noise_margin: float = NOISE_MARGIN, headroom: float = CONFIGURATION_HEADROOM):
     """{law name: (max |dtau_hat|, max |rho|)} of the FD with `fd_params` replaying `log` (and, with
     `noise_margin` > 1, `noisier(log, noise_margin)`), and the thresholds margin × their maxima over
     `laws` and both replays ({"T_tau[1]": ..., "T_q[3]": ...}); with `mode` 2, T_tau and the
@@ -190,7 +192,7 @@ def thresholds(fd_fmu: str, log: ident.Log, fd_params: dict, laws, margin: float
     out = {f"T_tau[{i + 1}]": float(margin * tau[i]) for i in range(3)}
     out.update({f"T_q[{i + 1}]": float(margin * rho[i]) for i in range(3)})
     if mode == 2:
-        fit = configuration_fit(np.vstack(dtau), np.vstack(feats), margin * CONFIGURATION_HEADROOM)
+        fit = configuration_fit(np.vstack(dtau), np.vstack(feats), margin * headroom)
         out["threshold_mode"] = 2
         for i in range(3):
             out[f"T_tau[{i + 1}]"] = float(fit[i, 0])
@@ -201,14 +203,16 @@ def thresholds(fd_fmu: str, log: ident.Log, fd_params: dict, laws, margin: float
 
 def commission(log: ident.Log, fd_fmu: str, law: int | None = None, margin: float = MARGIN,
                data_sheet: dict | None = None, verbose: bool = False, mode: int = 2, actuator_observer: int = 1,
-               noise_margin: float = NOISE_MARGIN, st_sampling: bool = True):
+               noise_margin: float = NOISE_MARGIN, st_sampling: bool = True,
+               headroom: float = CONFIGURATION_HEADROOM):
     """(FD start values: the identified model and the thresholds, the Identification, the residual
     maxima per law). `law` 1 or 2: its thresholds and ``law`` in the output; None: both laws'
     larger. `mode` 2 (the default): the thresholds of threshold mode 2 (`thresholds`); 1 fixed
     T_tau. `actuator_observer` 2: the thresholds of the momentum observer, and
     ``actuator_observer`` in the output. The residual thresholds hold up to `noise_margin` x the
     log's sensor noise (`thresholds`); T_kink is set on the log's own noise. `st_sampling`: the
-    replays and the output use the super-twisting refinements ST_SAMPLING."""
+    replays and the output use the super-twisting refinements ST_SAMPLING. `headroom`: mode 2's
+    extra factor on its fit (CONFIGURATION_HEADROOM)."""
     if actuator_observer not in (1, 2):
         raise ValueError(f"actuator_observer = {actuator_observer!r}: 1 (UIO) or 2 (generalized momentum)")
     result = ident.identify(log, data_sheet)
@@ -218,7 +222,7 @@ def commission(log: ident.Log, fd_fmu: str, law: int | None = None, margin: floa
     observer = {} if actuator_observer == 1 else {"actuator_observer": actuator_observer}
     sampling = ST_SAMPLING if st_sampling else {}
     maxima, limits = thresholds(fd_fmu, log, {**result.fd_params, **observer, **sampling}, laws, margin, mode,
-                                noise_margin)
+                                noise_margin, headroom)
     t_settle = float(result.fd_params.get("t_settle", fd_start(fd_fmu, "t_settle")))
     out = {**result.fd_params, **limits, **kink_thresholds(log, t_settle), **observer, **sampling}
     if law is not None:

@@ -45,8 +45,9 @@ def test_the_replay_of_a_coupled_runs_inputs_gives_the_same_diagnosis(plant_fmu,
 @pytest.fixture(scope="module")
 def commissioned(excitation_log, fd_fmu):
     """(FD start values, Identification, residual maxima per law) of the drawn plant, both laws,
-    fixed thresholds (threshold mode 2: test_threshold_mode.py)."""
-    return com.commission(idf.read_log(excitation_log), fd_fmu, mode=1)
+    fixed thresholds (threshold mode 2: test_threshold_mode.py), on the log alone (noise margin 1:
+    the thresholds are margin x the maxima of one replay)."""
+    return com.commission(idf.read_log(excitation_log), fd_fmu, mode=1, noise_margin=1.0)
 
 
 @pytest.mark.timeout(120)
@@ -200,7 +201,7 @@ def test_the_momentum_observer_is_commissioned_with_its_own_t_tau(commissioned, 
     UIO (the GOS does not depend on the actuator observer), and the file says actuator_observer 2."""
     out = tmp_path / "momentum.json"
     assert com.main([str(excitation_log), "--out", str(out), "--fd", fd_fmu, "--law", "2", "--threshold-mode", "1",
-                     "--actuator-observer", "2"]) == 0
+                     "--actuator-observer", "2", "--noise-margin", "1"]) == 0
     values = json.loads(out.read_text())
     assert values["actuator_observer"] == 2 and values["law"] == 2
     log = idf.read_log(excitation_log)

@@ -70,8 +70,11 @@ STEP_1 = -2.5
 @pytest.fixture(scope="module")
 def both_modes(excitation_log, fd_fmu):
     """The drawn plant commissioned with threshold mode 2, and the fixed thresholds of the same
-    replay (margin x the maxima of both laws, what mode 1 writes)."""
-    out, _, maxima = com.commission(idf.read_log(excitation_log), fd_fmu, mode=2)
+    replay (margin x the maxima of both laws, what mode 1 writes). On the log's own noise, with
+    mode 2's fit at 1.25 x margin: the room the fixed thresholds have on the default trajectory
+    (commission's defaults, noise margin 2 and headroom 2.0, buy the suboptimal law 10 minutes
+    at twice the noise: docs/calibration.md)."""
+    out, _, maxima = com.commission(idf.read_log(excitation_log), fd_fmu, mode=2, noise_margin=1.0, headroom=1.25)
     tau = np.max([m[0] for m in maxima.values()], axis=0)
     fixed = {k: v for k, v in out.items() if k not in MODE_2}
     fixed.update({f"T_tau[{i + 1}]": float(com.MARGIN * tau[i]) for i in range(3)})
