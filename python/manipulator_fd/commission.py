@@ -96,9 +96,10 @@ NOISE_MARGIN = 2.0
 NOISE_SEED = 20261218
 #: The super-twisting UIO's sampling refinements that `commission` turns on (FD parameters; law 1
 #: only, the suboptimal law is unchanged by them): q_meas extrapolated between samples along qd_hat,
-#: and a 30 Hz Butterworth on B z2 before the filter (12). On held-out +-20 % plants they take the
-#: super-twisting Delta tau_hat error on a 0.2 x step from 4-15 % to below 1.2 % and its fault-free
-#: floor on joint 1 from about 7 to 1.5 N.m (docs/calibration.md); ``--paper-sampling`` leaves them off.
+#: and a 30 Hz Butterworth on B z2 before the filter (12). On drawn +-20 % plants 6-8 they took the
+#: super-twisting Delta tau_hat error on 0.2 x steps of joints 1, 2 from 3.7-15 % to 0.3-1.2 %; its
+#: fault-free floor on joint 1 is 1.2-2.0 N.m over 600 s on plants 11-20, against 6-9 N.m before
+#: (docs/calibration.md); ``--paper-sampling`` leaves them off.
 ST_SAMPLING = {"st_extrapolate_q": True, "st_chatter_cutoff": 30.0}
 
 
