@@ -78,8 +78,20 @@ fn coupled_steps_allocate_nothing(threshold_mode: i32, actuator_observer: i32) {
             set(&mut fd, v.index, x);
         }
     }
-    for (name, x) in [("c_g[1]", 0.005), ("c_b[2]", 0.05), ("T_rev[3]", 0.1)] {
+    // The super-twisting refinements on (the default law is super-twisting), as `commission`
+    // writes them.
+    for (name, x) in [
+        ("c_g[1]", 0.005),
+        ("c_b[2]", 0.05),
+        ("T_rev[3]", 0.1),
+        ("st_chatter_cutoff", 30.0),
+    ] {
         set(&mut fd, name, x);
+    }
+    if let Some(v) = fd_vars.iter().find(|v| v.name == "st_extrapolate_q")
+        && let fmi2::Kind::Boolean { set: Some(set), .. } = v.kind
+    {
+        set(&mut fd, v.index, true);
     }
     for (k, n) in names.iter().enumerate() {
         let x = if k < 3 {
@@ -90,6 +102,8 @@ fn coupled_steps_allocate_nothing(threshold_mode: i32, actuator_observer: i32) {
         set(&mut fd, n, x);
     }
     fd.initialize(0.0, &mut log).unwrap();
+    let p = fd.diagnoser().unwrap().params();
+    assert!(p.extrapolates_q() && p.chatter_cutoff() == 30.0);
     let h = 1e-3;
     let before = allocations();
     for k in 0..10_000 {
