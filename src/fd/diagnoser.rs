@@ -866,18 +866,9 @@ mod tests {
             st_chatter_cutoff: 30.0,
             ..test_params(law, 2.5e-4)
         };
-        let plain = run(
-            Coupled3::default(),
-            test_params(Law::SuperTwisting, 2.5e-4),
-            actuator_2_fault,
-            5.0,
-        );
-        let better = run(
-            Coupled3::default(),
-            refined(Law::SuperTwisting),
-            actuator_2_fault,
-            5.0,
-        );
+        let fault_run = |params| run(Coupled3::default(), params, actuator_2_fault, 5.0);
+        let plain = fault_run(test_params(Law::SuperTwisting, 2.5e-4));
+        let better = fault_run(refined(Law::SuperTwisting));
         println!(
             "super-twisting, fault-free max |Δτ̂| {:.3} -> {:.3} N m, max |Δτ̂ − Δτ| over the \
              last 0.5 s {:.3} -> {:.3} N m",
@@ -886,18 +877,8 @@ mod tests {
         assert!(better.fault_free_dtau < 0.5 * plain.fault_free_dtau);
         assert!(better.dtau_err_end < 0.5 * plain.dtau_err_end);
         assert_eq!(better.fd.fault_code(), 2);
-        let so = run(
-            Coupled3::default(),
-            test_params(Law::Suboptimal, 2.5e-4),
-            actuator_2_fault,
-            5.0,
-        );
-        let so_refined = run(
-            Coupled3::default(),
-            refined(Law::Suboptimal),
-            actuator_2_fault,
-            5.0,
-        );
+        let so = fault_run(test_params(Law::Suboptimal, 2.5e-4));
+        let so_refined = fault_run(refined(Law::Suboptimal));
         assert_eq!(so.fd.dtau_hat(), so_refined.fd.dtau_hat());
         assert_eq!(so.fd.rho_filtered(), so_refined.fd.rho_filtered());
     }
