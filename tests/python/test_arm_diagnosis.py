@@ -43,7 +43,7 @@ def commissioned(request, repo_root, dist, tmp_path_factory):
     d = tmp_path_factory.mktemp(robot)
     urdf, toml = export(robot, d)
     gains = d / "gains.json"
-    subprocess.run(["cargo", "run", "--release", "--quiet", "--example", "fd_bounds", "--",
+    subprocess.run(["cargo", "run", "--quiet", "--example", "fd_bounds", "--",
                     "--robot", str(urdf), "--robot-config", str(toml), "--json", str(gains)],
                    cwd=repo_root, check=True, capture_output=True, timeout=900)
     params = arm.calibrate(str(plant), str(fd), json.loads(gains.read_text()), level=0.02, draws=8,

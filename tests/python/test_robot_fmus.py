@@ -1,8 +1,10 @@
 """The FMUs of `cargo build-fmu --robot`: a robot's FD and plant read its URDF from their
-resources at fmi2Instantiate, validate with no message, and on the project's own 3-link arm
-(crates/robot/robots/smart3_planar.urdf) give what the closed-form FMUs give.
+resources at fmi2Instantiate, validate with no message, refuse resources edited after packaging,
+and give one diagnosis in every importer's order. (That the chain FD and plant on the project's
+own 3-link URDF are the closed-form ones is checked in-process: tests/chain_fd.rs,
+plant/tests/chain.rs.)
 
-Built by `scripts/robot-fmus` (./test runs it) into dist/.
+Built by `scripts/robot-fmus` (./test runs it) into dist/: the UR5 and the Panda.
 """
 
 from __future__ import annotations
@@ -25,7 +27,7 @@ from conftest import LogCapture
 
 pytestmark = pytest.mark.timeout(300)
 
-SMART3 = "smart3_planar"
+UR5 = "ur5"
 
 
 def robot_fmu(dist: Path, kind: str, robot: str) -> str:
@@ -36,41 +38,25 @@ def robot_fmu(dist: Path, kind: str, robot: str) -> str:
 
 
 @pytest.fixture(scope="module")
-def smart3_fd(dist):
-    return robot_fmu(dist, "FD", SMART3)
+def ur5_fd(dist):
+    return robot_fmu(dist, "FD", UR5)
 
 
-def test_the_robot_fd_validates_and_carries_its_robot(smart3_fd):
-    assert validate_fmu(smart3_fd) == []
-    md = read_model_description(smart3_fd)
-    assert md.modelName == f"ManipulatorFD_{SMART3}"
-    assert md.coSimulation.modelIdentifier == f"ManipulatorFD_{SMART3}"
+def test_the_robot_fd_validates_and_carries_its_robot(ur5_fd):
+    assert validate_fmu(ur5_fd) == []
+    md = read_model_description(ur5_fd)
+    assert md.modelName == f"ManipulatorFD_{UR5}"
+    assert md.coSimulation.modelIdentifier == f"ManipulatorFD_{UR5}"
     names = {v.name: v for v in md.modelVariables}
-    assert names["robot"].start == SMART3
-    assert [n for n in names if n.startswith("tau[")] == ["tau[1]", "tau[2]", "tau[3]"]
-    with zipfile.ZipFile(smart3_fd) as z:
+    assert names["robot"].start == UR5
+    assert [n for n in names if n.startswith("tau[")] == [f"tau[{j}]" for j in range(1, 7)]
+    with zipfile.ZipFile(ur5_fd) as z:
         assert {"resources/robot.urdf", "resources/robot.toml",
-                f"binaries/linux64/ManipulatorFD_{SMART3}.so"} <= set(z.namelist())
-    # The start values are the URDF's and the side file's: body 2's mass, joint 1's gear.
-    assert float(names["m[2]"].start) == 20.0
-    assert float(names["kr[1]"].start) == 207.0
-
-
-def test_the_chain_fd_on_the_3_link_urdf_is_the_closed_form_fd(plant_fmu, fd_fmu, smart3_fd):
-    """The same τ, q̄ into ManipulatorFD (Planar3) and ManipulatorFD_smart3_planar (the serial
-    chain from the URDF, equal to Planar3 to 1e-12): every output agrees to 1e-9 relative and
-    the residuals and fault codes are the same samples."""
-    run = master.simulate(plant_fmu, fd_fmu, 6.0, plant_params={
-        "fault_kind": 1, "fault_joint": 2, "fault_value": -20.0, "fault_time": 3.0})
-    tau, q = run.stack("tau"), run.stack("q_meas")
-    closed = master.replay(fd_fmu, tau, q)
-    chain = master.replay(smart3_fd, tau, q)
-    for name in master.FD_REAL_RECORD:
-        scale = max(np.abs(closed[name]).max(), 1e-12)
-        assert np.abs(closed[name] - chain[name]).max() <= 1e-9 * scale, name
-    for name in master.FD_BOOL_RECORD + master.FD_INT_RECORD:
-        assert np.array_equal(closed[name], chain[name]), name
-    assert chain["fault"][-1] == 2
+                f"binaries/linux64/ManipulatorFD_{UR5}.so"} <= set(z.namelist())
+    # The start values are the URDF's and the side file's: body 2's (the upper arm's) mass,
+    # joint 1's gear.
+    assert float(names["m[2]"].start) == 8.393
+    assert float(names["kr[1]"].start) == 101.0
 
 
 def instantiate_unpacked(fmu: str, edit) -> list[str]:
@@ -90,28 +76,28 @@ def instantiate_unpacked(fmu: str, edit) -> list[str]:
         shutil.rmtree(d, ignore_errors=True)
 
 
-def test_an_edited_urdf_is_refused_at_instantiate(smart3_fd):
+def test_an_edited_urdf_is_refused_at_instantiate(ur5_fd):
     """The GUID hashes the start values read from the resources: a URDF changed after
     packaging no longer matches the modelDescription, and the FMU says so."""
     def heavier(res: Path):
         urdf = res / "robot.urdf"
-        urdf.write_text(urdf.read_text().replace('<mass value="20.0"', '<mass value="21.0"', 1))
-    messages = instantiate_unpacked(smart3_fd, heavier)
+        urdf.write_text(urdf.read_text().replace('<mass value="8.393"', '<mass value="9.0"', 1))
+    messages = instantiate_unpacked(ur5_fd, heavier)
     assert any("does not match" in m and "other resources" in m for m in messages), messages
 
 
-def test_a_missing_or_foreign_urdf_is_an_error_naming_it(smart3_fd):
-    messages = instantiate_unpacked(smart3_fd, lambda res: (res / "robot.urdf").unlink())
+def test_a_missing_or_foreign_urdf_is_an_error_naming_it(ur5_fd):
+    messages = instantiate_unpacked(ur5_fd, lambda res: (res / "robot.urdf").unlink())
     assert any("robot.urdf not found" in m for m in messages), messages
 
-    def two_joints(res: Path):
+    def five_joints(res: Path):
         urdf = res / "robot.urdf"
         text = urdf.read_text()
-        # Fix joint 3: the URDF now has 2 moving joints, the binary is built for 3.
-        urdf.write_text(text.replace('name="joint3" type="revolute"', 'name="joint3" type="fixed"'))
-        (res / "robot.toml").write_text((res / "robot.toml").read_text().split("[joints.joint3]")[0])
-    messages = instantiate_unpacked(smart3_fd, two_joints)
-    assert any("has 2 moving joints" in m and "built for N = 3" in m for m in messages), messages
+        # Fix the last wrist joint: the URDF now has 5 moving joints, the binary is built for 6.
+        urdf.write_text(text.replace('name="wrist_3_joint" type="revolute"', 'name="wrist_3_joint" type="fixed"'))
+        (res / "robot.toml").write_text((res / "robot.toml").read_text().split("[joints.wrist_3_joint]")[0])
+    messages = instantiate_unpacked(ur5_fd, five_joints)
+    assert any("has 5 moving joints" in m and "built for N = 6" in m for m in messages), messages
 
 
 @pytest.mark.parametrize("edit, expected", [
@@ -129,7 +115,7 @@ def test_a_bad_urdf_stops_the_build_naming_the_element(repo_root, tmp_path, edit
     assert not list(tmp_path.glob("*.fmu"))
 
 
-ROBOT_FMUS = [(kind, robot) for robot in (SMART3, "ur5", "panda") for kind in ("FD", "Plant")]
+ROBOT_FMUS = [(kind, robot) for robot in (UR5, "panda") for kind in ("FD", "Plant")]
 
 
 @pytest.mark.parametrize("kind, robot", ROBOT_FMUS, ids=lambda x: str(x))
