@@ -30,7 +30,6 @@ fn smart3_resources() -> PathBuf {
 }
 
 /// The FD outputs a master records, for one sample.
-#[derive(Debug, PartialEq)]
 struct Sample {
     dtau_hat: [f64; 3],
     q_hat: [f64; 3],
@@ -126,8 +125,8 @@ fn the_chain_fd_on_the_3_link_urdf_is_the_closed_form_fd() {
     assert!(w < 1e-9, "{w:e}");
     for (k, (a, b)) in runs_chain.iter().zip(&runs_closed).enumerate() {
         assert_eq!(
-            (a.r_tau, a.r_q, a.fault),
-            (b.r_tau, b.r_q, b.fault),
+            (a.r_tau, a.r_q, a.fault, a.t_fault),
+            (b.r_tau, b.r_q, b.fault, b.t_fault),
             "sample {k}"
         );
     }
