@@ -268,15 +268,15 @@ pub const V_REV: f64 = 0.05;
 /// actuator case and below a 0.2° step.
 pub const T_JUMP: [f64; N] = [3e-3; N];
 
-/// Kink thresholds T_kink,j of q̄ \[rad\] (a slope change of 0.1 rad/s within one sample).
-/// Measured on a ±20 % plant, commissioned, suboptimal law, 3 s around the onset: the kink
-/// statistic ([`crate::fd::kink`]) stays at the noise's level, ≤ 5.6e-5 rad with the default
-/// noise and ≤ 1.1e-4 with noise × 2, under every actuator step tried (−50 and −10 N·m on
-/// joint 1, −20 and +4 on joint 2, −10, +2 and +10 on joint 3: as fault-free); a sensor ramp gives c Ts:
-/// 1.2e-4 … 2.3e-4 for 6…12° over 1 s. A noise kink only matters inside a fault's episode
-/// (kinks open none), so the threshold sits between the default noise's level and the
-/// paper's ramps.
-pub const T_KINK: [f64; N] = [1e-4; N];
+/// Kink thresholds T_kink,j of q̄ \[rad\] (a slope change of 0.015 rad/s within one sample,
+/// 0.86°/s). Measured with the nominal model (`scripts/kink_designs.py --nominal`): the kink
+/// statistic ([`crate::fd::kink`]) stays at or below 6.9e-6 rad over 30 s fault-free, on the
+/// nominal plant and on plants whose m, lc, I, Jm, Fv, Fc are each off by up to ±10 %, both
+/// trajectories, noise × 1 and × 2: the model error is slow and falls into the test's
+/// nuisance, and actuator faults are acceleration steps, which the test rejects whatever
+/// their size. 1.5e-5 is twice that. `commission` sets T_kink from the log (1.5 × its
+/// largest statistic with the identified model).
+pub const T_KINK: [f64; N] = [1.5e-5; N];
 
 /// GOS local feedback (18) Kp \[1/s²\]: the smallest gain that keeps the ignored component
 /// of observers 1 and 2 stable, with a 20 % margin (see [`params`]).

@@ -383,7 +383,7 @@ pub fn table<M: Embeds<FdModel<N, P>>, const N: usize, P: FdArm<N>>() -> Vec<Var
         .output()
         .describe(|i| {
             format!(
-                "The slope of q_meas[{}] changed by more than T_kink within one sample, 5 samples ago: a sensor ramp's start or end (within a fault's episode, evidence for sensor {} in the latch)",
+                "The slope of q_meas[{}] changed by more than T_kink, 25 samples ago, beyond what the commanded torque explains and unlike an acceleration step: a sensor ramp's start or end (within a fault's episode, evidence for sensor {} in the latch)",
                 i + 1,
                 i + 1
             )

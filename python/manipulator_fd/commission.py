@@ -15,8 +15,9 @@
    (``calibrate.residual_maxima``: |Δτ̂_j| for T_tau, |ρ_k^(i)|, k ≠ i, for T_q), as the defaults
    are calibrated (docs/calibration.md).
 3. ``--out``: one JSON object of FD start values, the identified model and T_tau[1..3], T_q[1..3],
-   and T_kink[1..3] = 1.5 × the largest kink statistic of q̄ in the log (src/fd/kink.rs: the
-   sensor noise sets how small a ramp's kink can be told from it).
+   and T_kink[1..3] = 1.5 × the largest kink statistic of q̄ in the log with the identified model
+   (src/fd/kink.rs: what the model and the sensor noise leave of q̄ sets how slow a ramp can be
+   told from them).
    With ``--law``, the thresholds of that law and ``law`` itself; without, the larger of the two
    laws' thresholds, one file that serves both (as the FMU's defaults do).
 
@@ -58,32 +59,84 @@ from .scenarios import LAWS
 
 #: Default margin on the fault-free residual maxima (the one of the FMU's defaults).
 MARGIN = 1.25
-#: T_kink = KINK_MARGIN x the log's largest kink statistic: 1.5 x its maximum over 60 s (about
-#: 5 standard deviations of the noise) puts a noise kink beyond 7 sigma.
+#: T_kink = KINK_MARGIN x the log's largest kink statistic: 1.5 x its maximum over 60 s.
 KINK_MARGIN = 1.5
-#: The kink test's half window M (src/fd/kink.rs) and the smallest T_kink set [rad] (a log
-#: without noise would otherwise make the test flag the arm's own jerk).
-KINK_M = 5
-KINK_FLOOR = 1e-5
+#: The kink test's window (src/fd/kink.rs): WB samples before the centre, WA after, acceleration
+#: steps within +-D samples of it, and the share RHO_MIN of the slope change's fit that no
+#: acceleration step may reach.
+KINK_WB, KINK_WA, KINK_D, KINK_RHO_MIN = 40, 25, 3, 0.8
+#: The smallest T_kink set [rad] (a log without noise would otherwise make the test flag
+#: rounding).
+KINK_FLOOR = 1e-6
 
 
-def kink_statistic(q_meas: np.ndarray, m: int = KINK_M) -> np.ndarray:
-    """S_j(k) of src/fd/kink.rs for every sample k with m samples (and 2 more) before it and m
-    after: min(|d2(k) - mean d2(k+1..k+m)|, |d2(k) - mean d2(k-m..k-1)|), shape (n, 3)."""
+def model_acceleration(tau: np.ndarray, q_meas: np.ndarray, fd_params: dict) -> np.ndarray:
+    """f̂(q̄, q̄̇, τ) = B⁻¹(q̄)(τ − n(q̄, q̄̇)) of the FD's model at every sample, q̄̇ the central
+    difference (NaN at the first and last sample), as src/fd/kink.rs evaluates it."""
+    p = {**ident.DATA_SHEET, **fd_params}
+    beta = ident.base_parameters(p)
+    l, g, vc = ident.vec(p, "l"), p["g"], p["coulomb_velocity"]
     q = np.asarray(q_meas, float)
-    slope = np.diff(q, axis=0)            # slope[i] = q[i+1] - q[i]
-    d2 = np.diff(slope, axis=0)           # d2[i] = q[i+2] - 2 q[i+1] + q[i]
-    k = np.arange(m + 1, len(d2) - m)     # d2 index of the centre
-    after = (slope[k + 1 + m] - slope[k + 1]) / m
-    before = (slope[k] - slope[k - m]) / m
-    return np.minimum(np.abs(d2[k] - after), np.abs(d2[k] - before))
+    qd = np.full_like(q, np.nan)
+    qd[1:-1] = (q[2:] - q[:-2]) / (2 * ident.TS)
+    z = np.zeros_like(q)
+    n = ident.regressor(q, qd, z, l, g, vc) @ beta
+    g0 = ident.regressor(q, z, z, l, g, vc) @ beta
+    b = np.stack([ident.regressor(q, z, np.tile(np.eye(3)[i], (len(q), 1)), l, g, vc) @ beta - g0
+                  for i in range(3)], axis=2)
+    return np.linalg.solve(b, (np.asarray(tau, float) - n)[..., None])[..., 0]
 
 
-def kink_thresholds(log: ident.Log, t_settle: float, margin: float = KINK_MARGIN) -> dict:
-    """{"T_kink[j]": margin x the largest kink statistic of q_meas_j after t_settle (the FD
-    raises no q_kink before), at least KINK_FLOOR}."""
-    s = kink_statistic(log.q_meas)[int(round(t_settle / ident.TS)):]
+def _kink_basis():
+    t = np.arange(-KINK_WB, KINK_WA + 1.0)
+    w = len(t)
+    nuisance, _ = np.linalg.qr(np.column_stack([np.ones(w), t / w, (t / w) ** 2]))
+
+    def residual(x):
+        return x - nuisance @ (nuisance.T @ x)
+
+    h = residual(np.maximum(t, 0.0))
+    accel = np.stack([residual(np.maximum(t - d, 0.0) ** 2) for d in range(-KINK_D, KINK_D + 1)])
+    return nuisance, h, accel / np.linalg.norm(accel, axis=1, keepdims=True)
+
+
+def kink_statistic(tau: np.ndarray, q_meas: np.ndarray, fd_params: dict) -> np.ndarray:
+    """|ĉ_j| of src/fd/kink.rs at every centre sample where ρ_j > KINK_RHO_MIN (0 elsewhere and
+    where the window does not fit), shape (n, 3): q̄ less the double sum of the model's f̂, a
+    slope change at the centre against acceleration steps around it, with a quadratic nuisance."""
+    from numpy.lib.stride_tricks import sliding_window_view
+
+    q = np.asarray(q_meas, float)
+    a = model_acceleration(tau, q, fd_params)
+    ts = ident.TS
+    a[0] = a[-1] = 0.0
+    # The double sum from sample 0 (x(k+1) = x(k) + Ts v(k) + Ts²/2 a(k)); it differs from the
+    # window's own by a line in t, which the nuisance removes.
+    v = np.vstack([np.zeros((1, 3)), np.cumsum(a, axis=0)[:-1] * ts])
+    x = np.vstack([np.zeros((1, 3)), np.cumsum(ts * v[:-1] + 0.5 * ts * ts * a[:-1], axis=0)])
+    r = q - x
+    nuisance, h, accel = _kink_basis()
+    out = np.zeros_like(q)
+    w = KINK_WB + KINK_WA + 1
+    for j in range(3):
+        win = sliding_window_view(r[1:-1, j], w)  # the first window starts at sample 1
+        e0 = win - (win @ nuisance) @ nuisance.T
+        s = (e0 @ h) ** 2 / (h @ h)
+        fit = ((e0 @ accel.T) ** 2).max(axis=1)
+        rho = np.where(s > 0, 1 - fit / np.where(s > 0, s, 1.0), 0.0)
+        c = (e0 @ h) / (h @ h)
+        centre = 1 + KINK_WB + np.arange(len(win))
+        out[centre, j] = np.where(rho > KINK_RHO_MIN, np.abs(c), 0.0)
+    return out
+
+
+def kink_thresholds(log: ident.Log, t_settle: float, fd_params: dict, margin: float = KINK_MARGIN) -> dict:
+    """{"T_kink[j]": margin x the largest kink statistic of q_meas_j after t_settle with the FD's
+    model `fd_params` (the FD raises no q_kink before), at least KINK_FLOOR}."""
+    s = kink_statistic(log.tau, log.q_meas, fd_params)[int(round(t_settle / ident.TS)):]
     return {f"T_kink[{j + 1}]": float(max(margin * s[:, j].max(), KINK_FLOOR)) for j in range(3)}
+
+
 #: With NOISE_MARGIN k > 1 the residual thresholds hold for up to k x the log's sensor noise: the
 #: log is also replayed with white noise added to q_meas (its own noise estimated by
 #: `sensor_noise`) so that its std is k x the log's, and the thresholds cover both replays. The
@@ -225,7 +278,7 @@ def commission(log: ident.Log, fd_fmu: str, law: int | None = None, margin: floa
     maxima, limits = thresholds(fd_fmu, log, {**result.fd_params, **observer, **sampling}, laws, margin, mode,
                                 noise_margin, headroom)
     t_settle = float(result.fd_params.get("t_settle", fd_start(fd_fmu, "t_settle")))
-    out = {**result.fd_params, **limits, **kink_thresholds(log, t_settle), **observer, **sampling}
+    out = {**result.fd_params, **limits, **kink_thresholds(log, t_settle, result.fd_params), **observer, **sampling}
     if law is not None:
         out["law"] = int(law)
     if verbose:

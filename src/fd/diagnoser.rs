@@ -356,7 +356,13 @@ where
                 self.q_jump[j] = moved.abs() > self.params.t_jump[j];
             }
             self.q_sample = *q_meas;
-            self.q_kink = self.kinks.push(q_meas, &self.params.t_kink);
+            let model = &self.model;
+            self.q_kink = self.kinks.push(
+                q_meas,
+                tau,
+                |q, qd, tau| model.forward_dynamics(q, qd, tau),
+                &self.params.t_kink,
+            );
         }
         let h = self.params.h;
         let gains = self.params.law_gains();

@@ -36,9 +36,12 @@
 //!    A jump is itself a detection (it opens an episode like a residual) and, on one joint,
 //!    `t_confirm` of evidence for sensor j at once: a sensor step too small to raise the GOS
 //!    residuals for long is still isolated. A kink of q̄_j (the FD's `q_kink`, a slope change
-//!    within one sample, [`super::kink`]: a sensor ramp's start, which makes no jump) marks the
-//!    episode like a jump, but opens none and weighs nothing alone: a noise kink outside a
-//!    fault's episode changes nothing.
+//!    the torque does not explain, [`super::kink`]: a sensor ramp's start, which makes no jump)
+//!    marks the episode like a jump, but opens none and weighs nothing alone: a noise kink
+//!    outside a fault's episode changes nothing. Kinks each within `kink_memory` of the one
+//!    before are one run, which marks the joint that kinked first: a sensor ramp kinks its own
+//!    joint first, and the model evaluated at the faulty q̄_j may then kink another one (a
+//!    friction switch at the wrong velocity).
 //! 2. **Isolation window.** The first flag of an episode opens a window of `t_window`. Once a
 //!    row has `t_confirm` of evidence in it and no other row has any, it is latched at once
 //!    (if the episode is older than `t_persist` or has a jump or kink: before, sensor evidence
@@ -58,7 +61,10 @@
 //!    every raised r_τ_k is a fault on k and a unanimous latch of the first one must not hide
 //!    the second for t_replace. A sensor fault's later
 //!    patterns, once observer j has followed the faulty sensor or the arm has moved to where the
-//!    gravity error of the wrong q̄_j exceeds T_τj, do not replace it.
+//!    gravity error of the wrong q̄_j exceeds T_τj, do not replace it. A kink is decided
+//!    [`super::kink::WA`] samples after its centre: one that marks its episode within that
+//!    many samples of the first flag (so its centre came first) replaces an actuator latched
+//!    in the episode by sensor k at once, since no actuator fault kinks q̄.
 //!
 //! Measured on 94 coupled runs (the paper's six faults at four onset times, other magnitudes,
 //! ramps, both laws; `src/defaults.rs`): the largest net evidence for actuator j after a
@@ -69,6 +75,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::isolation::{Isolation, fitting_rows};
+use super::kink;
 use robot::serde_array;
 
 /// A latched (isolated and confirmed) fault.
@@ -213,9 +220,12 @@ pub struct Latcher<const N: usize> {
     /// Samples since q̄_j last jumped (u64::MAX: never).
     #[serde(with = "serde_array")]
     jump_age: [u64; N],
-    /// Samples since q̄_j last kinked (u64::MAX: never).
-    #[serde(with = "serde_array")]
-    kink_age: [u64; N],
+    /// Samples since q̄ last kinked on any joint (u64::MAX: never).
+    kink_age: u64,
+    /// The joint whose kink started the current run of kinks (each within `kink_memory` of the
+    /// one before): a sensor ramp kinks its own joint first; the model then evaluated at the
+    /// faulty q̄_j can kink others (a friction switch at the wrong velocity).
+    kink_joint: usize,
     /// Joints (bit j) whose q̄ jumped in the current episode or within a window before it.
     episode_jumps: u32,
     /// First flag of the current episode.
@@ -243,7 +253,8 @@ impl<const N: usize> Latcher<N> {
             tau_on: [0; N],
             episode_age: 0,
             jump_age: [u64::MAX; N],
-            kink_age: [u64::MAX; N],
+            kink_age: u64::MAX,
+            kink_joint: 0,
             episode_jumps: 0,
             episode_start: None,
             clear: 0,
@@ -333,7 +344,15 @@ impl<const N: usize> Latcher<N> {
         let jumps = mask(q_jump);
         let (flagged, detected) = self.track_episode(t, r_tau, r_q, jumps != 0, s);
         // A kink marks its joint like a jump, but opens no episode and weighs nothing alone.
-        self.track_jumps(jumps, mask(q_kink), s);
+        let marked = self.episode_jumps;
+        let kinks = mask(q_kink);
+        self.track_jumps(jumps, kinks, s);
+        if kinks != 0
+            && jumps == 0
+            && let Some(change) = self.late_kink_rule(t, marked)
+        {
+            return Some(change);
+        }
         let row = self.resolve(r_tau, r_q, s);
         // A jump on one joint weighs t_confirm in the window (rule 1).
         let jump_row = jumps
@@ -386,26 +405,33 @@ impl<const N: usize> Latcher<N> {
 
     /// The jumps and kinks of q̄ that belong to the current episode (rule 1): those of this
     /// sample and of the `window` (jumps) or `kink_memory` (kinks) samples before the episode's
-    /// first flag, while it lasts.
+    /// first flag, while it lasts. A run of kinks marks the joint that kinked first in it.
     fn track_jumps(&mut self, jumps: u32, kinks: u32, s: &LatchSamples) {
-        let age_on = |ages: &mut [u64; N], mask: u32| {
-            for (j, age) in ages.iter_mut().enumerate() {
-                *age = if mask & (1 << j) != 0 {
-                    0
-                } else {
-                    age.saturating_add(1)
-                };
+        for (j, age) in self.jump_age.iter_mut().enumerate() {
+            *age = if jumps & (1 << j) != 0 {
+                0
+            } else {
+                age.saturating_add(1)
+            };
+        }
+        if kinks != 0 {
+            if self.kink_age > s.kink_memory {
+                self.kink_joint = kinks.trailing_zeros() as usize;
             }
-        };
-        age_on(&mut self.jump_age, jumps);
-        age_on(&mut self.kink_age, kinks);
+            self.kink_age = 0;
+        } else {
+            self.kink_age = self.kink_age.saturating_add(1);
+        }
         if self.episode_start.is_none() {
             self.episode_jumps = 0;
         } else {
             for j in 0..N {
-                if self.jump_age[j] <= s.window || self.kink_age[j] <= s.kink_memory {
+                if self.jump_age[j] <= s.window {
                     self.episode_jumps |= 1 << j;
                 }
+            }
+            if self.kink_age <= s.kink_memory {
+                self.episode_jumps |= 1 << self.kink_joint;
             }
         }
     }
@@ -459,6 +485,26 @@ impl<const N: usize> Latcher<N> {
         };
         let r = decided.filter(|&r| Some(r) != latched)?;
         Some(self.set(r, start, t))
+    }
+
+    /// Rule 3 for a kink decided late: a kink of q̄_k is decided [`kink::WA`] samples after its
+    /// centre, so an episode whose first flag came after the centre may have latched an actuator
+    /// (an ambiguous pattern read as actuator j before the kink was known). A kink that marks
+    /// that episode, on k alone, within WA samples of its first flag (its centre at or before
+    /// it) replaces the actuator by sensor k at once: no actuator fault kinks q̄.
+    fn late_kink_rule(&mut self, t: f64, marked: u32) -> Option<Change> {
+        let l = self.latch.filter(|_| self.refinable)?;
+        let new = self.episode_jumps & !marked;
+        let single = self.episode_jumps.is_power_of_two() && new == self.episode_jumps;
+        let early = self.episode_age <= kink::WA as u64;
+        match l.isolation {
+            Isolation::Actuator(_) if single && early => {
+                let k = new.trailing_zeros() as usize;
+                self.window = None;
+                Some(self.set(Isolation::Sensor(k), l.t_fault, t))
+            }
+            _ => None,
+        }
     }
 
     /// Rule 3: within the episode that latched it (or at any time for "unknown"), the latched
@@ -869,6 +915,69 @@ mod tests {
         kink_at(&mut l, &mut t, 0b010, 0, 0, 1001);
         kink_at(&mut l, &mut t, 0, 0b010, 0b010, 400);
         assert_eq!(l.latch().unwrap().isolation, Isolation::Actuator(1));
+    }
+
+    #[test]
+    fn a_kink_decided_after_an_actuator_latch_replaces_it_by_the_sensor() {
+        // t_persist = 0 (the default): an ambiguous (e1, e1) without a jump or kink is
+        // actuator 1 after t_confirm.
+        let s = LatchSamples {
+            persist: 0,
+            ..samples()
+        };
+        let run = |kink_after: u64| {
+            let mut l = Latcher::<N>::new();
+            let mut codes = Vec::new();
+            for k in 0..60u64 {
+                let kink = bits(if k == kink_after { 0b001 } else { 0 });
+                let t = (k + 1) as f64 * 1e-3;
+                l.sample(t, &bits(0b001), &bits(0b001), &[false; N], &kink, &s);
+                codes.push(l.latch().map_or(0, |l| l.isolation.code(N)));
+            }
+            (codes, l.latch().unwrap())
+        };
+        // A sensor-1 ramp whose transient raises (e1, e1) before its kink is decided: the kink
+        // 15 samples into the episode (its centre before the first flag) makes it sensor 1,
+        // t_fault kept.
+        let (codes, latch) = run(15);
+        assert_eq!(codes[12], 1);
+        assert_eq!(latch.isolation, Isolation::Sensor(0));
+        assert!((latch.t_fault - 0.001).abs() < 1e-12 && (latch.t_isolated - 0.016).abs() < 1e-12);
+        // Decided later than kink::WA into the episode, the kink's centre came after the first
+        // flag: the actuator stays.
+        let (_, latch) = run(kink::WA as u64 + 1);
+        assert_eq!(latch.isolation, Isolation::Actuator(0));
+    }
+
+    #[test]
+    fn a_run_of_kinks_marks_the_joint_that_kinked_first() {
+        let s = samples();
+        let step = |l: &mut Latcher<N>, t: &mut u64, kink: u8, rt: u8, rq: u8| {
+            *t += 1;
+            l.sample(
+                *t as f64 * 1e-3,
+                &bits(rt),
+                &bits(rq),
+                &[false; N],
+                &bits(kink),
+                &s,
+            )
+        };
+        // A light link's sensor-3 ramp: its start kinks q̄_3; 200 ms later the model at the
+        // faulty q̄_3 kinks q̄_2 as well; the residuals rise at the ramp's end, 1 s after its
+        // start, with its end's kink: sensor 3, not "two joints, no evidence".
+        let (mut l, mut t) = (Latcher::new(), 0);
+        for k in 0..1400u64 {
+            let kink = match k {
+                0 => 0b100,
+                200 => 0b110,
+                1000 => 0b100,
+                _ => 0,
+            };
+            let r = if k >= 1003 { 0b100 } else { 0 };
+            step(&mut l, &mut t, kink, r, 0);
+        }
+        assert_eq!(l.latch().unwrap().isolation, Isolation::Sensor(2));
     }
 
     #[test]

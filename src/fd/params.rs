@@ -126,11 +126,11 @@ pub struct FdParams<const N: usize> {
     /// sample is a step of sensor j (the arm cannot move that far in 1 ms beyond what the UIO
     /// predicts); it resolves the residuals of its window to sensor j ([`super::latch`]).
     pub t_jump: Vector<N>,
-    /// Kink thresholds of q̄ \[rad\]: a change of q̄_j's slope within one sample (its second
-    /// difference against the mean of the M samples after and before it, [`super::kink`])
-    /// above T_kink,j is the start or end of a sensor ramp (an actuator fault changes the
-    /// acceleration, not the slope, in one sample); in an episode it resolves the residuals to
-    /// sensor j like a jump, but opens no episode ([`super::latch`]).
+    /// Kink thresholds of q̄ \[rad\]: a change of q̄_j's slope, per sample, that the commanded
+    /// torque does not explain and no acceleration step fits ([`super::kink`]) above T_kink,j
+    /// is the start or end of a sensor ramp (an actuator fault steps the acceleration, not the
+    /// slope); in an episode it resolves the residuals to sensor j like a jump, but opens no
+    /// episode ([`super::latch`]).
     pub t_kink: Vector<N>,
     /// Residuals are held at 0 for this long after the start (the observers start from an
     /// error and the filter from rest) \[s\].

@@ -61,9 +61,11 @@ def test_the_output_is_the_identified_model_and_margin_times_the_replayed_maxima
     assert [out[f"T_tau[{i}]"] for i in (1, 2, 3)] == pytest.approx(com.MARGIN * tau, rel=1e-12)
     assert [out[f"T_q[{i}]"] for i in (1, 2, 3)] == pytest.approx(com.MARGIN * rho, rel=1e-12)
     assert set(maxima) == {"super_twisting", "suboptimal"}
-    # T_kink from the log's noise: 1.5 x the largest kink statistic, a few times the noise std.
-    s = com.kink_statistic(idf.read_log(excitation_log).q_meas)[1000:].max(axis=0)
-    assert np.all((1e-6 < s) & (s < 1e-4))
+    # T_kink from what the identified model and the noise leave of q_meas: 1.5 x the largest
+    # kink statistic, a slope change of a few mrad/s (measured 2.5e-6-1.1e-5 rad per sample).
+    log = idf.read_log(excitation_log)
+    s = com.kink_statistic(log.tau, log.q_meas, result.fd_params)[1000:].max(axis=0)
+    assert np.all((1e-7 < s) & (s < 3e-5))
     assert [out[f"T_kink[{i}]"] for i in (1, 2, 3)] == pytest.approx(com.KINK_MARGIN * s, rel=1e-12)
     # The identified model takes the model error out of the floor: T_tau well below the defaults
     # (measured 13.7, 4.3, 0.50 N.m).
@@ -112,6 +114,9 @@ FAULTS = {
     # A ramp makes no jump: isolated by the kink of its start (T_kink from the log's noise).
     "sensor 3 +11 deg ramp 1 s": ({"fault_kind": 2, "fault_joint": 3, "fault_value": math.radians(11), "fault_time": T_FAULT,
                                    "fault_profile": 2, "fault_ramp_time": 1.0}, 6),
+    # 2 deg/s: a kink of 3.5e-5 rad, below the model-free test's reach (T_kink about 9e-5).
+    "sensor 1 -2 deg ramp 1 s": ({"fault_kind": 2, "fault_joint": 1, "fault_value": math.radians(-2), "fault_time": T_FAULT,
+                                  "fault_profile": 2, "fault_ramp_time": 1.0}, 4),
 }
 
 
