@@ -268,15 +268,16 @@ pub const V_REV: f64 = 0.05;
 /// actuator case and below a 0.2° step.
 pub const T_JUMP: [f64; N] = [3e-3; N];
 
-/// Kink thresholds T_kink,j of q̄ \[rad\] (a slope change of 0.015 rad/s within one sample,
-/// 0.86°/s). Measured with the nominal model (`scripts/kink_designs.py --nominal`): the kink
+/// Kink thresholds T_kink,j of q̄ \[rad\] (a slope change of 0.02 rad/s within one sample,
+/// 1.1°/s). Measured with the nominal model (`scripts/kink_designs.py --nominal`): the kink
 /// statistic ([`crate::fd::kink`]) stays at or below 6.9e-6 rad over 30 s fault-free, on the
 /// nominal plant and on plants whose m, lc, I, Jm, Fv, Fc are each off by up to ±10 %, both
 /// trajectories, noise × 1 and × 2: the model error is slow and falls into the test's
 /// nuisance, and actuator faults are acceleration steps, which the test rejects whatever
-/// their size. 1.5e-5 is twice that. `commission` sets T_kink from the log (1.5 × its
-/// largest statistic with the identified model).
-pub const T_KINK: [f64; N] = [1.5e-5; N];
+/// their size. What is left near a light link's velocity reversal reaches that level, and
+/// an actuator fault that sharpens the reversal 1.5 × it; 2e-5 is 2.9 × it, as `commission`
+/// sets T_kink (3 × the log's largest statistic with the identified model).
+pub const T_KINK: [f64; N] = [2e-5; N];
 
 /// GOS local feedback (18) Kp \[1/s²\]: the smallest gain that keeps the ignored component
 /// of observers 1 and 2 stable, with a 20 % margin (see [`params`]).

@@ -15,7 +15,7 @@
    (``calibrate.residual_maxima``: |Δτ̂_j| for T_tau, |ρ_k^(i)|, k ≠ i, for T_q), as the defaults
    are calibrated (docs/calibration.md).
 3. ``--out``: one JSON object of FD start values, the identified model and T_tau[1..3], T_q[1..3],
-   and T_kink[1..3] = 1.5 × the largest kink statistic of q̄ in the log with the identified model
+   and T_kink[1..3] = 3 × the largest kink statistic of q̄ in the log with the identified model
    (src/fd/kink.rs: what the model and the sensor noise leave of q̄ sets how slow a ramp can be
    told from them).
    With ``--law``, the thresholds of that law and ``law`` itself; without, the larger of the two
@@ -59,8 +59,11 @@ from .scenarios import LAWS
 
 #: Default margin on the fault-free residual maxima (the one of the FMU's defaults).
 MARGIN = 1.25
-#: T_kink = KINK_MARGIN x the log's largest kink statistic: 1.5 x its maximum over 60 s.
-KINK_MARGIN = 1.5
+#: T_kink = KINK_MARGIN x the log's largest kink statistic over 60 s. What the model leaves near a
+#: light link's velocity reversal (the Coulomb switch within a sample) reaches that maximum; an
+#: actuator fault that sharpens the reversal reached 1.5 x 1.0 of it (scripts/kink_designs.py,
+#: plants 3-5), so 3.
+KINK_MARGIN = 3.0
 #: The kink test's window (src/fd/kink.rs): WB samples before the centre, WA after, acceleration
 #: steps within +-D samples of it, and the share RHO_MIN of the slope change's fit that no
 #: acceleration step may reach.

@@ -61,7 +61,7 @@ def test_the_output_is_the_identified_model_and_margin_times_the_replayed_maxima
     assert [out[f"T_tau[{i}]"] for i in (1, 2, 3)] == pytest.approx(com.MARGIN * tau, rel=1e-12)
     assert [out[f"T_q[{i}]"] for i in (1, 2, 3)] == pytest.approx(com.MARGIN * rho, rel=1e-12)
     assert set(maxima) == {"super_twisting", "suboptimal"}
-    # T_kink from what the identified model and the noise leave of q_meas: 1.5 x the largest
+    # T_kink from what the identified model and the noise leave of q_meas: 3 x the largest
     # kink statistic, a slope change of a few mrad/s (measured 2.5e-6-1.1e-5 rad per sample).
     log = idf.read_log(excitation_log)
     s = com.kink_statistic(log.tau, log.q_meas, result.fd_params)[1000:].max(axis=0)
