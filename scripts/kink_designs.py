@@ -89,12 +89,12 @@ def main() -> None:
                                                 "fault_value": sign * size * PAPER_ACTUATOR[j - 1]}))
         for size in (0.1, 0.3, 0.5, 0.75):
             for sign in (-1, 1):
-                cases.append((f"sensor ramp {j}", {"fault_kind": 2, "fault_joint": j, "fault_time": ONSET,
+                cases.append((f"sensor ramp {j} {size}", {"fault_kind": 2, "fault_joint": j, "fault_time": ONSET,
                                                    "fault_value": sign * size * PAPER_SENSOR[j - 1],
                                                    "fault_profile": 2, "fault_ramp_time": 1.0}))
     names = ("model-free", "model")
     worst = {n: {"actuator": 0.0, "fault-free": 0.0, "other joint": 0.0} for n in names}
-    ramps = {n: [0, 0] for n in names}
+    ramps = {n: {} for n in names}
     k_onset, k_from = round(ONSET / ident.TS), 1500
     for seed in (int(s) for s in args.seeds.split(",")):
         plant = ident.drawn_plant(seed)
@@ -112,18 +112,22 @@ def main() -> None:
                     s = stats[n][k_from:-100] / t_kink[n]
                     if kind.startswith("sensor"):
                         at = k_onset - k_from
-                        ramps[n][0] += bool(s[at - 5:at + 15, j].max() > 1.0)
-                        ramps[n][1] += 1
+                        found = ramps[n].setdefault(float(kind.split()[-1]), [0, 0])
+                        found[0] += bool(s[at - 5:at + 15, j].max() > 1.0)
+                        found[1] += 1
                         worst[n]["other joint"] = max(worst[n]["other joint"], float(np.delete(s, j, axis=1).max()))
                     else:
                         key = "actuator" if kind.startswith("actuator") else "fault-free"
                         worst[n][key] = max(worst[n][key], float(s.max()))
             print(f"plant {seed}, noise x {noise}: T_kink {t_kink['model']} (model)", flush=True)
-    print("| statistic | max / T_kink: actuator steps | fault-free | a ramp's other joints | ramp starts above T_kink |")
+    sizes = sorted(ramps[names[0]])
+    print("| statistic | max / T_kink: actuator steps | fault-free | a ramp's other joints | ramp starts above T_kink, "
+          + ", ".join(f"{x} x" for x in sizes) + " |")
     print("|---|---|---|---|---|")
     for n in names:
         w = worst[n]
-        print(f"| {n} | {w['actuator']:.2f} | {w['fault-free']:.2f} | {w['other joint']:.2f} | {ramps[n][0]} of {ramps[n][1]} |")
+        found = ", ".join(f"{ramps[n][x][0]}/{ramps[n][x][1]}" for x in sizes)
+        print(f"| {n} | {w['actuator']:.2f} | {w['fault-free']:.2f} | {w['other joint']:.2f} | {found} |")
 
 
 if __name__ == "__main__":

@@ -135,15 +135,17 @@ def simulate(plant_path: str, fd_path: str, t_end: float, plant_params: dict | N
         fd.close()
 
 
-def replay(fd_path: str, tau: np.ndarray, q_meas: np.ndarray, fd_params: dict | None = None, h: float = 1e-3) -> Run:
+def replay(fd_path: str, tau: np.ndarray, q_meas: np.ndarray, fd_params: dict | None = None, h: float = 1e-3,
+           booleans: list[str] = ()) -> Run:
     """The FD driven by a recorded log: sample k of `tau`, `q_meas` (arrays of shape (n, 3), at
     t = k h) is its input over [k h, (k + 1) h), as in `simulate` (the first one also in
-    initialization mode). Records the FD's outputs (no plant signals)."""
+    initialization mode). Records the FD's outputs (no plant signals), and the Boolean outputs
+    `booleans` besides r_tau and r_q (e.g. q_kink[1])."""
     tau = np.asarray(tau, dtype=float)
     q_meas = np.asarray(q_meas, dtype=float)
     n = len(tau) - 1
     nj = joints(fd_path)
-    records = (fd_real_record(nj), fd_bool_record(nj), FD_INT_RECORD)
+    records = (fd_real_record(nj), fd_bool_record(nj) + list(booleans), FD_INT_RECORD)
     inputs = np.hstack([tau, q_meas])
     fd = Fmu(fd_path, name="fd")
     try:

@@ -47,16 +47,18 @@ pub const RHO_MIN: f64 = 0.8;
 /// The sampling period the detector is fed at \[s\].
 const TS: f64 = super::filter::TS;
 
-/// The least-squares geometry of the window, the same for every joint and sample.
+/// The least-squares geometry of the window, the same for every joint and sample. Every
+/// vector is orthogonal to the nuisance 1, t, t², so its product with r is its product with r's
+/// residual from the nuisance fit: no fit of the nuisance per sample.
 #[derive(Clone, Debug, PartialEq)]
 struct Basis {
-    /// Orthonormal basis of the nuisance 1, t, t².
-    nuisance: [[f64; W]; 3],
-    /// The hinge orthogonalised against the nuisance, unit norm.
-    hinge: [f64; W],
-    /// ĉ = `slope` · e0, the hinge's least-squares coefficient.
+    /// ĉ = `slope` · r: the hinge orthogonalised against the nuisance over its squared norm
+    /// (the hinge's least-squares coefficient).
     slope: [f64; W],
-    /// The acceleration steps at δ = −D..=D, orthogonalised against the nuisance, unit norm.
+    /// |h̃|²: S = ĉ² |h̃|² is the fit the hinge adds.
+    hinge_norm2: f64,
+    /// The acceleration steps at δ = −D..=D, orthogonalised against the nuisance, unit norm:
+    /// A_δ = (u_δ · r)².
     accel: [[f64; W]; 2 * D + 1],
 }
 
@@ -102,24 +104,10 @@ impl Basis {
             ))
         });
         Self {
-            nuisance,
-            hinge: unit(h),
             slope: h.map(|v| v / hh),
+            hinge_norm2: hh,
             accel,
         }
-    }
-
-    /// (ĉ, ρ) of the window r.
-    fn test(&self, r: &[f64; W]) -> (f64, f64) {
-        let e0 = orthogonalise(*r, &self.nuisance);
-        let s = dot(&self.hinge, &e0).powi(2);
-        let a = self
-            .accel
-            .iter()
-            .map(|u| dot(u, &e0).powi(2))
-            .fold(0.0, f64::max);
-        let rho = if s > 0.0 { 1.0 - a / s } else { 0.0 };
-        (dot(&self.slope, &e0), rho)
     }
 }
 
@@ -129,19 +117,55 @@ impl Default for Basis {
     }
 }
 
-/// The last W samples of q̄ and of f̂ (a ring), the torque of the last sample and how many
-/// samples have been seen.
+/// Σ_i w_i r(oldest + i) over the ring, per joint.
+fn weighted<const N: usize>(w: &[f64; W], ring: &[Vector<N>; W], oldest: usize) -> Vector<N> {
+    let (late, early) = ring.split_at(oldest);
+    let (w_early, w_late) = w.split_at(W - oldest);
+    let mut acc = Vector::<N>::zeros();
+    for (wi, ri) in w_early.iter().zip(early).chain(w_late.iter().zip(late)) {
+        acc.axpy(*wi, ri, 1.0);
+    }
+    acc
+}
+
+/// Σ_i w_i r_j(oldest + i) over the ring, for joint j.
+fn weighted_joint<const N: usize>(
+    w: &[f64; W],
+    ring: &[Vector<N>; W],
+    oldest: usize,
+    j: usize,
+) -> f64 {
+    let (late, early) = ring.split_at(oldest);
+    let (w_early, w_late) = w.split_at(W - oldest);
+    w_early
+        .iter()
+        .zip(early)
+        .chain(w_late.iter().zip(late))
+        .map(|(wi, ri)| wi * ri[j])
+        .sum()
+}
+
+/// r = q̄ − x over the last W samples (a ring), with x the running double sum of f̂; the last
+/// two samples of q̄ and the last τ; how many samples have been seen.
+///
+/// x is the double sum from an anchor, not from the window's start: the two differ by a line in
+/// t, which is in the nuisance. Every W samples the anchor moves to the newest sample (x and its
+/// rate set to 0, the ring shifted by the same line), so x stays the size of W samples' motion.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct KinkDetector<const N: usize> {
     #[serde(with = "serde_array")]
-    q: [Vector<N>; W],
-    /// f̂ at the sample of the same index (the newest one's is not known yet).
-    #[serde(with = "serde_array")]
-    accel: [Vector<N>; W],
+    r: [Vector<N>; W],
+    /// Index of the newest r.
+    head: usize,
+    /// q̄ of the newest and of the sample before.
+    q: [Vector<N>; 2],
     /// τ of the newest sample.
     tau: Vector<N>,
-    /// Index of the newest sample.
-    head: usize,
+    /// x and its rate v at the newest sample: x(k+1) = x + Ts v + Ts²/2 f̂(k), v(k+1) = v + Ts f̂(k).
+    x: Vector<N>,
+    v: Vector<N>,
+    /// Samples since the anchor moved.
+    since_anchor: usize,
     seen: usize,
     #[serde(skip)]
     basis: Basis,
@@ -151,10 +175,13 @@ impl<const N: usize> KinkDetector<N> {
     /// No samples yet.
     pub fn new() -> Self {
         Self {
-            q: [Vector::zeros(); W],
-            accel: [Vector::zeros(); W],
-            tau: Vector::zeros(),
+            r: [Vector::zeros(); W],
             head: W - 1,
+            q: [Vector::zeros(); 2],
+            tau: Vector::zeros(),
+            x: Vector::zeros(),
+            v: Vector::zeros(),
+            since_anchor: 0,
             seen: 0,
             basis: Basis::new(),
         }
@@ -169,37 +196,62 @@ impl<const N: usize> KinkDetector<N> {
         f_hat: impl Fn(&Vector<N>, &Vector<N>, &Vector<N>) -> Vector<N>,
         t_kink: &Vector<N>,
     ) -> [bool; N] {
-        let prev = self.head;
-        self.head = (self.head + 1) % W;
-        self.q[self.head] = *q_bar;
         self.seen = self.seen.saturating_add(1);
         if self.seen >= 3 {
             // f̂ of the sample before, with its central-difference velocity.
-            let before = (prev + W - 1) % W;
-            let v = (q_bar - self.q[before]) / (2.0 * TS);
-            self.accel[prev] = f_hat(&self.q[prev], &v, &self.tau);
+            let qd = (q_bar - self.q[1]) / (2.0 * TS);
+            let a = f_hat(&self.q[0], &qd, &self.tau);
+            self.x += self.v * TS + a * (0.5 * TS * TS);
+            self.v += a * TS;
         }
+        self.q = [*q_bar, self.q[0]];
         self.tau = *tau;
         let mut kink = [false; N];
-        // The oldest sample's f̂ needs the one before it.
+        // r from the second sample on (the first has no f̂ before it).
+        if self.seen < 2 {
+            return kink;
+        }
+        self.head = (self.head + 1) % W;
+        self.r[self.head] = q_bar - self.x;
+        self.since_anchor += 1;
+        if self.since_anchor >= W {
+            self.move_anchor();
+        }
         if self.seen < W + 1 {
             return kink;
         }
         let oldest = (self.head + 1) % W;
+        let c = weighted(&self.basis.slope, &self.r, oldest);
+        if (0..N).all(|j| c[j].abs() <= t_kink[j]) {
+            return kink;
+        }
+        // A slope change above T_kink: do acceleration steps explain it as well?
         for (j, kj) in kink.iter_mut().enumerate() {
-            let mut r = [0.0; W];
-            let (mut x, mut v) = (0.0, 0.0);
-            for (i, ri) in r.iter_mut().enumerate() {
-                let k = (oldest + i) % W;
-                *ri = self.q[k][j] - x;
-                let a = self.accel[k][j];
-                x += TS * v + 0.5 * TS * TS * a;
-                v += TS * a;
+            if c[j].abs() <= t_kink[j] {
+                continue;
             }
-            let (c, rho) = self.basis.test(&r);
-            *kj = c.abs() > t_kink[j] && rho > RHO_MIN;
+            let s = c[j] * c[j] * self.basis.hinge_norm2;
+            let a = self
+                .basis
+                .accel
+                .iter()
+                .map(|u| weighted_joint(u, &self.r, oldest, j).powi(2))
+                .fold(0.0, f64::max);
+            *kj = s > 0.0 && 1.0 - a / s > RHO_MIN;
         }
         kink
+    }
+
+    /// Move the anchor of x to the newest sample: x − (x_k + v_k Ts (i − k)) for every sample i,
+    /// a line in t, so r gains the same line.
+    fn move_anchor(&mut self) {
+        for back in 0..W {
+            let i = (self.head + W - back) % W;
+            self.r[i] += self.x - self.v * (TS * back as f64);
+        }
+        self.x = Vector::zeros();
+        self.v = Vector::zeros();
+        self.since_anchor = 0;
     }
 }
 

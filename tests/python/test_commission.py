@@ -73,6 +73,29 @@ def test_the_output_is_the_identified_model_and_margin_times_the_replayed_maxima
 
 
 @pytest.mark.timeout(60)
+def test_the_fd_kinks_where_the_commissioned_kink_statistic_exceeds_t_kink(commissioned, excitation_log, fd_fmu):
+    """The log with a sensor-2 ramp of 0.02 rad/s added from 20 s (not what the plant would have
+    done, but the kink test reads q_meas and τ only), replayed into the FD: q_kink[j] is raised
+    exactly where commission's statistic exceeds T_kink[j], kink.WA = 25 samples (and one step)
+    later, and at the ramp's start."""
+    out = commissioned[0]
+    log = idf.read_log(excitation_log)
+    q = log.q_meas.copy()
+    k0 = 20000
+    q[k0:, 1] += 0.02 * idf.TS * np.arange(len(q) - k0)
+    t_kink = np.array([out[f"T_kink[{j}]"] for j in (1, 2, 3)])
+    expected = com.kink_statistic(log.tau, q, out) > t_kink
+    expected[:1000] = False  # held during t_settle
+    kinks = [f"q_kink[{j}]" for j in (1, 2, 3)]
+    run = replay(fd_fmu, log.tau, q, out, booleans=kinks)
+    got = np.column_stack([run[k] for k in kinks])
+    lag = com.KINK_WA + 1
+    assert np.array_equal(np.argwhere(got[lag:]), np.argwhere(expected[:-lag]))
+    at = np.nonzero(expected[:, 1])[0]
+    assert at.size and k0 <= at[0] <= k0 + 8, at
+
+
+@pytest.mark.timeout(60)
 def test_the_noise_margin_replay_doubles_the_logs_sensor_noise(excitation_log):
     """With --noise-margin 2 the thresholds cover a second replay whose q_meas noise is twice the
     log's: the estimate reads the plant's noise std (5e-6 rad) from the log, and the noisier copy's
