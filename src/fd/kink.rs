@@ -117,30 +117,32 @@ impl Default for Basis {
     }
 }
 
+/// The ring's samples from the oldest to the newest.
+fn in_order<const N: usize>(
+    ring: &[Vector<N>; W],
+    oldest: usize,
+) -> impl Iterator<Item = &Vector<N>> {
+    ring[oldest..].iter().chain(&ring[..oldest])
+}
+
 /// Σ_i w_i r(oldest + i) over the ring, per joint.
 fn weighted<const N: usize>(w: &[f64; W], ring: &[Vector<N>; W], oldest: usize) -> Vector<N> {
-    let (late, early) = ring.split_at(oldest);
-    let (w_early, w_late) = w.split_at(W - oldest);
     let mut acc = Vector::<N>::zeros();
-    for (wi, ri) in w_early.iter().zip(early).chain(w_late.iter().zip(late)) {
+    for (wi, ri) in w.iter().zip(in_order(ring, oldest)) {
         acc.axpy(*wi, ri, 1.0);
     }
     acc
 }
 
-/// Σ_i w_i r_j(oldest + i) over the ring, for joint j.
+/// Σ_i w_i r_j(oldest + i) over the ring, for joint j alone.
 fn weighted_joint<const N: usize>(
     w: &[f64; W],
     ring: &[Vector<N>; W],
     oldest: usize,
     j: usize,
 ) -> f64 {
-    let (late, early) = ring.split_at(oldest);
-    let (w_early, w_late) = w.split_at(W - oldest);
-    w_early
-        .iter()
-        .zip(early)
-        .chain(w_late.iter().zip(late))
+    w.iter()
+        .zip(in_order(ring, oldest))
         .map(|(wi, ri)| wi * ri[j])
         .sum()
 }
@@ -267,9 +269,14 @@ mod tests {
     use nalgebra::Vector2;
 
     /// A double integrator q̈ = τ + `unseen` (unit inertia: `unseen` is a torque the model does
-    /// not know, an actuator fault) with q̄_0 = q_0 + `sensor`(t). The samples at which joint 0
-    /// kinked.
-    fn run(unseen: impl Fn(f64) -> f64, sensor: impl Fn(f64) -> f64, n: usize) -> Vec<usize> {
+    /// not know, an actuator fault), τ = `swing` + `commanded`, with q̄_0 = q_0 + `sensor`(t).
+    /// The samples at which joint 0 kinked.
+    fn run(
+        commanded: impl Fn(f64) -> f64,
+        unseen: impl Fn(f64) -> f64,
+        sensor: impl Fn(f64) -> f64,
+        n: usize,
+    ) -> Vec<usize> {
         let mut d = KinkDetector::<2>::new();
         let t_kink = Vector2::new(1e-6, 1e-6);
         let (mut q, mut v) = (0.3, 0.0);
@@ -277,7 +284,7 @@ mod tests {
         (0..n)
             .filter(|&k| {
                 let t = k as f64 * TS;
-                let tau = Vector2::new(swing(t), 0.0);
+                let tau = Vector2::new(swing(t) + commanded(t), 0.0);
                 let kinked = d.push(&Vector2::new(q + sensor(t), 0.1), &tau, f_hat, &t_kink)[0];
                 // The plant: τ held over the sample, as a co-simulation master does.
                 let a = tau[0] + unseen(t);
@@ -288,27 +295,73 @@ mod tests {
             .collect()
     }
 
-    /// The commanded torque: a swing the model knows, with a step at 0.3 s.
+    /// A swing the model knows, with a torque step at 0.3 s.
     fn swing(t: f64) -> f64 {
         5.0 * robot::math::sin(3.0 * t) + if t >= 0.3 { 200.0 } else { 0.0 }
+    }
+
+    fn none(_: f64) -> f64 {
+        0.0
     }
 
     #[test]
     fn a_ramp_kinks_just_after_its_start_decided_wa_samples_late() {
         // 0.01 rad/s from sample 150 (1e-5 rad per sample): centres 4-6 samples after it.
-        let found = run(|_| 0.0, |t| 0.01 * (t - 0.150).max(0.0), 500);
+        let found = run(none, none, |t| 0.01 * (t - 0.150).max(0.0), 500);
         assert_eq!(found, [154 + WA, 155 + WA, 156 + WA]);
     }
 
     #[test]
     fn an_acceleration_step_is_no_kink_however_large() {
         // 500 rad/s² from sample 150 that the model does not see.
-        assert!(run(|t| if t >= 0.1495 { 500.0 } else { 0.0 }, |_| 0.0, 500).is_empty());
+        assert!(run(none, |t| if t >= 0.1495 { 500.0 } else { 0.0 }, none, 500).is_empty());
     }
 
     #[test]
     fn commanded_motion_is_no_kink() {
-        // The torque step at 0.3 s moves the arm, as the model predicts.
-        assert!(run(|_| 0.0, |_| 0.0, 500).is_empty());
+        // A torque pulse of one sample at 0.2 s steps the velocity by 0.02 rad/s, a slope
+        // change of q̄ as a ramp's (2e-5 rad per sample): the model predicts it from τ.
+        let pulse = |t: f64| {
+            if (0.1995..0.2005).contains(&t) {
+                20.0
+            } else {
+                0.0
+            }
+        };
+        assert!(run(pulse, none, none, 500).is_empty());
+        // The same velocity step from a torque the model did not see is one.
+        assert!(!run(none, pulse, none, 500).is_empty());
+    }
+
+    /// ρ of a noise-free window r.
+    fn rho(b: &Basis, r: &[f64; W]) -> f64 {
+        let s = dot(&b.slope, r).powi(2) * b.hinge_norm2;
+        let a = b
+            .accel
+            .iter()
+            .map(|u| dot(u, r).powi(2))
+            .fold(0.0, f64::max);
+        1.0 - a / s
+    }
+
+    #[test]
+    fn the_window_tells_a_slope_change_from_an_acceleration_step() {
+        // The figures of the module docs: ρ ≤ 0 for an acceleration step anywhere within ±8
+        // samples of the centre, ≥ 0.8 for a slope change 4-6 samples before it.
+        let b = Basis::new();
+        let t = |i: usize| i as f64 - WB as f64;
+        for o in -8..=8 {
+            let step: [f64; W] = std::array::from_fn(|i| (t(i) - o as f64).max(0.0).powi(2));
+            assert!(
+                rho(&b, &step) <= 0.0,
+                "acceleration step at {o}: ρ = {}",
+                rho(&b, &step)
+            );
+        }
+        for o in -6..=-4 {
+            let hinge: [f64; W] = std::array::from_fn(|i| (t(i) - o as f64).max(0.0));
+            let r = rho(&b, &hinge);
+            assert!((0.8..0.99).contains(&r), "slope change at {o}: ρ = {r}");
+        }
     }
 }

@@ -500,7 +500,6 @@ impl<const N: usize> Latcher<N> {
         match l.isolation {
             Isolation::Actuator(_) if single && early => {
                 let k = new.trailing_zeros() as usize;
-                self.window = None;
                 Some(self.set(Isolation::Sensor(k), l.t_fault, t))
             }
             _ => None,
