@@ -61,8 +61,8 @@ from .scenarios import LAWS
 MARGIN = 1.25
 #: T_kink = KINK_MARGIN x the log's largest kink statistic over 60 s. What the model leaves near a
 #: light link's velocity reversal (the Coulomb switch within a sample) reaches that maximum; an
-#: actuator fault that sharpens the reversal reached 1.5 x 1.0 of it (scripts/kink_designs.py,
-#: plants 3-5), so 3.
+#: actuator fault that sharpens the reversal reached 1.5 x it, all of a 1.5 x threshold
+#: (scripts/kink_designs.py, plants 3-5), so 3.
 KINK_MARGIN = 3.0
 #: The kink test's window (src/fd/kink.rs): WB samples before the centre, WA after, acceleration
 #: steps within +-D samples of it, and the share RHO_MIN of the slope change's fit that no
