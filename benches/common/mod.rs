@@ -10,6 +10,8 @@ use manipulator_plant::Plant;
 use manipulator_plant::fault::FaultKind;
 use robot::{Planar3, Vector};
 
+pub mod arms;
+
 /// Communication step and FD sample \[s\].
 pub const TS: f64 = 1e-3;
 
