@@ -388,6 +388,19 @@ pub fn table<M: Embeds<FdModel<N, P>>, const N: usize, P: FdArm<N>>() -> Vec<Var
                 i + 1
             )
         });
+    t.real("kink_slope", v3, "", |m, i| {
+        m.embedded().out(|d| d.kink_slope()[i])
+    })
+    .output()
+    .unit("rad")
+    .describe(|i| {
+        format!(
+            "Where q_kink[{}] is raised, the slope change of q_meas[{}] it found (rad per sample), 0 elsewhere; with T_kink[{}] at its smallest value, 1e-9, every sample's statistic, from which a threshold is calibrated",
+            i + 1,
+            i + 1,
+            i + 1
+        )
+    });
     t.real("rho", Shape::Matrix(N, N), "", |m, k| {
         m.embedded().out(|d| d.rho_filtered()[(k % N, k / N)])
     })

@@ -3,7 +3,7 @@
     python -m manipulator_fd.arm calibrate --fd FD.fmu --plant PLANT.fmu --gains GAINS.json
                                            [--error 0.02] [--draws 4] [--write fd_params.json]
     python -m manipulator_fd.arm diagnose  --fd FD.fmu --plant PLANT.fmu --fd-params fd_params.json
-                                           [--actuator 0.1] [--sensor 2]
+                                           [--actuator 0.1] [--sensor 2] [--ramp 2]
 
 The gains come from `cargo run --release --example fd_bounds -- --robot URDF --robot-config
 TOML --json GAINS.json`: the bounds of the unknown input of the observers measured on that arm's
@@ -12,7 +12,9 @@ plant with the design faults and the model error, turned into gains by the rules
 arm (`calibrate.py`): margin x the largest fault-free residual after t_settle, over a tuning set
 of fault-free runs of plants whose per-body masses, inertias, rotor inertias and viscous
 frictions are each off by an independent uniform draw in +-`error` (seeded), with both laws;
-the result, gains and thresholds, is a JSON object of FD start values.
+T_kink as `commission` sets it (KINK_MARGIN x the largest kink statistic of q_meas, here the
+FD's own `kink_slope` output with T_kink probed at KINK_PROBE); the result, gains and
+thresholds, is a JSON object of FD start values.
 
 `diagnose` runs the held-out set: other model-error draws, other noise seeds and other onsets
 than the tuning set; for every joint an actuator step of `--actuator` x the joint's torque limit
@@ -32,6 +34,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .calibrate import T_SETTLE, residual_maxima
+from .commission import KINK_FLOOR, KINK_MARGIN
 from .master import joints, simulate
 from .scenarios import LAWS
 
@@ -74,6 +77,12 @@ def fault_free_set(plant_fmu: str, seed: int, draws: int, level: float) -> list[
     return cases
 
 
+#: T_kink of the calibration runs, its smallest value: far below any threshold set from it, so
+#: the FD's `kink_slope`
+#: output carries the statistic of every sample (the kink test only gates the latch's evidence;
+#: the residuals, whose maxima set T_tau and T_q, do not depend on it).
+KINK_PROBE = 1e-9
+
 #: Bound on one coupled run of `run_all` [s]: a 10 s run of a 7-joint arm takes about 2 s.
 RUN_TIMEOUT = 300.0
 
@@ -113,20 +122,26 @@ def read_json(path: str) -> dict:
 def calibrate(plant: str, fd: str, gains: dict, level: float = 0.02, draws: int = 4, seed: int = 100,
               margin: float = 1.25, t_end: float = 10.0, verbose: bool = True, workers: int = 1) -> dict:
     """FD start values: `gains` and T_tau[j], T_q[k] = margin x the larger of the two laws'
-    fault-free maxima over `fault_free_set(plant, seed, draws, level)`."""
+    fault-free maxima over `fault_free_set(plant, seed, draws, level)`; T_kink[j] = KINK_MARGIN x
+    the largest kink statistic of q_meas[j] over the same runs, at least KINK_FLOOR."""
     n = joints(fd)
-    tau_max, rho_max = np.zeros(n), np.zeros(n)
+    tau_max, rho_max, kink_max = np.zeros(n), np.zeros(n), np.zeros(n)
+    probe = {f"T_kink[{j + 1}]": KINK_PROBE for j in range(n)}
     cases = [(law, name, params) for law in LAWS for name, params in fault_free_set(plant, seed, draws, level)]
-    runs = run_all([(plant, fd, t_end, params, {**gains, "law": LAWS[law]}) for law, _, params in cases], workers)
+    runs = run_all([(plant, fd, t_end, params, {**gains, **probe, "law": LAWS[law]}) for law, _, params in cases],
+                   workers)
     for (law, name, _), run in zip(cases, runs):
         tau, rho = residual_maxima(run)
-        tau_max, rho_max = np.maximum(tau_max, tau), np.maximum(rho_max, rho)
+        kink = np.abs(run.stack("kink_slope")[run.t > T_SETTLE]).max(axis=0)
+        tau_max, rho_max, kink_max = np.maximum(tau_max, tau), np.maximum(rho_max, rho), np.maximum(kink_max, kink)
         if verbose:
             print(f"  {law:<15} {name:<32} max|dtau_hat| = {np.array2string(tau, precision=3)}"
-                  f"  max|rho| = {np.array2string(rho, precision=3)}", flush=True)
+                  f"  max|rho| = {np.array2string(rho, precision=3)}"
+                  f"  max kink = {np.array2string(kink, precision=2)}", flush=True)
     out = dict(gains)
     out.update({f"T_tau[{j + 1}]": float(margin * tau_max[j]) for j in range(n)})
     out.update({f"T_q[{k + 1}]": float(margin * rho_max[k]) for k in range(n)})
+    out.update({f"T_kink[{j + 1}]": float(max(KINK_MARGIN * kink_max[j], KINK_FLOOR)) for j in range(n)})
     return out
 
 
@@ -141,11 +156,12 @@ class Case:
 
 
 def held_out_cases(plant: str, actuator: float = 0.1, sensor_deg: float = 2.0, level: float = 0.02,
-                   seed: int = 200) -> list[Case]:
+                   seed: int = 200, ramp_deg: float = 0.0) -> list[Case]:
     """For every joint j: an actuator step of `actuator` x tau_max[j] and a sensor step of
     `sensor_deg` degrees, signs alternating with j, each on its own model-error draw (numpy
-    default_rng(seed)) with its own noise seed and onset in 3-5 s; and two fault-free runs.
-    Fault codes: j actuator j, N + j sensor j, 0 none."""
+    default_rng(seed)) with its own noise seed and onset in 3-5 s; and two fault-free runs;
+    with `ramp_deg` > 0, then a sensor ramp of that size over 1 s on every joint (drawn after the
+    rest, so the other cases do not change). Fault codes: j actuator j, N + j sensor j, 0 none."""
     n = joints(plant)
     start = start_values(plant)
     rng = np.random.default_rng(seed)
@@ -167,6 +183,15 @@ def held_out_cases(plant: str, actuator: float = 0.1, sensor_deg: float = 2.0, l
         cases.append(Case(name=f"fault-free #{k + 1}",
                           plant={**model_error(plant, rng, level), "noise_seed": int(rng.integers(1000, 2000))},
                           code=0, t_fault=math.inf))
+    for j in range(1, n + 1) if ramp_deg > 0 else ():
+        value = (-1.0 if j % 2 else 1.0) * math.radians(ramp_deg)
+        t_fault = float(rng.uniform(3.0, 5.0))
+        cases.append(Case(
+            name=f"sensor {j} ramp {value:+.4g} rad over 1 s at {t_fault:.2f} s",
+            plant={**model_error(plant, rng, level), "noise_seed": int(rng.integers(1000, 2000)),
+                   "fault_kind": 2, "fault_joint": j, "fault_value": value, "fault_time": t_fault,
+                   "fault_profile": 2, "fault_ramp_time": 1.0},
+            code=n + j, t_fault=t_fault))
     return cases
 
 
@@ -228,6 +253,7 @@ def main(argv=None):
     dia.add_argument("--fd-params", required=True)
     dia.add_argument("--actuator", type=float, default=0.1, help="actuator steps: this share of tau_max")
     dia.add_argument("--sensor", type=float, default=2.0, help="sensor steps [deg]")
+    dia.add_argument("--ramp", type=float, default=0.0, help="also sensor ramps of this size over 1 s [deg]")
     args = ap.parse_args(argv)
     if args.command == "calibrate":
         out = calibrate(args.plant, args.fd, read_json(args.gains), args.error, args.draws, margin=args.margin,
@@ -240,7 +266,7 @@ def main(argv=None):
         else:
             print(text)
         return 0
-    cases = held_out_cases(args.plant, args.actuator, args.sensor, args.error)
+    cases = held_out_cases(args.plant, args.actuator, args.sensor, args.error, ramp_deg=args.ramp)
     verdicts = diagnose(args.plant, args.fd, read_json(args.fd_params), cases, workers=args.workers)
     good = sum(v.correct for v in verdicts)
     print(f"correct: {good} of {len(verdicts)}")

@@ -195,10 +195,13 @@ pub struct Diagnoser<const N: usize, R> {
     /// q̄_j jumped at the start of the last sample ([`FdParams::t_jump`]).
     #[serde(with = "serde_array")]
     q_jump: [bool; N],
-    /// The kink test of q̄ over the last samples, and whether q̄_j kinked M samples ago.
+    /// The kink test of q̄ over the last samples, and whether q̄_j kinked M samples ago, by
+    /// how much (the slope change ĉ_j, 0 without a kink).
     kinks: KinkDetector<N>,
     #[serde(with = "serde_array")]
     q_kink: [bool; N],
+    #[serde(with = "serde_array")]
+    kink_slope: [f64; N],
     /// Table II on the last sample.
     isolation: Isolation,
     /// The latched fault ([`super::latch`]).
@@ -254,6 +257,7 @@ where
             q_jump: [false; N],
             kinks: KinkDetector::new(),
             q_kink: [false; N],
+            kink_slope: [0.0; N],
             isolation: Isolation::None,
             latcher: Latcher::new(),
             settle_samples: samples_in(params.t_settle),
@@ -357,12 +361,13 @@ where
             }
             self.q_sample = *q_meas;
             let model = &self.model;
-            self.q_kink = self.kinks.push(
+            self.kink_slope = self.kinks.push(
                 q_meas,
                 tau,
                 |q, qd, tau| model.forward_dynamics(q, qd, tau),
                 &self.params.t_kink,
             );
+            self.q_kink = self.kink_slope.map(|c| c != 0.0);
         }
         let h = self.params.h;
         let gains = self.params.law_gains();
@@ -451,6 +456,7 @@ where
             self.r_q = [false; N];
             self.q_jump = [false; N];
             self.q_kink = [false; N];
+            self.kink_slope = [0.0; N];
         }
         self.isolation = isolate(&self.r_tau, &self.r_q, self.params.actuator_faults_only);
         self.update_latch()
@@ -520,6 +526,12 @@ impl<const N: usize, R> Diagnoser<N, R> {
     /// ([`super::kink`]).
     pub fn q_kink(&self) -> &[bool; N] {
         &self.q_kink
+    }
+
+    /// The slope change ĉ_j of q̄_j where [`q_kink`](Self::q_kink) is raised \[rad per
+    /// sample\], 0 elsewhere.
+    pub fn kink_slope(&self) -> &[f64; N] {
+        &self.kink_slope
     }
 
     /// The filtered GOS injections ρ̃: column i is observer i, row k its component k; entry

@@ -190,14 +190,16 @@ impl<const N: usize> KinkDetector<N> {
     }
 
     /// Add the sample q̄(k) with its torque τ(k); `f_hat(q, q̇, τ)` is the model's q̈ (3).
-    /// Returns whether q̄_j kinked by more than `t_kink[j]` at k − [`WA`].
+    /// Returns, per joint, the slope change ĉ_j at k − [`WA`] if q̄_j kinked there (|ĉ_j| >
+    /// `t_kink[j]` and ρ_j > [`RHO_MIN`]), 0 otherwise: so a T_kink far below the arm's own
+    /// figures makes it the statistic a threshold is calibrated from.
     pub fn push(
         &mut self,
         q_bar: &Vector<N>,
         tau: &Vector<N>,
         f_hat: impl Fn(&Vector<N>, &Vector<N>, &Vector<N>) -> Vector<N>,
         t_kink: &Vector<N>,
-    ) -> [bool; N] {
+    ) -> [f64; N] {
         self.seen = self.seen.saturating_add(1);
         if self.seen >= 3 {
             // f̂ of the sample before, with its central-difference velocity.
@@ -208,7 +210,7 @@ impl<const N: usize> KinkDetector<N> {
         }
         self.q = [*q_bar, self.q[0]];
         self.tau = *tau;
-        let mut kink = [false; N];
+        let mut kink = [0.0; N];
         // r from the second sample on (the first has no f̂ before it).
         if self.seen < 2 {
             return kink;
@@ -239,7 +241,9 @@ impl<const N: usize> KinkDetector<N> {
                 .iter()
                 .map(|u| weighted_joint(u, &self.r, oldest, j).powi(2))
                 .fold(0.0, f64::max);
-            *kj = s > 0.0 && 1.0 - a / s > RHO_MIN;
+            if s > 0.0 && 1.0 - a / s > RHO_MIN {
+                *kj = c[j];
+            }
         }
         kink
     }
@@ -285,7 +289,8 @@ mod tests {
             .filter(|&k| {
                 let t = k as f64 * TS;
                 let tau = Vector2::new(swing(t) + commanded(t), 0.0);
-                let kinked = d.push(&Vector2::new(q + sensor(t), 0.1), &tau, f_hat, &t_kink)[0];
+                let kinked =
+                    d.push(&Vector2::new(q + sensor(t), 0.1), &tau, f_hat, &t_kink)[0] != 0.0;
                 // The plant: τ held over the sample, as a co-simulation master does.
                 let a = tau[0] + unseen(t);
                 q += TS * v + 0.5 * TS * TS * a;
@@ -309,6 +314,28 @@ mod tests {
         // 0.01 rad/s from sample 150 (1e-5 rad per sample): centres 4-6 samples after it.
         let found = run(none, none, |t| 0.01 * (t - 0.150).max(0.0), 500);
         assert_eq!(found, [154 + WA, 155 + WA, 156 + WA]);
+    }
+
+    #[test]
+    fn a_kink_reports_the_slope_change_it_found() {
+        // 1e-5 rad per sample from sample 150; the probe threshold far below it.
+        let mut d = KinkDetector::<2>::new();
+        let f_hat = |_: &Vector2<f64>, _: &Vector2<f64>, u: &Vector2<f64>| *u;
+        let slopes: Vec<f64> = (0..400)
+            .map(|k| {
+                let q = 1e-5 * (k as f64 - 150.0).max(0.0);
+                let probe = Vector2::new(1e-12, 1e-12);
+                d.push(&Vector2::new(q, 0.1), &Vector2::zeros(), f_hat, &probe)[0]
+            })
+            .filter(|&c| c != 0.0)
+            .collect();
+        assert_eq!(slopes.len(), 3, "{slopes:?}");
+        // The hinge fitted at a centre 4-6 samples after the true change: the same sign and
+        // 45-70 % of its size (the quadratic nuisance takes the rest), falling with the offset.
+        assert!(slopes.windows(2).all(|w| w[1] < w[0]), "{slopes:?}");
+        for &c in &slopes {
+            assert!((0.4e-5..0.75e-5).contains(&c), "{c} {slopes:?}");
+        }
     }
 
     #[test]

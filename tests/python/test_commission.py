@@ -96,6 +96,27 @@ def test_the_fd_kinks_where_the_commissioned_kink_statistic_exceeds_t_kink(commi
 
 
 @pytest.mark.timeout(60)
+def test_the_fds_kink_slope_with_a_probe_threshold_is_the_commissioned_kink_statistic(commissioned, excitation_log,
+                                                                                      fd_fmu):
+    """With T_kink = 1e-9 (its smallest value) the FD's kink_slope output carries the statistic of
+    every sample, the one `arm calibrate` sets T_kink from: on the excitation log it is commission's
+    Python statistic, kink.WA + 1 samples later, at the same samples and with the same values (to
+    rounding: the two sum in different orders; measured 1e-8 relative at most)."""
+    out = commissioned[0]
+    log = idf.read_log(excitation_log)
+    expected = com.kink_statistic(log.tau, log.q_meas, out)
+    probe = {**out, **{f"T_kink[{j}]": 1e-9 for j in (1, 2, 3)}}
+    run = replay(fd_fmu, log.tau, log.q_meas, probe)
+    lag = com.KINK_WA + 1
+    # From the first centre whose decision comes after t_settle (the FD holds kinks before).
+    got = np.abs(run.stack("kink_slope"))[1000:]
+    expected = np.where(expected > 1e-9, expected, 0.0)[1000 - lag:-lag]
+    assert np.array_equal(got > 0, expected > 0)
+    assert (got > 0).sum() > 1000
+    assert np.allclose(got, expected, rtol=1e-6, atol=0.0)
+
+
+@pytest.mark.timeout(60)
 def test_the_noise_margin_replay_doubles_the_logs_sensor_noise(excitation_log):
     """With --noise-margin 2 the thresholds cover a second replay whose q_meas noise is twice the
     log's: the estimate reads the plant's noise std (5e-6 rad) from the log, and the noisier copy's
