@@ -57,6 +57,9 @@ def test_the_commissioned_fd_isolates_every_joints_faults_and_raises_nothing_fau
     n = arm.joints(fd)
     assert n == {"ur5": 6, "panda": 7}[robot]
     assert sorted(c.code for c in cases if c.code) == list(range(1, 2 * n + 1))
+    # T_kink from the arm's own kink statistic (measured 5e-6 to 2.6e-5 rad), not the 3-link
+    # arm's default.
+    assert all(arm.KINK_FLOOR < params[f"T_kink[{j}]"] < 1e-4 for j in range(1, n + 1))
     verdicts = arm.diagnose(plant, fd, params, cases, verbose=False, workers=2)
     wrong = [f"{v.law} {v.case.name}: code {v.fault}, want {v.case.code}"
              + (", false alarm" if v.false_alarm else "") for v in verdicts if not v.correct]
