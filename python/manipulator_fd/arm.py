@@ -78,9 +78,8 @@ def fault_free_set(plant_fmu: str, seed: int, draws: int, level: float) -> list[
 
 
 #: T_kink of the calibration runs, its smallest value: far below any threshold set from it, so
-#: the FD's `kink_slope`
-#: output carries the statistic of every sample (the kink test only gates the latch's evidence;
-#: the residuals, whose maxima set T_tau and T_q, do not depend on it).
+#: the FD's `kink_slope` output carries the statistic of every sample (the kink test only gates
+#: the latch's evidence; the residuals, whose maxima set T_tau and T_q, do not depend on it).
 KINK_PROBE = 1e-9
 
 #: Bound on one coupled run of `run_all` [s]: a 10 s run of a 7-joint arm takes about 2 s.
