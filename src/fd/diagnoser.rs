@@ -195,11 +195,9 @@ pub struct Diagnoser<const N: usize, R> {
     /// q̄_j jumped at the start of the last sample ([`FdParams::t_jump`]).
     #[serde(with = "serde_array")]
     q_jump: [bool; N],
-    /// The kink test of q̄ over the last samples, and whether q̄_j kinked M samples ago, by
-    /// how much (the slope change ĉ_j, 0 without a kink).
+    /// The kink test of q̄ over the last samples, and by how much q̄_j kinked M samples ago
+    /// (the slope change ĉ_j, 0 without a kink).
     kinks: KinkDetector<N>,
-    #[serde(with = "serde_array")]
-    q_kink: [bool; N],
     #[serde(with = "serde_array")]
     kink_slope: [f64; N],
     /// Table II on the last sample.
@@ -256,7 +254,6 @@ where
             chi2_sample: Vector::zeros(),
             q_jump: [false; N],
             kinks: KinkDetector::new(),
-            q_kink: [false; N],
             kink_slope: [0.0; N],
             isolation: Isolation::None,
             latcher: Latcher::new(),
@@ -367,7 +364,6 @@ where
                 |q, qd, tau| model.forward_dynamics(q, qd, tau),
                 &self.params.t_kink,
             );
-            self.q_kink = self.kink_slope.map(|c| c != 0.0);
         }
         let h = self.params.h;
         let gains = self.params.law_gains();
@@ -455,7 +451,6 @@ where
             self.r_tau = [false; N];
             self.r_q = [false; N];
             self.q_jump = [false; N];
-            self.q_kink = [false; N];
             self.kink_slope = [0.0; N];
         }
         self.isolation = isolate(&self.r_tau, &self.r_q, self.params.actuator_faults_only);
@@ -468,7 +463,7 @@ where
             &self.r_tau,
             &self.r_q,
             &self.q_jump,
-            &self.q_kink,
+            &self.q_kink(),
             &self.latch_samples,
         )? {
             Change::Detected => Some(Event::Detected {
@@ -524,8 +519,8 @@ impl<const N: usize, R> Diagnoser<N, R> {
 
     /// Whether q̄_j kinked by more than T_kink,j M samples before the last one
     /// ([`super::kink`]).
-    pub fn q_kink(&self) -> &[bool; N] {
-        &self.q_kink
+    pub fn q_kink(&self) -> [bool; N] {
+        self.kink_slope.map(|c| c != 0.0)
     }
 
     /// The slope change ĉ_j of q̄_j where [`q_kink`](Self::q_kink) is raised \[rad per
