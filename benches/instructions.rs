@@ -8,7 +8,7 @@
 //! defaults, the recorded coupled run) or benches/chain.rs (`n7/…`: the generated 7-joint chain).
 //! `instructions` alone lists the configurations.
 
-use manipulator_fd::fd::{ActuatorObserver, Diagnoser, Law};
+use manipulator_fd::fd::{ActuatorObserver, Diagnoser};
 use robot::{Manipulator, Vector};
 use std::hint::black_box;
 
@@ -68,15 +68,11 @@ fn main() -> Result<(), String> {
         .map_err(|e| format!("SAMPLES {samples:?}: {e}"))?;
     let mut parts = config.split('/');
     let (arm, law, h) = (parts.next(), parts.next(), parts.next());
-    let law = match law {
-        Some("super_twisting") => Law::SuperTwisting,
-        Some("suboptimal") => Law::Suboptimal,
-        _ => {
-            return Err(format!(
-                "CONFIG {config:?}: not one of\n{}",
-                CONFIGS.join("\n")
-            ));
-        }
+    let Some(&(law, _)) = common::LAWS.iter().find(|(_, name)| law == Some(*name)) else {
+        return Err(format!(
+            "CONFIG {config:?}: not one of\n{}",
+            CONFIGS.join("\n")
+        ));
     };
     let m = match h {
         Some("h=1ms") => 1,
