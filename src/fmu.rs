@@ -522,6 +522,15 @@ pub fn table<M: Embeds<FdModel<N, P>>, const N: usize, P: FdArm<N>>() -> Vec<Var
     .unit("Hz")
     .range(0.0, 499.0);
     t.real(
+        "so_chatter_cutoff",
+        Shape::Scalar,
+        "Suboptimal UIO (law = 2; beyond the paper): cut-off of a second-order Butterworth low-pass on B z2 before the filter (12), against the wander of z2 near the velocity reversals; 0 = none. commission sets it",
+        |m, _| m.embedded().params.so_chatter_cutoff,
+    )
+    .parameter(|m, _, x| m.embedded_mut().params.so_chatter_cutoff = x)
+    .unit("Hz")
+    .range(0.0, 499.0);
+    t.real(
         "internal_step",
         Shape::Scalar,
         "Internal step h of the observers; must divide the 1 ms sample of the filter (12). The default thresholds are calibrated at 0.25 ms: another step with them is a warning at initialization",

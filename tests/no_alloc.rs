@@ -78,13 +78,14 @@ fn coupled_steps_allocate_nothing(threshold_mode: i32, actuator_observer: i32) {
             set(&mut fd, v.index, x);
         }
     }
-    // The super-twisting refinements on (the default law is super-twisting), as `commission`
-    // writes them.
+    // Both laws' refinements on (the default law is super-twisting), as `commission` writes
+    // them.
     for (name, x) in [
         ("c_g[1]", 0.005),
         ("c_b[2]", 0.05),
         ("T_rev[3]", 0.1),
         ("st_chatter_cutoff", 30.0),
+        ("so_chatter_cutoff", 15.0),
     ] {
         set(&mut fd, name, x);
     }

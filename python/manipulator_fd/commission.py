@@ -27,8 +27,9 @@ the output also holds ``actuator_observer`` = 2. T_q and T_kink come from the GO
 UIO (the GOS does not depend on the actuator observer). The FMU's default T_tau is one vector for
 both observers: set the ones of the observer you run.
 
-The super-twisting UIO runs with ``st_extrapolate_q`` and ``st_chatter_cutoff`` (ST_SAMPLING) in the
-replays and in the output; ``--paper-sampling`` leaves them off (the FD's defaults).
+The super-twisting UIO runs with ``st_extrapolate_q`` and ``st_chatter_cutoff`` (ST_SAMPLING), the
+suboptimal UIO with ``so_chatter_cutoff`` (SO_SAMPLING), in the replays and in the output;
+``--paper-sampling`` leaves them off (the FD's defaults).
 
 ``--threshold-mode 2`` (the default; 1 writes fixed T_tau): thresholds that follow the configuration (the FD's ``threshold_mode`` 2,
 T_tau_eff = T_tau + F*(c_g |g(q_bar)| + c_b |B(q_bar) v'| + T_rev exp(-|v|/v_rev))). The replay
@@ -157,6 +158,16 @@ NOISE_SEED = 20261218
 #: fault-free floor on joint 1 is 1.2-2.0 N.m over 600 s on plants 11-20, against 6-9 N.m before
 #: (docs/calibration.md); ``--paper-sampling`` leaves them off.
 ST_SAMPLING = {"st_extrapolate_q": True, "st_chatter_cutoff": 30.0}
+#: The suboptimal UIO's refinement that `commission` turns on (law 2 only): a 15 Hz Butterworth on
+#: B z2 before the filter (12). With q_meas held over the sample, the suboptimal z2 wanders on the
+#: sensor noise near every velocity reversal (no sawtooth of qd Ts there to dither its switching).
+#: On drawn plants 1-5 (the tuning draws) it took the law's fault-free max |dtau_hat_1| over 120 s
+#: from 3.4-4.0 to 1.7-2.1 N.m at noise x 2, and from 2.5-2.9 to 1.6-2.1 N.m at noise x 1
+#: (30 Hz: 2.8-3.4 and 2.1-2.3); it adds a group delay of 15 ms to the 156 ms of (12)
+#: (docs/calibration.md#suboptimal-floor).
+SO_SAMPLING = {"so_chatter_cutoff": 15.0}
+#: Both laws' refinements: what the replays run with and the output holds.
+SAMPLING = {**ST_SAMPLING, **SO_SAMPLING}
 
 
 def sensor_noise(q_meas: np.ndarray) -> np.ndarray:
@@ -268,7 +279,7 @@ def commission(log: ident.Log, fd_fmu: str, law: int | None = None, margin: floa
     T_tau. `actuator_observer` 2: the thresholds of the momentum observer, and
     ``actuator_observer`` in the output. The residual thresholds hold up to `noise_margin` x the
     log's sensor noise (`thresholds`); T_kink is set on the log's own noise. `st_sampling`: the
-    replays and the output use the super-twisting refinements ST_SAMPLING. `headroom`: mode 2's
+    replays and the output use both laws' refinements SAMPLING. `headroom`: mode 2's
     extra factor on its fit (CONFIGURATION_HEADROOM)."""
     if actuator_observer not in (1, 2):
         raise ValueError(f"actuator_observer = {actuator_observer!r}: 1 (UIO) or 2 (generalized momentum)")
@@ -277,7 +288,7 @@ def commission(log: ident.Log, fd_fmu: str, law: int | None = None, margin: floa
         print(result.summary())
     laws = [name for name, code in LAWS.items() if law is None or code == law]
     observer = {} if actuator_observer == 1 else {"actuator_observer": actuator_observer}
-    sampling = ST_SAMPLING if st_sampling else {}
+    sampling = SAMPLING if st_sampling else {}
     maxima, limits = thresholds(fd_fmu, log, {**result.fd_params, **observer, **sampling}, laws, margin, mode,
                                 noise_margin, headroom)
     t_settle = float(result.fd_params.get("t_settle", fd_start(fd_fmu, "t_settle")))
@@ -314,7 +325,7 @@ def main(argv=None):
     ap.add_argument("--noise-margin", type=float, default=NOISE_MARGIN,
                     help=f"thresholds hold up to this x the log's sensor noise (default {NOISE_MARGIN:g}; 1: the log alone)")
     ap.add_argument("--paper-sampling", action="store_true",
-                    help="leave the super-twisting refinements off (st_extrapolate_q, st_chatter_cutoff; ST_SAMPLING)")
+                    help="leave both laws' refinements off (st_extrapolate_q, st_chatter_cutoff, so_chatter_cutoff; SAMPLING)")
     ap.add_argument("--fd", default=os.path.join("dist", "ManipulatorFD.fmu"), help="the FD FMU to calibrate")
     ap.add_argument("--data-sheet", metavar="JSON", help="FD parameters known from the data sheet (see identify)")
     ap.add_argument("--report", metavar="DIR", help="the identification's report (torque_fit.png, identification.txt)")

@@ -168,7 +168,8 @@ pub struct Diagnoser<const N: usize, R> {
     actuator: ActuatorEstimator<N>,
     gos: GosBank<N>,
     acc: SampleAccumulator<N>,
-    /// The super-twisting UIO's pre-filter of B(q̄) z2 before (12) (`st_chatter_cutoff`).
+    /// The UIO's pre-filter of B(q̄) z2 before (12) (`st_chatter_cutoff` or `so_chatter_cutoff`
+    /// by the law).
     chatter_filter: ChatterFilter<N>,
     /// F * B(q̄) z2 = Δτ̂ (14) (and F * r with the filtered momentum observer).
     dtau_filter: VectorFilter<N>,
@@ -680,6 +681,7 @@ mod tests {
             momentum_filter: false,
             st_extrapolate_q: false,
             st_chatter_cutoff: 0.0,
+            so_chatter_cutoff: 0.0,
             h,
             lambda: Vector3::new(8.0, 9.0, 8.0),
             alpha: Vector3::new(20.0, 30.0, 20.0),
@@ -894,6 +896,33 @@ mod tests {
         let so_refined = fault_run(refined(Law::Suboptimal));
         assert_eq!(so.fd.dtau_hat(), so_refined.fd.dtau_hat());
         assert_eq!(so.fd.rho_filtered(), so_refined.fd.rho_filtered());
+    }
+
+    /// `so_chatter_cutoff` on the suboptimal UIO (exact model, no noise): the pre-filter takes
+    /// the wander of B z2 out of Δτ̂, its fault-free floor from 0.090 to 0.045 N m and its error
+    /// on the fault from 0.067 to 0.033 N m (measured); with super-twisting it changes nothing
+    /// (it acts with law 2 only).
+    #[test]
+    fn the_suboptimal_chatter_prefilter_lowers_the_floor_of_dtau_hat() {
+        let refined = |law| FdParams {
+            so_chatter_cutoff: 15.0,
+            ..test_params(law, 2.5e-4)
+        };
+        let fault_run = |params| run(Coupled3::default(), params, actuator_2_fault, 5.0);
+        let plain = fault_run(test_params(Law::Suboptimal, 2.5e-4));
+        let better = fault_run(refined(Law::Suboptimal));
+        println!(
+            "suboptimal, fault-free max |Δτ̂| {:.3} -> {:.3} N m, max |Δτ̂ − Δτ| over the last \
+             0.5 s {:.3} -> {:.3} N m",
+            plain.fault_free_dtau, better.fault_free_dtau, plain.dtau_err_end, better.dtau_err_end
+        );
+        assert!(better.fault_free_dtau < 0.8 * plain.fault_free_dtau);
+        assert!(better.dtau_err_end < plain.dtau_err_end);
+        assert_eq!(better.fd.fault_code(), 2);
+        let st = fault_run(test_params(Law::SuperTwisting, 2.5e-4));
+        let st_refined = fault_run(refined(Law::SuperTwisting));
+        assert_eq!(st.fd.dtau_hat(), st_refined.fd.dtau_hat());
+        assert_eq!(st.fd.rho_filtered(), st_refined.fd.rho_filtered());
     }
 
     /// The momentum observer in place of the UIO (`actuator_observer = 2`), r with and without

@@ -72,6 +72,13 @@ pub struct FdParams<const N: usize> {
     /// [`ChatterFilter`](super::filter::ChatterFilter) on B(q̄) z2 before the filter (12)
     /// \[Hz\]; 0 = none. In [0, 500).
     pub st_chatter_cutoff: f64,
+    /// Suboptimal UIO (law 2 only; beyond the paper): cut-off f_c of the same
+    /// [`ChatterFilter`](super::filter::ChatterFilter) on B(q̄) z2 before the filter (12)
+    /// \[Hz\]; 0 = none. In [0, 500). The suboptimal z2 is continuous, but with q̄ held over
+    /// the sample its ż2 = ±W switches on the sampled noise, and near a velocity reversal (no
+    /// sawtooth of q̇ Ts to dither the switching) B z2 wanders by tens of N·m at 20–50 Hz, which
+    /// (12) passes at a few per cent (docs/calibration.md#suboptimal-floor).
+    pub so_chatter_cutoff: f64,
     /// Internal integration step h of the observers and the differentiator \[s\]. Must divide the
     /// filter sample Ts = 1 ms into an integer number of steps.
     pub h: f64,
@@ -273,6 +280,15 @@ impl<const N: usize> FdParams<N> {
             "must be in [0, 500) Hz (below the Nyquist frequency of the 1 ms sample)",
         )?;
         check(
+            self.so_chatter_cutoff.is_finite()
+                && self.so_chatter_cutoff >= 0.0
+                && self.so_chatter_cutoff < 0.5 / TS,
+            "so_chatter_cutoff",
+            None,
+            self.so_chatter_cutoff,
+            "must be in [0, 500) Hz (below the Nyquist frequency of the 1 ms sample)",
+        )?;
+        check(
             self.alpha_star.is_finite() && self.alpha_star > 0.0 && self.alpha_star < 3.0,
             "alpha_star",
             None,
@@ -367,12 +383,11 @@ impl<const N: usize> FdParams<N> {
     }
 
     /// The cut-off of the UIO's chatter pre-filter in effect \[Hz\]: `st_chatter_cutoff` with
-    /// law 1, 0 (none) with law 2.
+    /// law 1, `so_chatter_cutoff` with law 2.
     pub fn chatter_cutoff(&self) -> f64 {
-        if self.law == Law::SuperTwisting {
-            self.st_chatter_cutoff
-        } else {
-            0.0
+        match self.law {
+            Law::SuperTwisting => self.st_chatter_cutoff,
+            Law::Suboptimal => self.so_chatter_cutoff,
         }
     }
 
@@ -424,13 +439,15 @@ mod tests {
         );
 
         type Spoil = fn(&mut FdParams<3>);
-        let cases: [(Spoil, &str); 24] = [
+        let cases: [(Spoil, &str); 26] = [
             (|p| p.c_g[0] = -0.1, "c_g"),
             (|p| p.c_b[2] = f64::NAN, "c_b"),
             (|p| p.t_rev[1] = f64::INFINITY, "t_rev"),
             (|p| p.v_rev = 0.0, "v_rev"),
             (|p| p.st_chatter_cutoff = 500.0, "st_chatter_cutoff"),
             (|p| p.st_chatter_cutoff = -1.0, "st_chatter_cutoff"),
+            (|p| p.so_chatter_cutoff = f64::NAN, "so_chatter_cutoff"),
+            (|p| p.so_chatter_cutoff = 600.0, "so_chatter_cutoff"),
             (
                 |p| {
                     p.diff_order = DiffOrder::First;

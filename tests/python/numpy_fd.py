@@ -57,7 +57,8 @@ st_extrapolate_q the UIO's position error at step s of a sample is q_bar + chi2_
 chi2_0 is the UIO's chi2 at the sample's first step (the model stays evaluated at q_bar); with
 st_chatter_cutoff = f_c > 0 the sample mean of B(q_bar) z2 goes through a second-order
 Butterworth low-pass at f_c (SciPy's design at fs = 1 kHz, direct form) before the filter (12).
-With law 2 both are ignored.
+With law 2 both are ignored, and so_chatter_cutoff = f_c > 0 puts the same low-pass there (the
+suboptimal refinement; law 1 ignores it).
 
 The four model evaluations of a step (UIO at (q_bar, chi2) or the momentum observer at
 (q_bar, v_hat), GOS i at (chi1^(i), chi2^(i))) are done as one batch of shape (4, 3).
@@ -118,11 +119,12 @@ class Params:
     momentum_filter: bool
     st_extrapolate_q: bool
     st_chatter_cutoff: float
+    so_chatter_cutoff: float
 
     VECTORS = ("l", "lc", "m", "I", "Jm", "kr", "Fv", "Fc", "lambda", "alpha", "U_M", "z_max", "T_tau", "T_q", "c_g", "c_b",
                "T_rev", "K_O")
     SCALARS = ("internal_step", "coulomb_velocity", "g", "alpha_star", "beta", "Kp", "Kd", "diff_L",
-               "filter_a", "filter_b", "t_settle", "v_rev", "st_chatter_cutoff")
+               "filter_a", "filter_b", "t_settle", "v_rev", "st_chatter_cutoff", "so_chatter_cutoff")
     INTEGERS = ("law", "diff_order", "threshold_mode", "actuator_observer")
     BOOLEANS = ("momentum_filter", "st_extrapolate_q")
 
@@ -406,7 +408,8 @@ class NumpyFD:
         self.sum_rho = np.zeros((N, N))
         st = p.law == SUPER_TWISTING and self.uio
         self.extrapolate = st and p.st_extrapolate_q
-        self.chatter = Butterworth2(p.st_chatter_cutoff) if st and p.st_chatter_cutoff > 0 else None
+        cutoff = p.st_chatter_cutoff if p.law == SUPER_TWISTING else p.so_chatter_cutoff
+        self.chatter = Butterworth2(cutoff) if self.uio and cutoff > 0 else None
         self.chi2_0 = np.zeros(N)
         self.steps_in_sample = 0
         self.samples = 0

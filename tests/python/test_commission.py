@@ -53,9 +53,10 @@ def commissioned(excitation_log, fd_fmu):
 @pytest.mark.timeout(120)
 def test_the_output_is_the_identified_model_and_margin_times_the_replayed_maxima(commissioned, excitation_log):
     out, result, maxima = commissioned
-    assert set(out) == set(idf.MODEL_NAMES) | set(THRESHOLDS) | set(com.ST_SAMPLING)
+    assert set(out) == set(idf.MODEL_NAMES) | set(THRESHOLDS) | set(com.SAMPLING)
     assert {k: out[k] for k in idf.MODEL_NAMES} == result.fd_params
-    assert {k: out[k] for k in com.ST_SAMPLING} == {"st_extrapolate_q": True, "st_chatter_cutoff": 30.0}
+    assert {k: out[k] for k in com.SAMPLING} == {"st_extrapolate_q": True, "st_chatter_cutoff": 30.0,
+                                                 "so_chatter_cutoff": 15.0}
     tau = np.max([m[0] for m in maxima.values()], axis=0)
     rho = np.max([m[1] for m in maxima.values()], axis=0)
     assert [out[f"T_tau[{i}]"] for i in (1, 2, 3)] == pytest.approx(com.MARGIN * tau, rel=1e-12)
@@ -221,6 +222,26 @@ def test_the_super_twisting_refinements_lower_the_commissioned_floor(commissione
 
 
 @pytest.mark.timeout(120)
+def test_the_suboptimal_refinement_lowers_the_commissioned_floor_at_the_reversals(commissioned, excitation_log,
+                                                                                   fd_fmu):
+    """The excitation log, with white noise added to q_meas (2 x the plant's default noise, as the
+    targets' fault-free runs at noise x 2), replayed into the commissioned suboptimal FD with and
+    without so_chatter_cutoff: without it B z2 wanders on the noise near the velocity reversals and
+    the filter (12) lets a few per cent of that through (measured on joint 1 on +-20 % plants at
+    noise x 2: 3.4-4.0 N.m over 120 s of the default trajectory); with it joint 1's floor falls by
+    about a third or more (measured here: printed)."""
+    out = commissioned[0]
+    log = idf.read_log(excitation_log)
+    noisy = log.q_meas + np.random.default_rng(7).normal(0.0, 2 * 5e-6, log.q_meas.shape)
+    plain = {**out, "law": 2, "so_chatter_cutoff": 0.0}
+    floor = {label: residual_maxima(replay(fd_fmu, log.tau, noisy, params), T_SETTLE)[0]
+             for label, params in (("paper", plain), ("refined", {**out, "law": 2}))}
+    print(f"suboptimal, fault-free max |dtau_hat| on the noisy log: {floor['paper']} -> {floor['refined']} N.m")
+    assert floor["refined"][0] < 0.7 * floor["paper"][0]
+    assert np.all(floor["refined"] < floor["paper"])
+
+
+@pytest.mark.timeout(120)
 def test_the_command_records_the_plant_and_writes_one_law(plant_fmu, fd_fmu, drawn_plant, tmp_path):
     (tmp_path / "plant.json").write_text(json.dumps(drawn_plant))
     log, out = tmp_path / "log.csv", tmp_path / "fd.json"
@@ -234,7 +255,7 @@ def test_the_command_records_the_plant_and_writes_one_law(plant_fmu, fd_fmu, dra
     # The default threshold mode 2 and its coefficients.
     mode_2 = {"threshold_mode"} | {f"{c}[{i}]" for c in com.LOAD_COEFFICIENTS for i in (1, 2, 3)}
     assert values["law"] == 1 and set(values) == (set(idf.MODEL_NAMES) | set(THRESHOLDS) | {"law"} | mode_2
-                                                  | set(com.ST_SAMPLING))
+                                                  | set(com.SAMPLING))
     assert values["threshold_mode"] == 2
     # A log the identification refuses: exit status 2 and the reason, no file.
     p = subprocess.run(cmd[:4] + ["--out", str(tmp_path / "none.json"), "--fd", fd_fmu, "--plant", plant_fmu,

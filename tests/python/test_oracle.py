@@ -57,6 +57,8 @@ CONFIGURATION = {"threshold_mode": 2, **{f"c_g[{i}]": c for i, c in zip((1, 2, 3
 MOMENTUM = {"actuator_observer": 2}
 #: The super-twisting refinements commission turns on (law 1 only).
 ST_SAMPLING = {"st_extrapolate_q": True, "st_chatter_cutoff": 30.0}
+#: The suboptimal refinement commission turns on (law 2 only).
+SO_SAMPLING = {"so_chatter_cutoff": 15.0}
 #: UIO: both laws in both threshold modes, super-twisting with its refinements; generalized momentum: each law with r unfiltered and
 #: filtered, each of these once in each threshold mode.
 CASES = [
@@ -65,6 +67,7 @@ CASES = [
     pytest.param({"law": 2}, id="uio-suboptimal-fixed"),
     pytest.param({"law": 2, **CONFIGURATION}, id="uio-suboptimal-configuration"),
     pytest.param({"law": 1, **ST_SAMPLING}, id="uio-super_twisting-refined"),
+    pytest.param({"law": 2, **SO_SAMPLING}, id="uio-suboptimal-refined"),
     pytest.param({**MOMENTUM, "law": 1, "momentum_filter": False}, id="momentum-super_twisting-unfiltered-fixed"),
     pytest.param({**MOMENTUM, "law": 1, "momentum_filter": True, **CONFIGURATION},
                  id="momentum-super_twisting-filtered-configuration"),
@@ -143,7 +146,7 @@ def test_fmu_matches_numpy(plant_fmu, fd_fmu, fd_params):
     rel = err / np.where(scale > 0, scale, 1.0)
     worst = np.argmax(rel.max(axis=0))
     label = ", ".join(f"{k} {fd_params[k]}" for k in ("actuator_observer", "law", "momentum_filter", "threshold_mode",
-                                                            "st_chatter_cutoff")
+                                                            "st_chatter_cutoff", "so_chatter_cutoff")
                       if k in fd_params)
     print(f"\n{label}: {n} samples, {n * m} internal steps; worst relative error "
           f"{rel.max():.2e} on {REALS[worst]}, "
