@@ -144,10 +144,10 @@ def kink_thresholds(log: ident.Log, t_settle: float, fd_params: dict, margin: fl
 #: With NOISE_MARGIN k > 1 the residual thresholds hold for up to k x the log's sensor noise: the
 #: log is also replayed with white noise added to q_meas (its own noise estimated by
 #: `sensor_noise`) so that its std is k x the log's, and the thresholds cover both replays. The
-#: default is 2. Since the super-twisting refinements (ST_SAMPLING) the one threshold set is the
-#: suboptimal law's, whose floor grows with the noise (joint 1: 2.9 to 3.5-4.5 N.m over 600 s at
-#: noise x 2); with k = 1 it raised r_tau in 12 of 20 runs of 600 s (2 at the log's own noise) on
-#: drawn plants 1-10 (docs/calibration.md).
+#: default is 2. Between the super-twisting refinements (ST_SAMPLING) and SO_SAMPLING the one
+#: threshold set was the suboptimal law's, whose floor grew with the noise (joint 1: 2.9 to
+#: 3.5-4.5 N.m over 600 s at noise x 2); with k = 1 it raised r_tau in 12 of 20 runs of 600 s (2 at
+#: the log's own noise) on drawn plants 1-10 (docs/calibration.md).
 NOISE_MARGIN = 2.0
 #: Seed of the added noise (the thresholds are a deterministic function of the log).
 NOISE_SEED = 20261218
@@ -197,8 +197,13 @@ def fd_start(fd_fmu: str, name: str) -> float:
 #: bound touches margin x |dtau_hat| at its peaks), and the default trajectory's reversals reach
 #: higher, the more so over 10 minutes: with 1.25 (and NOISE_MARGIN 2) the suboptimal law's max
 #: |dtau_hat| / T_tau_eff over 600 s at noise x 2 reached 1.28 on drawn plant 1 (1.00 with 1.6);
-#: 2.0 leaves it 20 % of room (tuned on drawn plants 1-5, docs/calibration.md).
-CONFIGURATION_HEADROOM = 2.0
+#: 2.0 left it 20 % of room (tuned on drawn plants 1-5). Since SO_SAMPLING halved that law's floor
+#: the one threshold set halved too, and what the 60 s log does not contain then shows: the
+#: super-twisting UIO's rare loss of sliding at a high joint speed (drawn plant 15, joint 3 at
+#: -1.8 rad/s, once in 600 s at noise x 2: max |dtau_hat_3| / T_tau_eff 1.17 with 2.0, code 3
+#: latched). The fit scales linearly with this factor: 3.0 leaves that event 22 % of room and the
+#: suboptimal law on plants 1-5 47 % (docs/calibration.md).
+CONFIGURATION_HEADROOM = 3.0
 #: The coefficients of threshold mode 2 besides T_tau, in the order of `configuration_fit`.
 LOAD_COEFFICIENTS = ("c_g", "c_b", "T_rev")
 #: T_tau of the feature replays: the smallest the FD accepts is > 0; subtracted again [N.m].
@@ -272,15 +277,16 @@ def thresholds(fd_fmu: str, log: ident.Log, fd_params: dict, laws, margin: float
 def commission(log: ident.Log, fd_fmu: str, law: int | None = None, margin: float = MARGIN,
                data_sheet: dict | None = None, verbose: bool = False, mode: int = 2, actuator_observer: int = 1,
                noise_margin: float = NOISE_MARGIN, st_sampling: bool = True,
-               headroom: float = CONFIGURATION_HEADROOM):
+               headroom: float = CONFIGURATION_HEADROOM, so_sampling: bool = True):
     """(FD start values: the identified model and the thresholds, the Identification, the residual
     maxima per law). `law` 1 or 2: its thresholds and ``law`` in the output; None: both laws'
     larger. `mode` 2 (the default): the thresholds of threshold mode 2 (`thresholds`); 1 fixed
     T_tau. `actuator_observer` 2: the thresholds of the momentum observer, and
     ``actuator_observer`` in the output. The residual thresholds hold up to `noise_margin` x the
     log's sensor noise (`thresholds`); T_kink is set on the log's own noise. `st_sampling`: the
-    replays and the output use both laws' refinements SAMPLING. `headroom`: mode 2's
-    extra factor on its fit (CONFIGURATION_HEADROOM)."""
+    replays and the output use both laws' refinements SAMPLING; `so_sampling` False leaves the
+    suboptimal one (SO_SAMPLING) out. `headroom`: mode 2's extra factor on its fit
+    (CONFIGURATION_HEADROOM)."""
     if actuator_observer not in (1, 2):
         raise ValueError(f"actuator_observer = {actuator_observer!r}: 1 (UIO) or 2 (generalized momentum)")
     result = ident.identify(log, data_sheet)
@@ -288,7 +294,7 @@ def commission(log: ident.Log, fd_fmu: str, law: int | None = None, margin: floa
         print(result.summary())
     laws = [name for name, code in LAWS.items() if law is None or code == law]
     observer = {} if actuator_observer == 1 else {"actuator_observer": actuator_observer}
-    sampling = SAMPLING if st_sampling else {}
+    sampling = {k: v for k, v in SAMPLING.items() if st_sampling and (so_sampling or k not in SO_SAMPLING)}
     maxima, limits = thresholds(fd_fmu, log, {**result.fd_params, **observer, **sampling}, laws, margin, mode,
                                 noise_margin, headroom)
     t_settle = float(result.fd_params.get("t_settle", fd_start(fd_fmu, "t_settle")))

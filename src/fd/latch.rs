@@ -37,11 +37,16 @@
 //!    `t_confirm` of evidence for sensor j at once: a sensor step too small to raise the GOS
 //!    residuals for long is still isolated. A kink of q̄_j (the FD's `q_kink`, a slope change
 //!    the torque does not explain, [`super::kink`]: a sensor ramp's start, which makes no jump)
-//!    marks the episode like a jump, but opens none and weighs nothing alone: a noise kink
-//!    outside a fault's episode changes nothing. Kinks each within `kink_memory` of the one
-//!    before are one run, which marks the joint that kinked first: a sensor ramp kinks its own
-//!    joint first, and the model evaluated at the faulty q̄_j may then kink another one (a
-//!    friction switch at the wrong velocity).
+//!    marks the episode like a jump. Kinks each within `kink_memory` of the one before are one
+//!    run, which marks the joint that kinked first: a sensor ramp kinks its own joint first, and
+//!    the model evaluated at the faulty q̄_j may then kink another one (a friction switch at the
+//!    wrong velocity). The first kink of a run, on one joint and without a jump, is also what a
+//!    jump is: a detection with `t_confirm` of evidence for sensor j. A light link's ramp may
+//!    raise no residual for a second (the wrong q̄_3 changes little torque) and its first flags
+//!    then come after `kink_memory`, as actuator j (measured with super-twisting on commissioned
+//!    plants); its kink comes 30–36 ms after the onset. The price is that a kink of noise is an
+//!    alarm: with T_kink from `commission` none came in 10 fault-free runs of 600 s at noise × 1
+//!    and × 2, nor in 120 actuator-fault runs (docs/calibration.md).
 //! 2. **Isolation window.** The first flag of an episode opens a window of `t_window`. Once a
 //!    row has `t_confirm` of evidence in it and no other row has any, it is latched at once
 //!    (if the episode is older than `t_persist` or has a jump or kink: before, sensor evidence
@@ -342,10 +347,15 @@ impl<const N: usize> Latcher<N> {
             }
         };
         let jumps = mask(q_jump);
-        let (flagged, detected) = self.track_episode(t, r_tau, r_q, jumps != 0, s);
-        // A kink marks its joint like a jump, but opens no episode and weighs nothing alone.
-        let marked = self.episode_jumps;
         let kinks = mask(q_kink);
+        // The kink that starts a run (rule 1), on one joint and without a jump: like a jump, it
+        // opens an episode and weighs t_confirm for its sensor. The later kinks of its run only
+        // mark it.
+        let kink_row = (jumps == 0 && kinks.is_power_of_two() && self.kink_age > s.kink_memory)
+            .then(|| Isolation::Sensor(kinks.trailing_zeros() as usize));
+        let (flagged, detected) =
+            self.track_episode(t, r_tau, r_q, jumps != 0 || kink_row.is_some(), s);
+        let marked = self.episode_jumps;
         self.track_jumps(jumps, kinks, s);
         if kinks != 0
             && jumps == 0
@@ -354,10 +364,11 @@ impl<const N: usize> Latcher<N> {
             return Some(change);
         }
         let row = self.resolve(r_tau, r_q, s);
-        // A jump on one joint weighs t_confirm in the window (rule 1).
+        // A jump on one joint weighs t_confirm in the window (rule 1), as does a run's first kink.
         let jump_row = jumps
             .is_power_of_two()
-            .then(|| Isolation::Sensor(jumps.trailing_zeros() as usize));
+            .then(|| Isolation::Sensor(jumps.trailing_zeros() as usize))
+            .or(kink_row);
         let isolated = self.window_rule(t, flagged, row, jump_row, s);
         let replaced = self.replacement_rule(t, row, s);
         replaced.or(isolated).or(detected)
@@ -874,7 +885,7 @@ mod tests {
     }
 
     #[test]
-    fn a_kink_marks_its_episode_but_opens_none() {
+    fn a_kink_opens_an_episode_and_weighs_like_a_jump() {
         let s = samples();
         let kink_at = |l: &mut Latcher<N>, t: &mut u64, kink: u8, rt: u8, rq: u8, n: u64| {
             let mut changes = Vec::new();
@@ -902,18 +913,39 @@ mod tests {
         let (mut l, mut t) = (Latcher::new(), 0);
         kink_at(&mut l, &mut t, 0, 0b001, 0b001, 410);
         assert_eq!(l.latch().unwrap().isolation, Isolation::Actuator(0));
-        // A kink with no residual raised: no episode, no detection, nothing latched.
+        // A kink with no residual raised (a light link's ramp): detected and latched as its
+        // sensor at once, t_fault the kink's decision.
         let (mut l, mut t) = (Latcher::new(), 0);
         let changes = kink_at(&mut l, &mut t, 0b010, 0, 0, 400);
-        assert!(changes.is_empty() && l.latch().is_none());
-        // ... but residuals that rise within kink_memory of it (a light link's ramp) are sensor
-        // 2; beyond it, actuator 2.
+        assert!(matches!(changes[..], [Change::Isolated(l)]
+            if l.isolation == Isolation::Sensor(1) && (l.t_fault - 0.001).abs() < 1e-12
+                && (l.t_isolated - 0.001).abs() < 1e-12));
+        // Residuals that rise later keep it: sensor 2.
         kink_at(&mut l, &mut t, 0, 0b010, 0b010, 400);
         assert_eq!(l.latch().unwrap().isolation, Isolation::Sensor(1));
+        // Kinks on two joints at once are no row and open nothing; nor does a run's later
+        // kink.
         let (mut l, mut t) = (Latcher::new(), 0);
-        kink_at(&mut l, &mut t, 0b010, 0, 0, 1001);
-        kink_at(&mut l, &mut t, 0, 0b010, 0b010, 400);
-        assert_eq!(l.latch().unwrap().isolation, Isolation::Actuator(1));
+        assert!(kink_at(&mut l, &mut t, 0b011, 0, 0, 10).is_empty());
+        assert!(kink_at(&mut l, &mut t, 0b001, 0, 0, 10).is_empty() && l.latch().is_none());
+        // Under actuator_faults_only kinks are ignored, as jumps are.
+        let s_only = LatchSamples {
+            actuator_faults_only: true,
+            ..samples()
+        };
+        let mut l = Latcher::<N>::new();
+        assert!(
+            l.sample(
+                0.001,
+                &bits(0),
+                &bits(0),
+                &[false; N],
+                &bits(0b001),
+                &s_only
+            )
+            .is_none()
+        );
+        assert!(l.latch().is_none());
     }
 
     #[test]

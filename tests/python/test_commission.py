@@ -50,6 +50,16 @@ def commissioned(excitation_log, fd_fmu):
     return com.commission(idf.read_log(excitation_log), fd_fmu, mode=1, noise_margin=1.0)
 
 
+@pytest.fixture(scope="module")
+def deployed(excitation_log, fd_fmu):
+    """What `commission` writes by default (threshold mode 2, noise margin 2, headroom 3.0, both
+    laws' refinements): the start values the diagnosis tests run with. The fixed thresholds of one
+    replay (`commissioned`) leave the suboptimal law no room on the default trajectory since its
+    pre-filter: the filter lowers its floor on the excitation log (4.4 to 1.4 N.m on joint 1) more
+    than on the default trajectory, and r_tau2 rose for 35 samples in 20 s (measured)."""
+    return com.commission(idf.read_log(excitation_log), fd_fmu)[0]
+
+
 @pytest.mark.timeout(120)
 def test_the_output_is_the_identified_model_and_margin_times_the_replayed_maxima(commissioned, excitation_log):
     out, result, maxima = commissioned
@@ -138,17 +148,19 @@ def diagnose(plant_fmu, fd_fmu, plant, fd_params, law, t_end, fault=None):
 @pytest.mark.timeout(120)
 @pytest.mark.parametrize("law", [1, 2], ids=["super_twisting", "suboptimal"])
 def test_the_commissioned_fd_raises_no_alarm_fault_free_on_the_default_trajectory(plant_fmu, fd_fmu, drawn_plant,
-                                                                                  commissioned, law):
-    out = commissioned[0]
-    run = diagnose(plant_fmu, fd_fmu, drawn_plant, out, law, 20.0)
+                                                                                  deployed, law):
+    run = diagnose(plant_fmu, fd_fmu, drawn_plant, deployed, law, 20.0)
     after = run.t > T_DIAGNOSE
     flags = np.column_stack([run[f"r_tau[{i}]"] for i in (1, 2, 3)] + [run[f"r_q[{i}]"] for i in (1, 2, 3)])
     assert not flags[after].any() and not run["fault"].any()
-    tau, rho = residual_maxima(run, T_DIAGNOSE)
-    # Thresholds calibrated on the excitation hold on trajectory 1 with room (measured ratios
-    # 1.3 or more).
-    assert np.all(tau < np.array([out[f"T_tau[{i}]"] for i in (1, 2, 3)]) / 1.1)
-    assert np.all(rho < np.array([out[f"T_q[{i}]"] for i in (1, 2, 3)]) / 1.1)
+    _, rho = residual_maxima(run, T_DIAGNOSE)
+    # Thresholds calibrated on the excitation hold on trajectory 1 with room (measured: |dtau_hat|
+    # at most 0.28-0.55 of T_tau_eff per joint, |rho| at most 0.79 of T_q).
+    ratio = [np.max(np.abs(run[f"dtau_hat[{i}]"][after]) / run[f"T_tau_eff[{i}]"][after]) for i in (1, 2, 3)]
+    print(f"law {law}: max |dtau_hat| / T_tau_eff {np.round(ratio, 2)}, max |rho| / T_q "
+          f"{np.round(rho / np.array([deployed[f'T_q[{i}]'] for i in (1, 2, 3)]), 2)}")
+    assert np.all(np.array(ratio) < 1 / 1.1)
+    assert np.all(rho < np.array([deployed[f"T_q[{i}]"] for i in (1, 2, 3)]) / 1.1)
 
 
 T_FAULT = 4.0
@@ -166,11 +178,11 @@ FAULTS = {
 
 
 @pytest.fixture(scope="module")
-def fault_runs(plant_fmu, fd_fmu, drawn_plant, commissioned):
+def fault_runs(plant_fmu, fd_fmu, drawn_plant, deployed):
     runs = {}
     for law in (1, 2):
         for name, (fault, _) in FAULTS.items():
-            runs[(law, name)] = diagnose(plant_fmu, fd_fmu, drawn_plant, commissioned[0], law, 7.0, fault)
+            runs[(law, name)] = diagnose(plant_fmu, fd_fmu, drawn_plant, deployed, law, 7.0, fault)
     return runs
 
 
@@ -183,8 +195,9 @@ def test_the_commissioned_fd_detects_a_small_fault_without_false_alarm(fault_run
     assert not run["fault"][before].any()
     latched = np.nonzero(run["fault"] != 0)[0]
     assert latched.size and run["fault"][-1] != 0, "not detected"
-    # A ramp of the light link 3 raises residuals only once its offset has grown (measured here:
-    # 1.41-1.51 s after its start).
+    # A ramp of the light link 3 may raise residuals only once its offset has grown (1.41-1.51 s
+    # after its start before the kink of its start opened the episode; its code now comes with
+    # that kink, 30-36 ms after the onset on drawn plants 1-5).
     late = 0.0 if "ramp" not in name else 0.3 + FAULTS[name][0]["fault_ramp_time"]
     assert T_FAULT <= run["t_fault"][-1] < T_FAULT + 0.3 + late
     assert run.t[latched[0]] < T_FAULT + 0.6 + late
@@ -198,7 +211,7 @@ def test_the_commissioned_fd_isolates_a_small_fault(fault_runs, law, name):
     assert run["fault"][-1] == code
     if FAULTS[name][0]["fault_kind"] == 1:
         # Δτ̂ of the faulty joint within 5 % of the step over the last second (issue 13's target;
-        # measured 0.1-0.6 %: super-twisting with its refinements, suboptimal as it is).
+        # measured 0.1-0.6 % before the suboptimal pre-filter; both laws with their refinements).
         last = run.t > run.t[-1] - 1.0
         value = FAULTS[name][0]["fault_value"]
         error = abs(np.mean(run["dtau_hat[2]"][last]) - value) / abs(value)
