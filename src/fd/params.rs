@@ -270,24 +270,18 @@ impl<const N: usize> FdParams<N> {
             )?;
         }
         positive("v_rev", None, self.v_rev)?;
-        check(
-            self.st_chatter_cutoff.is_finite()
-                && self.st_chatter_cutoff >= 0.0
-                && self.st_chatter_cutoff < 0.5 / TS,
-            "st_chatter_cutoff",
-            None,
-            self.st_chatter_cutoff,
-            "must be in [0, 500) Hz (below the Nyquist frequency of the 1 ms sample)",
-        )?;
-        check(
-            self.so_chatter_cutoff.is_finite()
-                && self.so_chatter_cutoff >= 0.0
-                && self.so_chatter_cutoff < 0.5 / TS,
-            "so_chatter_cutoff",
-            None,
-            self.so_chatter_cutoff,
-            "must be in [0, 500) Hz (below the Nyquist frequency of the 1 ms sample)",
-        )?;
+        for (name, cutoff) in [
+            ("st_chatter_cutoff", self.st_chatter_cutoff),
+            ("so_chatter_cutoff", self.so_chatter_cutoff),
+        ] {
+            check(
+                (0.0..0.5 / TS).contains(&cutoff),
+                name,
+                None,
+                cutoff,
+                "must be in [0, 500) Hz (below the Nyquist frequency of the 1 ms sample)",
+            )?;
+        }
         check(
             self.alpha_star.is_finite() && self.alpha_star > 0.0 && self.alpha_star < 3.0,
             "alpha_star",
