@@ -294,7 +294,7 @@ def commission(log: ident.Log, fd_fmu: str, law: int | None = None, margin: floa
         print(result.summary())
     laws = [name for name, code in LAWS.items() if law is None or code == law]
     observer = {} if actuator_observer == 1 else {"actuator_observer": actuator_observer}
-    sampling = {k: v for k, v in SAMPLING.items() if st_sampling and (so_sampling or k not in SO_SAMPLING)}
+    sampling = {**ST_SAMPLING, **(SO_SAMPLING if so_sampling else {})} if st_sampling else {}
     maxima, limits = thresholds(fd_fmu, log, {**result.fd_params, **observer, **sampling}, laws, margin, mode,
                                 noise_margin, headroom)
     t_settle = float(result.fd_params.get("t_settle", fd_start(fd_fmu, "t_settle")))

@@ -55,8 +55,8 @@ def deployed(excitation_log, fd_fmu):
     """What `commission` writes by default (threshold mode 2, noise margin 2, headroom 3.0, both
     laws' refinements): the start values the diagnosis tests run with. The fixed thresholds of one
     replay (`commissioned`) leave the suboptimal law no room on the default trajectory since its
-    pre-filter: the filter lowers its floor on the excitation log (4.4 to 1.4 N.m on joint 1) more
-    than on the default trajectory, and r_tau2 rose for 35 samples in 20 s (measured)."""
+    pre-filter: the filter lowers its floor on the excitation log (the fixed T_tau1 from 3.5 to 1.7
+    N.m) more than on the default trajectory, and r_tau2 rose for 35 samples in 20 s (measured)."""
     return com.commission(idf.read_log(excitation_log), fd_fmu)[0]
 
 
