@@ -54,7 +54,7 @@ def main(argv=None):
             path = idf.record_excitation(plant_fmu, os.path.join(tmp, f"draw{seed}.csv"), plant,
                                          noise_scale=args.noise_scale)
             # Fixed thresholds: the figures of docs/calibration.md's commissioning table.
-            out, result, _ = com.commission(idf.read_log(path), fd_fmu, mode=1)
+            out, result, _ = com.commission(idf.read_log(path), fd_fmu, mode=1, headroom=1.0)
             truth = idf.base_parameters({**idf.DATA_SHEET, **plant})
             err = np.abs(result.base - truth) / np.abs(truth)
             k = int(np.argmax(err))

@@ -113,7 +113,7 @@ def main(argv=None):
         for seed in args.seeds:
             plant = idf.drawn_plant(seed)
             path = idf.record_excitation(plant_fmu, os.path.join(tmp, f"draw{seed}.csv"), plant)
-            out, _, _ = com.commission(idf.read_log(path), fd_fmu, mode=1)
+            out, _, _ = com.commission(idf.read_log(path), fd_fmu, mode=1, headroom=1.0)
             plant_model = {**idf.DATA_SHEET, **plant}
             models = {"nominal": ({}, dict(idf.DATA_SHEET)),
                       "commissioned": (out, {**idf.DATA_SHEET, **{k: out[k] for k in idf.MODEL_NAMES}})}

@@ -13,7 +13,8 @@
    at a price in small faults: docs/calibration.md). The
    thresholds are ``margin`` × the largest fault-free residual after t_settle over both replays
    (``calibrate.residual_maxima``: |Δτ̂_j| for T_tau, |ρ_k^(i)|, k ≠ i, for T_q), as the defaults
-   are calibrated (docs/calibration.md).
+   are calibrated (docs/calibration.md), T_tau also × FIXED_HEADROOM (10 minutes of use reach
+   higher than the log).
 3. ``--out``: one JSON object of FD start values, the identified model and T_tau[1..3], T_q[1..3],
    and T_kink[1..3] = 3 × the largest kink statistic of q̄ in the log with the identified model
    (src/fd/kink.rs: what the model and the sensor noise leave of q̄ sets how slow a ramp can be
@@ -31,7 +32,10 @@ The super-twisting UIO runs with ``st_extrapolate_q`` and ``st_chatter_cutoff`` 
 suboptimal UIO with ``so_chatter_cutoff`` (SO_SAMPLING), in the replays and in the output;
 ``--paper-sampling`` leaves them off (the FD's defaults).
 
-``--threshold-mode 2`` (the default; 1 writes fixed T_tau): thresholds that follow the configuration (the FD's ``threshold_mode`` 2,
+``--threshold-mode 1`` (the default): fixed T_tau = margin x FIXED_HEADROOM x the largest
+|dtau_hat_j| of the replays (``--headroom`` sets the factor).
+
+``--threshold-mode 2``: thresholds that follow the configuration (the FD's ``threshold_mode`` 2,
 T_tau_eff = T_tau + F*(c_g |g(q_bar)| + c_b |B(q_bar) v'| + T_rev exp(-|v|/v_rev))). The replay
 records the filtered features (the FD's own T_tau_eff with one unit coefficient at a time) and
 ``configuration_fit`` finds per joint the T_tau, c_g, c_b, T_rev >= 0 of the smallest mean
@@ -204,6 +208,13 @@ def fd_start(fd_fmu: str, name: str) -> float:
 #: latched). The fit scales linearly with this factor: 3.0 leaves that event 22 % of room and the
 #: suboptimal law on plants 1-5 47 % (docs/calibration.md).
 CONFIGURATION_HEADROOM = 3.0
+#: Extra factor on the fixed thresholds of mode 1, which `commission` writes by default: the 60 s
+#: log holds fewer and lower peaks than 10 minutes of the default trajectory at noise x 2 (there
+#: max |dtau_hat_j| / (margin x the log's max) reached 1.03, 1.31, 0.71 on drawn plants 1-5). 2.0
+#: leaves the worst joint the room mode 2's CONFIGURATION_HEADROOM leaves it (0.65 against 0.67);
+#: at that room fixed thresholds isolate smaller actuator steps on joints 1 and 2 than mode 2 (4.0
+#: and 1.2 against 6.0 and 2.4 N.m, medians over held-out plants 31-35: docs/calibration.md).
+FIXED_HEADROOM = 2.0
 #: The coefficients of threshold mode 2 besides T_tau, in the order of `configuration_fit`.
 LOAD_COEFFICIENTS = ("c_g", "c_b", "T_rev")
 #: T_tau of the feature replays: the smallest the FD accepts is > 0; subtracted again [N.m].
@@ -238,11 +249,15 @@ def configuration_fit(dtau: np.ndarray, features: np.ndarray, margin: float = MA
 
 
 def thresholds(fd_fmu: str, log: ident.Log, fd_params: dict, laws, margin: float = MARGIN, mode: int = 1,
-               noise_margin: float = NOISE_MARGIN, headroom: float = CONFIGURATION_HEADROOM):
+               noise_margin: float = NOISE_MARGIN, headroom: float | None = None):
     """{law name: (max |dtau_hat|, max |rho|)} of the FD with `fd_params` replaying `log` (and, with
-    `noise_margin` > 1, `noisier(log, noise_margin)`), and the thresholds margin × their maxima over
-    `laws` and both replays ({"T_tau[1]": ..., "T_q[3]": ...}); with `mode` 2, T_tau and the
-    coefficients of threshold mode 2 from `configuration_fit` over `laws` and both replays."""
+    `noise_margin` > 1, `noisier(log, noise_margin)`), and the thresholds over `laws` and both
+    replays ({"T_tau[1]": ..., "T_q[3]": ...}): T_q margin × the maxima of |rho|; with `mode` 1,
+    T_tau margin × headroom × the maxima of |dtau_hat|; with `mode` 2, T_tau and the coefficients
+    of threshold mode 2 from `configuration_fit` at margin × headroom. `headroom` None: the mode's
+    own, FIXED_HEADROOM or CONFIGURATION_HEADROOM."""
+    if headroom is None:
+        headroom = CONFIGURATION_HEADROOM if mode == 2 else FIXED_HEADROOM
     t_settle = float(fd_params.get("t_settle", fd_start(fd_fmu, "t_settle")))
     logs = [log] + ([noisier(log, noise_margin)] if noise_margin > 1.0 else [])
     maxima, dtau, feats = {}, [], []
@@ -262,7 +277,7 @@ def thresholds(fd_fmu: str, log: ident.Log, fd_params: dict, laws, margin: float
                 feats.append(np.stack(f, axis=2))
     tau = np.max([m[0] for m in maxima.values()], axis=0)
     rho = np.max([m[1] for m in maxima.values()], axis=0)
-    out = {f"T_tau[{i + 1}]": float(margin * tau[i]) for i in range(3)}
+    out = {f"T_tau[{i + 1}]": float(margin * headroom * tau[i]) for i in range(3)}
     out.update({f"T_q[{i + 1}]": float(margin * rho[i]) for i in range(3)})
     if mode == 2:
         fit = configuration_fit(np.vstack(dtau), np.vstack(feats), margin * headroom)
@@ -275,18 +290,18 @@ def thresholds(fd_fmu: str, log: ident.Log, fd_params: dict, laws, margin: float
 
 
 def commission(log: ident.Log, fd_fmu: str, law: int | None = None, margin: float = MARGIN,
-               data_sheet: dict | None = None, verbose: bool = False, mode: int = 2, actuator_observer: int = 1,
+               data_sheet: dict | None = None, verbose: bool = False, mode: int = 1, actuator_observer: int = 1,
                noise_margin: float = NOISE_MARGIN, st_sampling: bool = True,
-               headroom: float = CONFIGURATION_HEADROOM, so_sampling: bool = True):
+               headroom: float | None = None, so_sampling: bool = True):
     """(FD start values: the identified model and the thresholds, the Identification, the residual
     maxima per law). `law` 1 or 2: its thresholds and ``law`` in the output; None: both laws'
-    larger. `mode` 2 (the default): the thresholds of threshold mode 2 (`thresholds`); 1 fixed
-    T_tau. `actuator_observer` 2: the thresholds of the momentum observer, and
+    larger. `mode` 1 (the default): fixed T_tau; 2 the thresholds of threshold mode 2
+    (`thresholds`). `actuator_observer` 2: the thresholds of the momentum observer, and
     ``actuator_observer`` in the output. The residual thresholds hold up to `noise_margin` x the
     log's sensor noise (`thresholds`); T_kink is set on the log's own noise. `st_sampling`: the
     replays and the output use both laws' refinements SAMPLING; `so_sampling` False leaves the
-    suboptimal one (SO_SAMPLING) out. `headroom`: mode 2's extra factor on its fit
-    (CONFIGURATION_HEADROOM)."""
+    suboptimal one (SO_SAMPLING) out. `headroom`: the extra factor on the thresholds (None: the
+    mode's own, FIXED_HEADROOM or CONFIGURATION_HEADROOM)."""
     if actuator_observer not in (1, 2):
         raise ValueError(f"actuator_observer = {actuator_observer!r}: 1 (UIO) or 2 (generalized momentum)")
     result = ident.identify(log, data_sheet)
@@ -308,8 +323,9 @@ def commission(log: ident.Log, fd_fmu: str, law: int | None = None, margin: floa
         for name, (tau, rho) in maxima.items():
             print(f"{name:<15} fault-free max |dtau_hat| = {fmt(tau, 3)} N.m   max |rho| = {fmt(rho, 4)} rad/s2 "
                   f"(after t_settle, replaying the log" + (f" and with its noise x {noise_margin:g})" if noise_margin > 1 else ")"))
-        print(f"x {margin}: T_tau = {fmt([limits[f'T_tau[{i}]'] for i in (1, 2, 3)], 3)} N.m   "
-              f"T_q = {fmt([limits[f'T_q[{i}]'] for i in (1, 2, 3)], 4)} rad/s2"
+        h = headroom if headroom is not None else (CONFIGURATION_HEADROOM if mode == 2 else FIXED_HEADROOM)
+        print(f"T_tau (x {margin} x headroom {h:g}) = {fmt([limits[f'T_tau[{i}]'] for i in (1, 2, 3)], 3)} N.m   "
+              f"T_q (x {margin}) = {fmt([limits[f'T_q[{i}]'] for i in (1, 2, 3)], 4)} rad/s2"
               + ("" if law is not None else "   (the larger of the two laws)"))
         if mode == 2:
             for name in LOAD_COEFFICIENTS:
@@ -326,8 +342,10 @@ def main(argv=None):
     ap.add_argument("--actuator-observer", type=int, choices=(1, 2), default=1,
                     help="1 the paper's UIO (default), 2 the generalized-momentum observer: T_tau of that observer")
     ap.add_argument("--margin", type=float, default=MARGIN, help=f"threshold = margin x fault-free maximum (default {MARGIN})")
-    ap.add_argument("--threshold-mode", type=int, choices=(1, 2), default=2,
-                    help="1 fixed T_tau, 2 thresholds that follow the configuration, fitted (default)")
+    ap.add_argument("--threshold-mode", type=int, choices=(1, 2), default=1,
+                    help="1 fixed T_tau (default), 2 thresholds that follow the configuration, fitted")
+    ap.add_argument("--headroom", type=float,
+                    help=f"extra factor on T_tau (default {FIXED_HEADROOM:g} in mode 1, {CONFIGURATION_HEADROOM:g} in mode 2)")
     ap.add_argument("--noise-margin", type=float, default=NOISE_MARGIN,
                     help=f"thresholds hold up to this x the log's sensor noise (default {NOISE_MARGIN:g}; 1: the log alone)")
     ap.add_argument("--paper-sampling", action="store_true",
@@ -349,7 +367,8 @@ def main(argv=None):
         sheet = ident.load_json(args.data_sheet) if args.data_sheet else None
         out, result, _ = commission(log, args.fd, args.law, args.margin, sheet, verbose=True,
                                     mode=args.threshold_mode, actuator_observer=args.actuator_observer,
-                                    noise_margin=args.noise_margin, st_sampling=not args.paper_sampling)
+                                    noise_margin=args.noise_margin, st_sampling=not args.paper_sampling,
+                                    headroom=args.headroom)
     except ident.IdentificationError as e:
         print(f"commission: {e}", file=sys.stderr)
         return 2

@@ -46,17 +46,18 @@ def test_the_replay_of_a_coupled_runs_inputs_gives_the_same_diagnosis(plant_fmu,
 def commissioned(excitation_log, fd_fmu):
     """(FD start values, Identification, residual maxima per law) of the drawn plant, both laws,
     fixed thresholds (threshold mode 2: test_threshold_mode.py), on the log alone (noise margin 1:
-    the thresholds are margin x the maxima of one replay)."""
+    the thresholds are margin (x FIXED_HEADROOM for T_tau) x the maxima of one replay)."""
     return com.commission(idf.read_log(excitation_log), fd_fmu, mode=1, noise_margin=1.0)
 
 
 @pytest.fixture(scope="module")
 def deployed(excitation_log, fd_fmu):
-    """What `commission` writes by default (threshold mode 2, noise margin 2, headroom 3.0, both
-    laws' refinements): the start values the diagnosis tests run with. The fixed thresholds of one
-    replay (`commissioned`) leave the suboptimal law no room on the default trajectory since its
-    pre-filter: the filter lowers its floor on the excitation log (the fixed T_tau1 from 3.5 to 1.7
-    N.m) more than on the default trajectory, and r_tau2 rose for 35 samples in 20 s (measured)."""
+    """What `commission` writes by default (fixed thresholds x FIXED_HEADROOM 2.0, noise margin 2,
+    both laws' refinements): the start values the diagnosis tests run with. `commissioned` (noise
+    margin 1: one replay) is for the arithmetic: since the suboptimal pre-filter, thresholds of the
+    log alone leave that law no room on the default trajectory (the filter lowers its floor on the
+    excitation log, T_tau1 3.5 -> 1.7 N.m at headroom 1, more than on the default trajectory, and
+    r_tau2 rose for 35 samples in 20 s: measured)."""
     return com.commission(idf.read_log(excitation_log), fd_fmu)[0]
 
 
@@ -69,7 +70,7 @@ def test_the_output_is_the_identified_model_and_margin_times_the_replayed_maxima
                                                  "so_chatter_cutoff": 15.0}
     tau = np.max([m[0] for m in maxima.values()], axis=0)
     rho = np.max([m[1] for m in maxima.values()], axis=0)
-    assert [out[f"T_tau[{i}]"] for i in (1, 2, 3)] == pytest.approx(com.MARGIN * tau, rel=1e-12)
+    assert [out[f"T_tau[{i}]"] for i in (1, 2, 3)] == pytest.approx(com.MARGIN * com.FIXED_HEADROOM * tau, rel=1e-12)
     assert [out[f"T_q[{i}]"] for i in (1, 2, 3)] == pytest.approx(com.MARGIN * rho, rel=1e-12)
     assert set(maxima) == {"super_twisting", "suboptimal"}
     # T_kink from what the identified model and the noise leave of q_meas: 3 x the largest
@@ -155,7 +156,7 @@ def test_the_commissioned_fd_raises_no_alarm_fault_free_on_the_default_trajector
     assert not flags[after].any() and not run["fault"].any()
     _, rho = residual_maxima(run, T_DIAGNOSE)
     # Thresholds calibrated on the excitation hold on trajectory 1 with room (measured: |dtau_hat|
-    # at most 0.28-0.55 of T_tau_eff per joint, |rho| at most 0.79 of T_q).
+    # at most 0.07-0.42 of T_tau per joint, |rho| at most 0.78 of T_q).
     ratio = [np.max(np.abs(run[f"dtau_hat[{i}]"][after]) / run[f"T_tau_eff[{i}]"][after]) for i in (1, 2, 3)]
     print(f"law {law}: max |dtau_hat| / T_tau_eff {np.round(ratio, 2)}, max |rho| / T_q "
           f"{np.round(rho / np.array([deployed[f'T_q[{i}]'] for i in (1, 2, 3)]), 2)}")
@@ -265,11 +266,8 @@ def test_the_command_records_the_plant_and_writes_one_law(plant_fmu, fd_fmu, dra
     assert p.returncode == 0, p.stderr
     assert log.stat().st_size > 0 and "super_twisting" in p.stdout and "suboptimal" not in p.stdout
     values = json.loads(out.read_text())
-    # The default threshold mode 2 and its coefficients.
-    mode_2 = {"threshold_mode"} | {f"{c}[{i}]" for c in com.LOAD_COEFFICIENTS for i in (1, 2, 3)}
-    assert values["law"] == 1 and set(values) == (set(idf.MODEL_NAMES) | set(THRESHOLDS) | {"law"} | mode_2
-                                                  | set(com.SAMPLING))
-    assert values["threshold_mode"] == 2
+    # The default threshold mode 1: fixed T_tau, no coefficients of mode 2 (the FD's default mode).
+    assert values["law"] == 1 and set(values) == set(idf.MODEL_NAMES) | set(THRESHOLDS) | {"law"} | set(com.SAMPLING)
     # A log the identification refuses: exit status 2 and the reason, no file.
     p = subprocess.run(cmd[:4] + ["--out", str(tmp_path / "none.json"), "--fd", fd_fmu, "--plant", plant_fmu,
                                   "--duration", "5"], capture_output=True, text=True, timeout=110, cwd=ROOT,
@@ -290,7 +288,7 @@ def test_the_momentum_observer_is_commissioned_with_its_own_t_tau(commissioned, 
     log = idf.read_log(excitation_log)
     run = replay(fd_fmu, log.tau, log.q_meas, {**{k: values[k] for k in idf.MODEL_NAMES}, "actuator_observer": 2, "law": 2})
     tau, rho = residual_maxima(run, T_SETTLE)
-    assert [values[f"T_tau[{i}]"] for i in (1, 2, 3)] == pytest.approx(com.MARGIN * tau, rel=1e-12)
+    assert [values[f"T_tau[{i}]"] for i in (1, 2, 3)] == pytest.approx(com.MARGIN * com.FIXED_HEADROOM * tau, rel=1e-12)
     uio_tau, uio_rho = commissioned[2]["suboptimal"]
     assert not np.allclose(tau, uio_tau, rtol=0.05), (tau, uio_tau)
     assert [values[f"T_q[{i}]"] for i in (1, 2, 3)] == pytest.approx(com.MARGIN * uio_rho, rel=1e-9)

@@ -106,7 +106,7 @@ PARAMETERS = {
     "commission": False,     # commission the FD on a fault-free excitation log of the plant first
     "commission_duration": EXCITATION_DURATION,  # [s] of that log
     "commission_laws": "both",  # "both": one threshold set for both laws; "own": per (observer, law)
-    "commission_threshold_mode": 2,  # the commissioned thresholds: 2 follow the configuration, 1 fixed
+    "commission_threshold_mode": 1,  # the commissioned thresholds: 1 fixed (commission's default), 2 follow the configuration
 }
 #: The plant parameters each value of ``error_params`` draws, in their draw order.
 ERROR_SETS = {"default": tuple(ERROR_PARAMS), "all": tuple(DRAWN)}
