@@ -138,11 +138,19 @@ def kink_statistic(tau: np.ndarray, q_meas: np.ndarray, fd_params: dict) -> np.n
     return out
 
 
-def kink_thresholds(log: ident.Log, t_settle: float, fd_params: dict, margin: float = KINK_MARGIN) -> dict:
+def kink_thresholds(log: ident.Log, t_settle: float, fd_params: dict, margin: float = KINK_MARGIN,
+                    noise_margin: float = 1.0) -> dict:
     """{"T_kink[j]": margin x the largest kink statistic of q_meas_j after t_settle with the FD's
-    model `fd_params` (the FD raises no q_kink before), at least KINK_FLOOR}."""
-    s = kink_statistic(log.tau, log.q_meas, fd_params)[int(round(t_settle / ident.TS)):]
-    return {f"T_kink[{j + 1}]": float(max(margin * s[:, j].max(), KINK_FLOOR)) for j in range(3)}
+    model `fd_params` (the FD raises no q_kink before), at least KINK_FLOOR}, over the log and,
+    with `noise_margin` > 1, `noisier(log, noise_margin)`: since the first kink of a run opens an
+    episode (src/fd/latch.rs), a kink of the noise alone is a false alarm, and T_kink must hold
+    at the noise the residual thresholds hold at (NOISE_MARGIN). Set on the log alone, T_kink let
+    one of 20 runs of 600 s at noise x 2 on drawn plant 36 latch sensor 3 (super-twisting, 263.5 s,
+    no residual raised)."""
+    logs = [log] + ([noisier(log, noise_margin)] if noise_margin > 1.0 else [])
+    n0 = int(round(t_settle / ident.TS))
+    s = np.max([kink_statistic(lg.tau, lg.q_meas, fd_params)[n0:].max(axis=0) for lg in logs], axis=0)
+    return {f"T_kink[{j + 1}]": float(max(margin * s[j], KINK_FLOOR)) for j in range(3)}
 
 
 #: With NOISE_MARGIN k > 1 the residual thresholds hold for up to k x the log's sensor noise: the
@@ -298,7 +306,7 @@ def commission(log: ident.Log, fd_fmu: str, law: int | None = None, margin: floa
     larger. `mode` 1 (the default): fixed T_tau; 2 the thresholds of threshold mode 2
     (`thresholds`). `actuator_observer` 2: the thresholds of the momentum observer, and
     ``actuator_observer`` in the output. The residual thresholds hold up to `noise_margin` x the
-    log's sensor noise (`thresholds`); T_kink is set on the log's own noise. `st_sampling`: the
+    log's sensor noise (`thresholds`), and so does T_kink (`kink_thresholds`). `st_sampling`: the
     replays and the output use both laws' refinements SAMPLING; `so_sampling` False leaves the
     suboptimal one (SO_SAMPLING) out. `headroom`: the extra factor on the thresholds (None: the
     mode's own, FIXED_HEADROOM or CONFIGURATION_HEADROOM)."""
@@ -313,7 +321,7 @@ def commission(log: ident.Log, fd_fmu: str, law: int | None = None, margin: floa
     maxima, limits = thresholds(fd_fmu, log, {**result.fd_params, **observer, **sampling}, laws, margin, mode,
                                 noise_margin, headroom)
     t_settle = float(result.fd_params.get("t_settle", fd_start(fd_fmu, "t_settle")))
-    out = {**result.fd_params, **limits, **kink_thresholds(log, t_settle, result.fd_params), **observer, **sampling}
+    out = {**result.fd_params, **limits, **kink_thresholds(log, t_settle, result.fd_params, noise_margin=noise_margin), **observer, **sampling}
     if law is not None:
         out["law"] = int(law)
     if verbose:
