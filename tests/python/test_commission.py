@@ -80,8 +80,23 @@ def test_the_output_is_the_identified_model_and_margin_times_the_replayed_maxima
     assert np.all((1e-7 < s) & (s < 3e-5))
     assert [out[f"T_kink[{i}]"] for i in (1, 2, 3)] == pytest.approx(com.KINK_MARGIN * s, rel=1e-12)
     # The identified model takes the model error out of the floor: T_tau well below the defaults
-    # (measured 13.7, 4.3, 0.50 N.m).
+    # even with FIXED_HEADROOM (measured 3.5, 0.92, 0.33 N.m).
     assert np.all(np.array([out[f"T_tau[{i}]"] for i in (1, 2, 3)]) < 0.6 * np.array(DEFAULT_T_TAU))
+
+
+@pytest.mark.timeout(120)
+def test_t_kink_holds_at_the_noise_margin(deployed, excitation_log):
+    """A run's first kink opens an episode (src/fd/latch.rs), so a kink of the noise alone is a
+    false alarm: T_kink covers the log replayed with its noise x NOISE_MARGIN, as T_tau and T_q
+    do. Set on the log alone it let a run of 600 s at noise x 2 latch sensor 3 (drawn plant 36)."""
+    log = idf.read_log(excitation_log)
+    model = {k: deployed[k] for k in idf.MODEL_NAMES}
+    s = [com.kink_statistic(lg.tau, lg.q_meas, model)[1000:].max(axis=0)
+         for lg in (log, com.noisier(log, com.NOISE_MARGIN))]
+    # The noisier replay sets T_kink on some joint, else this test could not fail (measured: on
+    # every joint, 1.9-2.4 x the log's).
+    assert np.any(s[1] > 1.2 * s[0])
+    assert [deployed[f"T_kink[{i}]"] for i in (1, 2, 3)] == pytest.approx(com.KINK_MARGIN * np.maximum(*s), rel=1e-12)
 
 
 @pytest.mark.timeout(60)
