@@ -38,6 +38,10 @@ use robot::serde_array;
 pub const WB: usize = 40;
 /// Samples after the tested one: the decision comes this many samples late.
 pub const WA: usize = 25;
+/// A slope change is found at centres up to this many samples after it (4–6: the test
+/// `a_ramp_kinks_just_after_its_start_decided_wa_samples_late`), so a kink decided up to
+/// WA + CENTRE_LAG samples after a flag may have started before it.
+pub const CENTRE_LAG: usize = 6;
 /// The window.
 const W: usize = WB + 1 + WA;
 /// The acceleration step is tried at the centre and up to D samples on either side.

@@ -67,8 +67,9 @@
 //!    the second for t_replace. A sensor fault's later
 //!    patterns, once observer j has followed the faulty sensor or the arm has moved to where the
 //!    gravity error of the wrong q̄_j exceeds T_τj, do not replace it. A kink is decided
-//!    [`super::kink::WA`] samples after its centre: one that marks its episode within that
-//!    many samples of the first flag (so its centre came first) replaces an actuator latched
+//!    [`super::kink::WA`] samples after its centre, which lags the slope change by up to
+//!    [`super::kink::CENTRE_LAG`] samples: one that marks its episode within WA + CENTRE_LAG
+//!    samples of the first flag (so its slope change came first) replaces an actuator latched
 //!    in the episode by sensor k at once, since no actuator fault kinks q̄.
 //!
 //! Measured on 94 coupled runs (the paper's six faults at four onset times, other magnitudes,
@@ -499,15 +500,18 @@ impl<const N: usize> Latcher<N> {
     }
 
     /// Rule 3 for a kink decided late: a kink of q̄_k is decided [`kink::WA`] samples after its
-    /// centre, so an episode whose first flag came after the centre may have latched an actuator
-    /// (an ambiguous pattern read as actuator j before the kink was known). A kink that marks
-    /// that episode, on k alone, within WA samples of its first flag (its centre at or before
-    /// it) replaces the actuator by sensor k at once: no actuator fault kinks q̄.
+    /// centre, and the centre comes up to [`kink::CENTRE_LAG`] samples after the slope change,
+    /// so an episode whose first flag came after the change may have latched an actuator (an
+    /// ambiguous pattern read as actuator j before the kink was known). A kink that marks that
+    /// episode, on k alone, within WA + CENTRE_LAG samples of its first flag (its slope change at
+    /// or before it) replaces the actuator by sensor k at once: no actuator fault kinks q̄.
+    /// Without the lag, a sensor-1 ramp of 8°/s whose r_q1 came 6 samples after its start was
+    /// left as actuator 1 (held-out drawn plant 53, super-twisting).
     fn late_kink_rule(&mut self, t: f64, marked: u32) -> Option<Change> {
         let l = self.latch.filter(|_| self.refinable)?;
         let new = self.episode_jumps & !marked;
         let single = self.episode_jumps.is_power_of_two() && new == self.episode_jumps;
-        let early = self.episode_age <= kink::WA as u64;
+        let early = self.episode_age <= (kink::WA + kink::CENTRE_LAG) as u64;
         match l.isolation {
             Isolation::Actuator(_) if single && early => {
                 let k = new.trailing_zeros() as usize;
@@ -974,10 +978,12 @@ mod tests {
         assert_eq!(codes[12], 1);
         assert_eq!(latch.isolation, Isolation::Sensor(0));
         assert!((latch.t_fault - 0.001).abs() < 1e-12 && (latch.t_isolated - 0.016).abs() < 1e-12);
-        // Decided later than kink::WA into the episode, the kink's centre came after the first
-        // flag: the actuator stays.
-        let (_, latch) = run(kink::WA as u64 + 1);
-        assert_eq!(latch.isolation, Isolation::Actuator(0));
+        // Decided up to kink::WA + kink::CENTRE_LAG samples into the episode (run(k): the
+        // episode's (k + 1)-th sample), the slope change may have come before the first flag
+        // (the centre lags it): sensor 1. Later, the actuator stays.
+        let lag = (kink::WA + kink::CENTRE_LAG) as u64;
+        assert_eq!(run(lag - 1).1.isolation, Isolation::Sensor(0));
+        assert_eq!(run(lag).1.isolation, Isolation::Actuator(0));
     }
 
     #[test]
