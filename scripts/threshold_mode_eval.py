@@ -4,10 +4,11 @@ deliverable 4; never part of ./test).
 
     PYTHONPATH=python .venv/bin/python scripts/threshold_mode_eval.py [--calibrate 1 2 3 4 5]
            [--held-out 31 32 33 34 35] [--dist dist] [--fault-free 600] [--noise 2] [--workers 2]
+           [--fixed-headroom H] [--modes 1 2] [--cache FILE.json]
 
 Per draw (identify.drawn_plant(seed), +-20 %): 60 s of trajectory = 2, commissioned with
 `commission` in either mode (both laws, one set, its defaults otherwise: mode 2 with
-CONFIGURATION_HEADROOM, mode 1 margin x the log's maxima). One fault-free run per law of
+CONFIGURATION_HEADROOM, mode 1 margin x the log's maxima without FIXED_HEADROOM). One fault-free run per law of
 --fault-free s on the default trajectory with noise x --noise, in mode 2: dtau_hat does not depend
 on the threshold mode (only r_tau and the latch read the thresholds), so the same run gives mode
 1's ratio max |dtau_hat_j| / T_tau_j and mode 2's max |dtau_hat_j| / T_tau_eff_j after t_settle.
@@ -18,7 +19,11 @@ against the calibration draws' fault-free peaks (mode 2 as commissioned). The he
 give each mode's fault-free alarms (a ratio above 1, or an r_q or a code in the run) and, with
 actuator steps of FRACTIONS x the paper's sizes (50, 20, 10 N.m), either sign, at 4 s, the
 smallest size from which every larger step of the ladder is latched as its actuator (the `fault`
-code at the end of a 6.5 s run), per joint, law and mode.
+code at the end of a 6.5 s run), per joint, law and mode. With --fixed-headroom H, mode 1's
+T_tau is H x on every joint instead (what `commission` does with FIXED_HEADROOM); --cache keeps
+the commissionings and fault-free ratios for another run; --modes picks the ladders to run.
+
+Figures: docs/calibration.md#fixed-thresholds-again.
 """
 
 from __future__ import annotations
@@ -50,7 +55,8 @@ def commissioned(seed: int, dist: str) -> dict:
     plant_fmu, fd_fmu = (os.path.join(dist, f) for f in ("ManipulatorPlant.fmu", "ManipulatorFD.fmu"))
     with tempfile.TemporaryDirectory() as tmp:
         log = idf.read_log(idf.record_excitation(plant_fmu, os.path.join(tmp, "log.csv"), idf.drawn_plant(seed)))
-        return {m: com.commission(log, fd_fmu, mode=m)[0] for m in (1, 2)}
+        # Mode 1 without its FIXED_HEADROOM: the scale is what this script measures.
+        return {m: com.commission(log, fd_fmu, mode=m, headroom=1.0 if m == 1 else None)[0] for m in (1, 2)}
 
 
 def fault_free(seed: int, sets: dict, dist: str, duration: float, noise: float) -> dict:
