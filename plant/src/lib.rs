@@ -259,24 +259,30 @@ impl<const N: usize, P: PlantArm<N>> ArmPlant<N, P> {
         }
     }
 
-    /// The smooth start s(t) = ½ (1 − cos(π t / t_ramp)) for t < t_ramp, then 1, and ṡ.
-    fn start_ramp(&self, t: f64) -> (f64, f64) {
-        let p = &self.p;
-        if t < p.t_ramp && p.t_ramp > 0.0 {
-            let x = std::f64::consts::PI * t / p.t_ramp;
+    /// The smooth start s(t), ṡ and s̈: the quintic s = 10x³ − 15x⁴ + 6x⁵, x = t / t_ramp, for
+    /// t < t_ramp, then 1. Its ṡ and s̈ vanish at both ends, so the reference's acceleration is
+    /// continuous: a fade-in whose s̈ steps at t_ramp (as ½(1 − cos πx) does, by π²/2 / t_ramp²)
+    /// kicks the arm at the end of its start, a transient the observers answer and a fault-free
+    /// commissioning log does not contain.
+    fn start_ramp(&self, t: f64) -> (f64, f64, f64) {
+        let tr = self.p.t_ramp;
+        if t < tr && tr > 0.0 {
+            let x = t / tr;
+            let u = 1.0 - x;
             (
-                0.5 * (1.0 - math::cos(x)),
-                0.5 * std::f64::consts::PI / p.t_ramp * math::sin(x),
+                x * x * x * (10.0 - 15.0 * x + 6.0 * x * x),
+                30.0 * x * x * u * u / tr,
+                60.0 * x * u * (1.0 - 2.0 * x) / (tr * tr),
             )
         } else {
-            (1.0, 0.0)
+            (1.0, 0.0, 0.0)
         }
     }
 
     /// Trajectory 1 at `t`: offset + amplitude·sin(2πft), faded in smoothly.
     fn sine_reference(&self, t: f64) -> (Vector<N>, Vector<N>) {
         let p = &self.p;
-        let (s, ds) = self.start_ramp(t);
+        let (s, ds, _) = self.start_ramp(t);
         let mut q = Vector::zeros();
         let mut qd = Vector::zeros();
         for i in 0..N {
@@ -295,13 +301,7 @@ impl<const N: usize, P: PlantArm<N>> ArmPlant<N, P> {
     /// q_offset; q̇ and q̈ are the exact derivatives (product rule with ṡ, s̈).
     pub fn excitation(&self, t: f64) -> [Vector<N>; 3] {
         let p = &self.p;
-        let (s, ds) = self.start_ramp(t);
-        let dds = if t < p.t_ramp && p.t_ramp > 0.0 {
-            let w = std::f64::consts::PI / p.t_ramp;
-            0.5 * w * w * math::cos(w * t)
-        } else {
-            0.0
-        };
+        let (s, ds, dds) = self.start_ramp(t);
         let [d, dd, ddd] = fourier(p.exc_freq, &p.exc_a, &p.exc_b, t);
         let q = Vector::from(p.q_offset) + s * d;
         let qd = s * dd + ds * d;

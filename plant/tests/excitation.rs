@@ -48,6 +48,28 @@ fn excitation_derivatives_are_the_analytic_ones() {
 }
 
 #[test]
+fn the_acceleration_is_continuous_at_the_end_of_the_start_ramp() {
+    // A step of q̈_ref at t_ramp kicks the arm at the end of its start (the old
+    // ½(1 − cos πt/t_ramp) fade-in stepped s̈ by π²/2 there: 4.9 s⁻² × Δ(t_ramp)).
+    let plant = initialized(excitation_params());
+    let t_ramp = plant.p.t_ramp;
+    let dt = 1e-7;
+    let [_, _, before] = plant.excitation(t_ramp - dt);
+    let [_, _, after] = plant.excitation(t_ramp + dt);
+    let [_, _, start] = plant.excitation(0.0);
+    for i in 0..3 {
+        assert!(
+            (after[i] - before[i]).abs() < 1e-4,
+            "joint {}: q̈ {} before t_ramp, {} after",
+            i + 1,
+            before[i],
+            after[i]
+        );
+        assert_eq!(start[i], 0.0, "joint {}: the arm starts at rest", i + 1);
+    }
+}
+
+#[test]
 fn excitation_starts_at_rest_at_q_offset_and_is_periodic() {
     let p = excitation_params();
     let plant = initialized(p.clone());

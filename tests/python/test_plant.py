@@ -102,10 +102,9 @@ def test_default_run_tracks_the_reference(plant_fmu):
     # The PD (about 4 Hz closed-loop bandwidth, no integral action, no acceleration feed-forward)
     # lags the sine reference by about (B_ii qdd_ref + Fv_i qd_ref + Fc_i) / Kp_i:
     # (49 * 0.99 + 30 * 0.63 + 10) / 20000 = 0.004, (7.2 * 2.4 + 10 * 1.1 + 5) / 4000 = 0.008,
-    # (0.2 * 5.9 + 1 * 1.9 + 0.5) / 150 = 0.024 rad. Measured after the smooth start (t >= 1.25 s:
-    # the reference's acceleration jumps at t_ramp = 1 s, the transient decays in ~40 ms):
-    # 0.0032, 0.0079, 0.0223 rad; over the whole run, the end of the ramp included:
-    # 0.0090, 0.0184, 0.0403 rad.
+    # (0.2 * 5.9 + 1 * 1.9 + 0.5) / 150 = 0.024 rad. Measured after the smooth start (t >= 1.25 s):
+    # 0.0033, 0.0080, 0.0223 rad; over the whole run, the start included (the fade-in's s' peaks
+    # at 1.875 / t_ramp at t = 0.5 s): 0.0092, 0.0183, 0.0406 rad.
     after_start = result["time"] >= 1.25
     assert np.all(error[after_start].max(axis=0) < [0.005, 0.010, 0.030])
     assert np.all(error.max(axis=0) < [0.015, 0.030, 0.060])
