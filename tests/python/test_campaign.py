@@ -176,8 +176,9 @@ def test_commissioned_campaign(tmp_path, dist, fd_fmu):
     common = {"model_error": 0.2, "error_params": "all", "noise_seed": "random",
               "commission": True, "commission_duration": 20.0, "t_end": 5.0}
     doc = {"campaign": {"name": "commissioned", "seed": 11},
-           # t_settle past the reference's fade-in (its acceleration steps at t_ramp = 1 s raise the
-           # momentum observer's Δτ̂_1 above its commissioned threshold: 1.25 x at 1.05 s here).
+           # t_settle past the reference's fade-in (the cosine fade-in before commit 1f420c3 stepped
+           # its acceleration at t_ramp = 1 s, which raised the momentum observer's Δτ̂_1 to 1.25 x
+           # its commissioned threshold at 1.05 s here).
            "set": [{**common, "name": "fault", "kind": "actuator", "joint": 1, "size_rel": 0.5, "onset": 3.0,
                     "diagnosers": [["uio", "suboptimal"], ["momentum", "suboptimal"]], "fd": {"t_settle": 1.5}},
                    {**common, "law": "suboptimal", "name": "free", "kind": "none"},
