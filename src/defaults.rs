@@ -306,7 +306,9 @@ pub const KD: f64 = 7.0;
 /// **Unanimous latch**: a row with t_confirm of evidence and no other row with any latches at
 /// once, not at the end of t_window (latch rule 2); t_window only bounds the wait when the
 /// evidence is mixed. The paper's actuator faults get their code 28–139 ms after the onset
-/// instead of ~400 ms (`./run`), with the same codes.
+/// instead of ~400 ms (`./run`), with the same codes. Nor does less than t_confirm of other
+/// evidence hold back a row whose latest t_confirm came alone (`Evidence::prevailing`): on a
+/// Panda actuator-4 step one sample of r_q6, 7 ms before r_τ4 rose, kept the code to 322 ms.
 ///
 /// **GOS local feedback (18), Kp = 12 s⁻², Kd = 7 s⁻¹**, chosen on evidence. Component i of
 /// observer i runs on the model with ρ_i = Kp e_i + Kd ė_i; linearised,

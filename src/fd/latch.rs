@@ -50,10 +50,14 @@
 //! 2. **Isolation window.** The first flag of an episode opens a window of `t_window`. Once a
 //!    row has `t_confirm` of evidence in it and no other row has any, it is latched at once
 //!    (if the episode is older than `t_persist` or has a jump or kink: before, sensor evidence
-//!    may still be provisional). With mixed evidence, at the window's end the row with the most
-//!    evidence in it is latched, if it has at least `t_confirm`; otherwise, if residuals were
-//!    raised for `t_confirm` in it, "unknown" (−1) is latched. t_fault is the window's first
-//!    flag.
+//!    may still be provisional). So is the row of the latest evidence once it has had
+//!    `t_confirm` of it with no other row's in between, if all the other rows together have
+//!    less than `t_confirm`: one GOS residual of another joint flashing for a sample as the
+//!    fault's coupling reaches it would otherwise hold the fault's code to the window's end
+//!    (measured on a Panda actuator-4 step: r_q6 for one sample, 7 ms before r_τ4 rose).
+//!    With evidence more mixed than that, at the window's end the row with the most evidence
+//!    in it is latched, if it has at least `t_confirm`; otherwise, if residuals were raised for
+//!    `t_confirm` in it, "unknown" (−1) is latched. t_fault is the window's first flag.
 //! 3. **Replacement.** A latched row is replaced only by a row that refines it, within the
 //!    episode that latched it (until every residual has been 0 for the filter's settling time),
 //!    when the net evidence (+1 for each sample resolved to the new row, −1 for each resolved to
@@ -132,6 +136,8 @@ struct Evidence<const N: usize> {
     sensor: [u64; N],
     /// Several actuators: the mask with the majority so far and its net count.
     several: (u64, u64),
+    /// The row of the latest evidence and how much it has had since another row last had any.
+    latest: (Isolation, u64),
 }
 
 impl<const N: usize> Evidence<N> {
@@ -140,6 +146,7 @@ impl<const N: usize> Evidence<N> {
             actuator: [0; N],
             sensor: [0; N],
             several: (0, 0),
+            latest: (Isolation::None, 0),
         }
     }
 
@@ -148,6 +155,10 @@ impl<const N: usize> Evidence<N> {
     }
 
     fn add_n(&mut self, row: Isolation, n: u64) {
+        self.latest = match self.latest {
+            (r, m) if r == row => (row, m + n),
+            _ => (row, n),
+        };
         match row {
             Isolation::Actuator(j) => self.actuator[j] += n,
             Isolation::Sensor(j) => self.sensor[j] += n,
@@ -190,6 +201,19 @@ impl<const N: usize> Evidence<N> {
             (Some((row, n)), None) if n >= confirm => Some(row),
             _ => None,
         }
+    }
+
+    /// The row of the latest evidence, if it has had `confirm` of it since any other row had
+    /// some and all the other rows together have less than `confirm`: a pattern flashing for
+    /// a few samples before the fault's own (one GOS residual of another joint as the fault's
+    /// coupling reaches it) is no dissent once the fault's row has held for t_confirm alone.
+    /// Evidence that keeps alternating, or provisional evidence that a later row contradicts
+    /// (t_persist), still waits for the window's end.
+    fn prevailing(&self, confirm: u64) -> Option<Isolation> {
+        let (row, run) = self.latest;
+        let own = self.rows().find(|&(r, _)| r == row).map_or(0, |(_, n)| n);
+        let others: u64 = self.rows().map(|(_, n)| n).sum::<u64>() - own;
+        (run >= confirm && others < confirm).then_some(row)
     }
 
     /// The row with the most evidence and its count (ties: the first in [`Self::rows`]).
@@ -484,6 +508,7 @@ impl<const N: usize> Latcher<N> {
         let unanimous = w
             .evidence
             .unanimous(s.confirm, s.actuator_faults_only)
+            .or_else(|| w.evidence.prevailing(s.confirm))
             .filter(|_| settled);
         if w.samples < s.window && unanimous.is_none() {
             return None;
@@ -662,6 +687,59 @@ mod tests {
         assert_eq!(latches.len(), 1);
         let close = |a: f64, b: f64| (a - b).abs() < 1e-12;
         assert!(close(latches[0].t_fault, 0.010) && close(latches[0].t_isolated, 0.309));
+    }
+
+    #[test]
+    fn a_stray_sample_before_the_faults_own_pattern_does_not_hold_it_to_the_windows_end() {
+        // As on a Panda actuator-4 step: one GOS residual of another joint flashes for one
+        // sample (the sensor-2 pattern, actuator 2 without a jump at t_persist = 0), then
+        // r_τ1 alone: actuator 1 once it has held for t_confirm, not at the window's end.
+        let s = LatchSamples {
+            persist: 0,
+            ..samples()
+        };
+        let (codes, changes) = feed(
+            &mut Latcher::new(),
+            &s,
+            &mut 0,
+            &[
+                (0, 0b010, 1),
+                (0, 0, 6),
+                (0b001, 0, 9),
+                (0b001, 0, 1),
+                (0b001, 0, 400),
+            ],
+        );
+        assert_eq!(codes, [0, 0, 0, 1, 1]);
+        assert!(matches!(changes.last(), Some(Change::Isolated(l))
+            if (l.t_fault - 0.001).abs() < 1e-12 && (l.t_isolated - 0.017).abs() < 1e-12));
+        // Dissent of t_confirm still waits for the window's end: actuators 1 and 2 alternate
+        // (10 samples each), then r_τ1 alone holds, but against t_confirm of actuator 2.
+        let (codes, _) = feed(
+            &mut Latcher::new(),
+            &s,
+            &mut 0,
+            &[
+                (0b001, 0, 2),
+                (0b010, 0, 1),
+                (0b001, 0, 2),
+                (0b010, 0, 1),
+                (0b001, 0, 2),
+                (0b010, 0, 1),
+                (0b001, 0, 2),
+                (0b010, 0, 1),
+                (0b001, 0, 2),
+                (0b010, 0, 1),
+                (0b010, 0, 5),
+                (0b001, 0, 270),
+                (0b001, 0, 20),
+            ],
+        );
+        assert_eq!(
+            codes[11], 0,
+            "actuator 1 and 2 each with t_confirm: the window's end decides"
+        );
+        assert_eq!(codes[12], 1);
     }
 
     #[test]
