@@ -11,7 +11,8 @@ plant with the design faults and the model error, turned into gains by the rules
 (src/defaults.rs, `Gains::from_bounds`). The thresholds are calibrated here as for the 3-link
 arm (`calibrate.py`): margin x the largest fault-free residual after t_settle, over a tuning set
 of fault-free runs of plants whose per-body masses, inertias, rotor inertias and viscous
-frictions are each off by an independent uniform draw in +-`error` (seeded), with both laws;
+frictions are each off by an independent uniform draw in +-`error` (seeded), with both laws, at
+the plant's sensor noise and at `--noise-margin` x it (2, as `commission`);
 T_kink as `commission` sets it (KINK_MARGIN x the largest kink statistic of q_meas, here the
 FD's own `kink_slope` output with T_kink probed at KINK_PROBE); the result, gains and
 thresholds, is a JSON object of FD start values.
@@ -34,7 +35,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .calibrate import T_SETTLE, residual_maxima
-from .commission import KINK_FLOOR, KINK_MARGIN
+from .commission import KINK_FLOOR, KINK_MARGIN, NOISE_MARGIN
 from .master import joints, simulate
 from .scenarios import LAWS
 
@@ -63,6 +64,12 @@ def model_error(plant_fmu: str, rng: np.random.Generator, level: float) -> dict[
             for key in keys:
                 out[key] = start[key] * f
     return out
+
+
+def noisier(plant_fmu: str, factor: float) -> dict[str, float]:
+    """Plant parameters with every joint's sensor noise std `factor` x its start value."""
+    start = start_values(plant_fmu)
+    return {f"noise_std[{j}]": factor * start[f"noise_std[{j}]"] for j in range(1, joints(plant_fmu) + 1)}
 
 
 def fault_free_set(plant_fmu: str, seed: int, draws: int, level: float) -> list[tuple[str, dict]]:
@@ -119,14 +126,22 @@ def read_json(path: str) -> dict:
 
 
 def calibrate(plant: str, fd: str, gains: dict, level: float = 0.02, draws: int = 4, seed: int = 100,
-              margin: float = 1.25, t_end: float = 10.0, verbose: bool = True, workers: int = 1) -> dict:
+              margin: float = 1.25, t_end: float = 10.0, verbose: bool = True, workers: int = 1,
+              noise_margin: float = NOISE_MARGIN) -> dict:
     """FD start values: `gains` and T_tau[j], T_q[k] = margin x the larger of the two laws'
-    fault-free maxima over `fault_free_set(plant, seed, draws, level)`; T_kink[j] = KINK_MARGIN x
-    the largest kink statistic of q_meas[j] over the same runs, at least KINK_FLOOR."""
+    fault-free maxima over `fault_free_set(plant, seed, draws, level)`, run at the plant's sensor
+    noise and, with `noise_margin` > 1, again at `noise_margin` x it (`noisier`); T_kink[j] =
+    KINK_MARGIN x the largest kink statistic of q_meas[j] over the same runs, at least KINK_FLOOR.
+    As in `commission`: the first kink of a run opens an episode, so a T_kink set at the plant's
+    noise alone latches a sensor fault on a noisier sensor with no residual raised."""
     n = joints(fd)
     tau_max, rho_max, kink_max = np.zeros(n), np.zeros(n), np.zeros(n)
     probe = {f"T_kink[{j + 1}]": KINK_PROBE for j in range(n)}
-    cases = [(law, name, params) for law in LAWS for name, params in fault_free_set(plant, seed, draws, level)]
+    tuning = fault_free_set(plant, seed, draws, level)
+    if noise_margin > 1.0:
+        tuning += [(f"{name}, noise x {noise_margin:g}", {**params, **noisier(plant, noise_margin)})
+                   for name, params in tuning]
+    cases = [(law, name, params) for law in LAWS for name, params in tuning]
     runs = run_all([(plant, fd, t_end, params, {**gains, **probe, "law": LAWS[law]}) for law, _, params in cases],
                    workers)
     for (law, name, _), run in zip(cases, runs):
@@ -158,7 +173,8 @@ def held_out_cases(plant: str, actuator: float = 0.1, sensor_deg: float = 2.0, l
                    seed: int = 200, ramp_deg: float = 0.0) -> list[Case]:
     """For every joint j: an actuator step of `actuator` x tau_max[j] and a sensor step of
     `sensor_deg` degrees, signs alternating with j, each on its own model-error draw (numpy
-    default_rng(seed)) with its own noise seed and onset in 3-5 s; and two fault-free runs;
+    default_rng(seed)) with its own noise seed and onset in 3-5 s; two fault-free runs, and the
+    same two at NOISE_MARGIN x the sensor noise;
     with `ramp_deg` > 0, then a sensor ramp of that size over 1 s on every joint (drawn after the
     rest, so the other cases do not change). Fault codes: j actuator j, N + j sensor j, 0 none."""
     n = joints(plant)
@@ -182,6 +198,11 @@ def held_out_cases(plant: str, actuator: float = 0.1, sensor_deg: float = 2.0, l
         cases.append(Case(name=f"fault-free #{k + 1}",
                           plant={**model_error(plant, rng, level), "noise_seed": int(rng.integers(1000, 2000))},
                           code=0, t_fault=math.inf))
+    # The same plants at the noise the thresholds hold at (calibrate's noise_margin), other seeds;
+    # no draw of rng, so that the other cases do not change.
+    cases += [Case(name=f"{c.name}, noise x {NOISE_MARGIN:g}",
+                   plant={**c.plant, **noisier(plant, NOISE_MARGIN), "noise_seed": c.plant["noise_seed"] + 1},
+                   code=0, t_fault=math.inf) for c in cases[-2:]]
     for j in range(1, n + 1) if ramp_deg > 0 else ():
         value = (-1.0 if j % 2 else 1.0) * math.radians(ramp_deg)
         t_fault = float(rng.uniform(3.0, 5.0))
@@ -247,6 +268,8 @@ def main(argv=None):
     cal.add_argument("--gains", required=True, help="JSON of fd_bounds --json")
     cal.add_argument("--draws", type=int, default=4)
     cal.add_argument("--margin", type=float, default=1.25)
+    cal.add_argument("--noise-margin", type=float, default=NOISE_MARGIN,
+                     help="the thresholds also hold at this factor on the sensor noise (1: the plant's noise only)")
     cal.add_argument("--write", metavar="FILE")
     dia = sub.choices["diagnose"]
     dia.add_argument("--fd-params", required=True)
@@ -256,7 +279,7 @@ def main(argv=None):
     args = ap.parse_args(argv)
     if args.command == "calibrate":
         out = calibrate(args.plant, args.fd, read_json(args.gains), args.error, args.draws, margin=args.margin,
-                        workers=args.workers)
+                        workers=args.workers, noise_margin=args.noise_margin)
         text = json.dumps(out, indent=2)
         if args.write:
             with open(args.write, "w") as f:

@@ -7,11 +7,12 @@ For each robot, the workflow of docs/robots.md ("Your own arm"):
    on plants 2 % off, turned into gains by the rules (8) and (11);
 2. thresholds: `python -m manipulator_fd.arm calibrate`, 1.25 x the largest fault-free residual
    over a tuning set (2 nominal plants and 8 plants with every body's m, I, Jm, Fv independently
-   off by up to +-2 %, seed 100), both laws;
+   off by up to +-2 %, seed 100), both laws, at the plant's sensor noise and at twice it;
 3. judged on the held-out set (`arm.held_out_cases`, seed 200: other model-error draws, noise
    seeds and onsets in 3-5 s): for every joint an actuator step of 10 % of its torque limit
    (UR5 15 N.m on the three big joints, 2.8 N.m on the wrist; Panda 8.7 and 1.2 N.m) and a
-   2 degree sensor step, plus fault-free runs, with both laws.
+   2 degree sensor step, plus fault-free runs at the plant's noise and at twice it, with both
+   laws (without the noise margin of step 2 the UR5 raised a residual in one of the latter).
 
 Every faulty run must latch the injected fault's code (j actuator j, N + j sensor j) within
 300 ms of its onset, and no run may raise a residual or a code before it (fault-free: at all).
@@ -57,8 +58,8 @@ def test_the_commissioned_fd_isolates_every_joints_faults_and_raises_nothing_fau
     n = arm.joints(fd)
     assert n == {"ur5": 6, "panda": 7}[robot]
     assert sorted(c.code for c in cases if c.code) == list(range(1, 2 * n + 1))
-    # T_kink from the arm's own kink statistic (measured 5e-6 to 2.6e-5 rad), not the 3-link
-    # arm's default.
+    # T_kink from the arm's own kink statistic at twice its noise (measured 1.0e-5 to 6.7e-5
+    # rad), not the 3-link arm's default.
     assert all(arm.KINK_FLOOR < params[f"T_kink[{j}]"] < 1e-4 for j in range(1, n + 1))
     verdicts = arm.diagnose(plant, fd, params, cases, verbose=False, workers=2)
     wrong = [f"{v.law} {v.case.name}: code {v.fault}, want {v.case.code}"
