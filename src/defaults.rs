@@ -235,21 +235,21 @@ pub fn thresholds_off_their_step(p: &FdParams<N>) -> bool {
 /// Actuator thresholds T_τ of (13) \[N·m\]: 1.25 × the fault-free max |Δτ̂_j| of the calibration
 /// (see the module docs), the larger of the two laws.
 ///
-/// `python -m manipulator_fd.calibrate` printed (fault-free max over the set, N·m):
-/// super-twisting [33.54, 11.36, 0.85], suboptimal [26.04, 9.32, 0.69]; both from the
-/// plant with m2, m3 +9.3 %, +8.0 % (draw #4), i.e. the gravity error. T_τ1 is 84 % of the
-/// paper's −50 N·m fault: the filter (12) alone takes ~280 ms to reach that; the detection
+/// `python -m manipulator_fd.calibrate` printed (fault-free max over the set, N·m; plant of
+/// commit 1f420c3, the quintic fade-in): super-twisting [32.75, 11.36, 0.86], suboptimal
+/// [26.06, 9.33, 0.69]; joints 1 and 2 from the plant with m2, m3 +9.3 %, +8.0 % (draw #4),
+/// i.e. the gravity error. T_τ1 is 82 % of the paper's −50 N·m fault: the filter (12) alone takes ~280 ms to reach that; the detection
 /// comes earlier (95–130 ms, and first by the GOS) because the injection overshoots while the
 /// observer regains the sliding.
-pub const T_TAU: [f64; N] = [41.93, 14.21, 1.06];
+pub const T_TAU: [f64; N] = [40.94, 14.20, 1.09];
 
 /// Sensor thresholds T_q,k of (19)-(20) \[rad/s²\]: 1.25 × the fault-free max over observers
 /// i ≠ k of |ρ̃_k^(i)|, the larger of the two laws.
 ///
 /// `python -m manipulator_fd.calibrate` printed (fault-free max over the set, rad/s²):
-/// super-twisting [0.629, 1.322, 4.026], suboptimal [0.578, 1.011, 3.154]: every entry is
+/// super-twisting [0.633, 1.320, 4.026], suboptimal [0.578, 1.008, 3.146]: every entry is
 /// the super-twisting one.
-pub const T_Q: [f64; N] = [0.786, 1.653, 5.033];
+pub const T_Q: [f64; N] = [0.792, 1.650, 5.032];
 
 /// Gains K_O of the generalized-momentum observer (`actuator_observer = 2`) \[1/s\]: its r is
 /// Δτ − η through 1/(1 + s/K_O). 20 1/s (time constant 50 ms, a third of the filter (12)'s) is
@@ -305,7 +305,7 @@ pub const KD: f64 = 7.0;
 ///
 /// **Unanimous latch**: a row with t_confirm of evidence and no other row with any latches at
 /// once, not at the end of t_window (latch rule 2); t_window only bounds the wait when the
-/// evidence is mixed. The paper's actuator faults get their code 28–139 ms after the onset
+/// evidence is mixed. The paper's actuator faults get their code 28–138 ms after the onset
 /// instead of ~400 ms (`./run`), with the same codes. Nor does less than t_confirm of other
 /// evidence hold back a row whose latest t_confirm came alone (`Evidence::prevailing`): on a
 /// Panda actuator-4 step one sample of r_q6, 7 ms before r_τ4 rose, kept the code to 322 ms.

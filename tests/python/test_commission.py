@@ -29,7 +29,7 @@ T_SETTLE = 1.0
 T_DIAGNOSE = 1.5
 THRESHOLDS = [f"T_{x}[{i}]" for x in ("tau", "q", "kink") for i in (1, 2, 3)]
 #: The FMU's default thresholds, calibrated for the nominal model with +-10 % errors.
-DEFAULT_T_TAU = [41.93, 14.21, 1.06]
+DEFAULT_T_TAU = [40.94, 14.20, 1.09]
 
 
 @pytest.mark.timeout(120)
