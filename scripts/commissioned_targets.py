@@ -2,7 +2,7 @@
 
     PYTHONPATH=python .venv/bin/python scripts/commissioned_targets.py [--draws 10] [--first 1]
            [--fault-free 600] [--no-faults] [--only TEXT] [--dist dist] [--fd FMU] [--laws 1,2]
-           [--noise-margin 1] [--json OUT.json]
+           [--noise-margin 1] [--set NAME=VALUE ...] [--json OUT.json]
 
 For each draw (identify.drawn_plant(seed): m, lc, I, Jm, Fv, Fc each off by an independent uniform
 +-20 %): 60 s of trajectory = 2 with the plant's noise, commissioned (both laws, one threshold
@@ -164,6 +164,8 @@ def main(argv=None):
                     help="the 'before': diagnose with the FD's defaults (nominal model and thresholds), no commissioning")
     ap.add_argument("--noise-margin", type=float, default=com.NOISE_MARGIN,
                     help="commission's --noise-margin: thresholds that hold up to k x the log's sensor noise")
+    ap.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                    help="an FD start value on top of the commissioned ones (repeatable)")
     ap.add_argument("--json", help="write every result row as JSON")
     args = ap.parse_args(argv)
     plant_fmu = os.path.join(args.dist, "ManipulatorPlant.fmu")
@@ -181,6 +183,9 @@ def main(argv=None):
             base_err = float(np.max(np.abs(result.base - truth) / np.abs(truth)))
             if args.nominal:
                 out = {f"T_tau[{i}]": com.fd_start(fd_fmu, f"T_tau[{i}]") for i in (1, 2, 3)}
+            for item in args.set:
+                name, value = item.split("=", 1)
+                out[name] = json.loads(value)
             onset = round(float(np.random.default_rng(1000 + seed).uniform(2.5, 5.5)), 3)
             t_tau = [round(out[f"T_tau[{i}]"], 2) for i in (1, 2, 3)]
             print(f"draw {seed}: base-parameter error max {100 * base_err:.3f} %, T_tau = {t_tau}, onset {onset} s",

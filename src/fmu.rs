@@ -522,6 +522,15 @@ pub fn table<M: Embeds<FdModel<N, P>>, const N: usize, P: FdArm<N>>() -> Vec<Var
     .unit("Hz")
     .range(0.0, 499.0);
     t.real(
+        "st_velocity_cutoff",
+        Shape::Scalar,
+        "Super-twisting UIO (law = 1; beyond the paper): cut-off of a first-order low-pass zbar1 of z1; the model's n(q, qd) is evaluated at qd_hat + zbar1 (the mean velocity of q_hat) instead of qd_hat, which a held q_meas biases under a large unknown input; 0 = qd_hat (the paper). commission sets it",
+        |m, _| m.embedded().params.st_velocity_cutoff,
+    )
+    .parameter(|m, _, x| m.embedded_mut().params.st_velocity_cutoff = x)
+    .unit("Hz")
+    .range(0.0, 499.0);
+    t.real(
         "so_chatter_cutoff",
         Shape::Scalar,
         "Suboptimal UIO (law = 2; beyond the paper): cut-off of a second-order Butterworth low-pass on B z2 before the filter (12), against the wander of z2 near the velocity reversals; 0 = none. commission sets it",

@@ -85,6 +85,7 @@ fn coupled_steps_allocate_nothing(threshold_mode: i32, actuator_observer: i32) {
         ("c_b[2]", 0.05),
         ("T_rev[3]", 0.1),
         ("st_chatter_cutoff", 30.0),
+        ("st_velocity_cutoff", 0.2),
         ("so_chatter_cutoff", 15.0),
     ] {
         set(&mut fd, name, x);
@@ -104,7 +105,7 @@ fn coupled_steps_allocate_nothing(threshold_mode: i32, actuator_observer: i32) {
     }
     fd.initialize(0.0, &mut log).unwrap();
     let p = fd.diagnoser().unwrap().params();
-    assert!(p.extrapolates_q() && p.chatter_cutoff() == 30.0);
+    assert!(p.extrapolates_q() && p.chatter_cutoff() == 30.0 && p.velocity_cutoff() == 0.2);
     let h = 1e-3;
     let before = allocations();
     for k in 0..10_000 {

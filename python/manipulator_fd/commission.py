@@ -169,7 +169,7 @@ NOISE_SEED = 20261218
 #: super-twisting Delta tau_hat error on 0.2 x steps of joints 1, 2 from 3.7-15 % to 0.3-1.2 %; its
 #: fault-free floor on joint 1 is 1.2-2.0 N.m over 600 s on plants 11-20, against 6-9 N.m before
 #: (docs/calibration.md); ``--paper-sampling`` leaves them off.
-ST_SAMPLING = {"st_extrapolate_q": True, "st_chatter_cutoff": 30.0}
+ST_SAMPLING = {"st_extrapolate_q": True, "st_chatter_cutoff": 30.0, "st_velocity_cutoff": 0.2}
 #: The suboptimal UIO's refinement that `commission` turns on (law 2 only): a 15 Hz Butterworth on
 #: B z2 before the filter (12). With q_meas held over the sample, the suboptimal z2 wanders on the
 #: sensor noise near every velocity reversal (no sawtooth of qd Ts there to dither its switching).

@@ -118,6 +118,16 @@ fn latch_samples<const N: usize>(p: &FdParams<N>) -> LatchSamples {
 /// zeros), and the FD restarts from it ([`Diagnoser::step`]).
 pub const RESTART_JUMP: f64 = 0.05;
 
+/// The per-step gain 1 − e^(−2π f_c h) of a first-order low-pass with cut-off `f_c` \[Hz\],
+/// exact for a step held over h; 0 for f_c = 0 (off).
+fn low_pass_gain(f_c: f64, h: f64) -> f64 {
+    if f_c > 0.0 {
+        1.0 - robot::math::exp(-2.0 * std::f64::consts::PI * f_c * h)
+    } else {
+        0.0
+    }
+}
+
 /// Whole samples in `duration` (tolerant to its decimal representation).
 fn samples_in(duration: f64) -> u64 {
     (duration / TS - 1e-6).ceil().max(0.0) as u64
@@ -209,6 +219,8 @@ pub struct Diagnoser<const N: usize, R> {
     /// set rather than at every sample.
     settle_samples: u64,
     latch_samples: LatchSamples,
+    /// The per-step gain of the UIO's low-pass z̄1 ([`FdParams::st_velocity_cutoff`]).
+    z1_gain: f64,
 }
 
 impl<const N: usize, R> Diagnoser<N, R>
@@ -260,6 +272,7 @@ where
             latcher: Latcher::new(),
             settle_samples: samples_in(params.t_settle),
             latch_samples: latch_samples(&params),
+            z1_gain: low_pass_gain(params.velocity_cutoff(), params.h),
             model,
             params,
         }
@@ -316,6 +329,7 @@ where
         self.load_filter.set_coefficients(params.filter());
         self.settle_samples = samples_in(params.t_settle);
         self.latch_samples = latch_samples(&params);
+        self.z1_gain = low_pass_gain(params.velocity_cutoff(), params.h);
         self.params = params;
         Ok(())
     }
@@ -378,7 +392,7 @@ where
         let b = match &mut self.actuator {
             ActuatorEstimator::Uio(uio) => {
                 // B(q̄) and n̂(q̄, χ̂2) from one evaluation (one trigonometry of q̄).
-                let (b, n_hat) = self.model.inertia_and_n(q_meas, uio.chi2());
+                let (b, n_hat) = self.model.inertia_and_n(q_meas, &uio.velocity());
                 // st_extrapolate_q: q̄ between samples along χ̂2 of the sample's start, so e1
                 // carries no sawtooth of q̇ Ts (FdParams::st_extrapolate_q).
                 let q_between;
@@ -391,7 +405,21 @@ where
                 } else {
                     inputs
                 };
-                uio.step(&InertiaFactor::new(&b), &n_hat, uio_inputs, &gains, h);
+                // z̄1 follows z1 from t_settle on: before, z1 carries the UIO's convergence from
+                // χ̂2(0) = 0, which a low-pass of 0.2 Hz would hold for seconds.
+                let z1_gain = if self.samples >= self.settle_samples {
+                    self.z1_gain
+                } else {
+                    0.0
+                };
+                uio.step(
+                    &InertiaFactor::new(&b),
+                    &n_hat,
+                    uio_inputs,
+                    &gains,
+                    z1_gain,
+                    h,
+                );
                 self.raw_dtau = b * uio.z2();
                 b
             }
@@ -682,6 +710,7 @@ mod tests {
             st_extrapolate_q: false,
             st_chatter_cutoff: 0.0,
             so_chatter_cutoff: 0.0,
+            st_velocity_cutoff: 0.0,
             h,
             lambda: Vector3::new(8.0, 9.0, 8.0),
             alpha: Vector3::new(20.0, 30.0, 20.0),

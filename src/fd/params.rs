@@ -72,6 +72,13 @@ pub struct FdParams<const N: usize> {
     /// [`ChatterFilter`](super::filter::ChatterFilter) on B(q̄) z2 before the filter (12)
     /// \[Hz\]; 0 = none. In [0, 500).
     pub st_chatter_cutoff: f64,
+    /// Super-twisting UIO (law 1 only; beyond the paper): cut-off f_v of a first-order low-pass
+    /// z̄1 of z1 \[Hz\]; n̂ of (3) is then evaluated at χ̂2 + z̄1 instead of χ̂2. 0 = χ̂2 (the
+    /// paper). In [0, 500). With q̄ held over the sample, z2 = α sign e1 can hold a large
+    /// B⁻¹Δτ only by a lopsided duty cycle of sign e1, and then z1 = λ √|e1| sign e1 has a
+    /// mean: χ̂1 moves at χ̂2 + z1, so on average χ̂2 = q̇ − z̄1, and n̂'s friction at χ̂2 is
+    /// read at a velocity the arm does not have (docs/calibration.md#super-twisting-bias).
+    pub st_velocity_cutoff: f64,
     /// Suboptimal UIO (law 2 only; beyond the paper): cut-off f_c of the same
     /// [`ChatterFilter`](super::filter::ChatterFilter) on B(q̄) z2 before the filter (12)
     /// \[Hz\]; 0 = none. In [0, 500). The suboptimal z2 is continuous, but with q̄ held over
@@ -273,6 +280,7 @@ impl<const N: usize> FdParams<N> {
         for (name, cutoff) in [
             ("st_chatter_cutoff", self.st_chatter_cutoff),
             ("so_chatter_cutoff", self.so_chatter_cutoff),
+            ("st_velocity_cutoff", self.st_velocity_cutoff),
         ] {
             check(
                 (0.0..0.5 / TS).contains(&cutoff),
@@ -376,6 +384,15 @@ impl<const N: usize> FdParams<N> {
         self.st_extrapolate_q && self.law == Law::SuperTwisting
     }
 
+    /// The cut-off of the UIO's z1 low-pass in effect \[Hz\]: `st_velocity_cutoff` with law 1,
+    /// 0 (n̂ at χ̂2) with law 2, whose z1 is 0.
+    pub fn velocity_cutoff(&self) -> f64 {
+        match self.law {
+            Law::SuperTwisting => self.st_velocity_cutoff,
+            Law::Suboptimal => 0.0,
+        }
+    }
+
     /// The cut-off of the UIO's chatter pre-filter in effect \[Hz\]: `st_chatter_cutoff` with
     /// law 1, `so_chatter_cutoff` with law 2.
     pub fn chatter_cutoff(&self) -> f64 {
@@ -433,7 +450,7 @@ mod tests {
         );
 
         type Spoil = fn(&mut FdParams<3>);
-        let cases: [(Spoil, &str); 26] = [
+        let cases: [(Spoil, &str); 28] = [
             (|p| p.c_g[0] = -0.1, "c_g"),
             (|p| p.c_b[2] = f64::NAN, "c_b"),
             (|p| p.t_rev[1] = f64::INFINITY, "t_rev"),
@@ -442,6 +459,11 @@ mod tests {
             (|p| p.st_chatter_cutoff = -1.0, "st_chatter_cutoff"),
             (|p| p.so_chatter_cutoff = f64::NAN, "so_chatter_cutoff"),
             (|p| p.so_chatter_cutoff = 600.0, "so_chatter_cutoff"),
+            (
+                |p| p.st_velocity_cutoff = f64::INFINITY,
+                "st_velocity_cutoff",
+            ),
+            (|p| p.st_velocity_cutoff = -0.5, "st_velocity_cutoff"),
             (
                 |p| {
                     p.diff_order = DiffOrder::First;

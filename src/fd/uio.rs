@@ -36,6 +36,8 @@ pub struct Uio<const N: usize> {
     z1: Vector<N>,
     /// z2 applied over the last step.
     z2: Vector<N>,
+    /// z̄1, z1 through a first-order low-pass (`st_velocity_cutoff`; stays 0 when it is off).
+    z1_bar: Vector<N>,
 }
 
 impl<const N: usize> Uio<N> {
@@ -47,19 +49,23 @@ impl<const N: usize> Uio<N> {
             law: LawState::new(law, &Vector::zeros()),
             z1: Vector::zeros(),
             z2: Vector::zeros(),
+            z1_bar: Vector::zeros(),
         }
     }
 
     /// One explicit Euler step of length `h`.
     ///
     /// `inertia` is the factorisation of B(q̄) and `n_hat` = n̂(q̄, χ̂2) at this step, from the
-    /// caller's one evaluation of the model at q̄ (it also needs B(q̄) for (14)).
+    /// caller's one evaluation of the model at q̄ (it also needs B(q̄) for (14)), at the
+    /// velocity [`Uio::velocity`]. `z1_gain` is the per-step gain of the low-pass z̄1 of z1
+    /// (0: off).
     pub(crate) fn step(
         &mut self,
         inertia: &InertiaFactor<N>,
         n_hat: &Vector<N>,
         inputs: ObserverInputs<'_, N>,
         gains: &LawGains<N>,
+        z1_gain: f64,
         h: f64,
     ) {
         let ObserverInputs {
@@ -77,6 +83,9 @@ impl<const N: usize> Uio<N> {
             self.z1[j] = z1;
             self.z2[j] = z2;
         }
+        if z1_gain > 0.0 {
+            self.z1_bar += (self.z1 - self.z1_bar) * z1_gain;
+        }
         let f_hat = inertia.solve(&(tau - n_hat));
         self.chi1 += (self.chi2 + self.z1) * h;
         self.chi2 += (f_hat + self.z2) * h;
@@ -90,6 +99,13 @@ impl<const N: usize> Uio<N> {
     /// χ̂2, the velocity estimate.
     pub fn chi2(&self) -> &Vector<N> {
         &self.chi2
+    }
+
+    /// The velocity n̂(q̄, ·) is evaluated at: χ̂2 + z̄1, the mean rate of χ̂1 (χ̂1' = χ̂2 + z1),
+    /// which is χ̂2 when the low-pass is off. χ̂1 follows q̄, so its mean rate is q̇'s even when
+    /// a lopsided sign e1 gives z1 a mean and χ̂2 sits off q̇ by it.
+    pub fn velocity(&self) -> Vector<N> {
+        self.chi2 + self.z1_bar
     }
 
     /// z2 applied over the last step (raw, unfiltered).
@@ -116,7 +132,7 @@ mod tests {
         h: f64,
     ) {
         let (b, n_hat) = model.inertia_and_n(inputs.q_bar, &uio.chi2);
-        uio.step(&InertiaFactor::new(&b), &n_hat, inputs, gains, h);
+        uio.step(&InertiaFactor::new(&b), &n_hat, inputs, gains, 0.0, h);
     }
 
     struct Run {

@@ -56,8 +56,12 @@ The super-twisting refinements (law 1, UIO only; beyond the paper, src/fmu_doc.m
 st_extrapolate_q the UIO's position error at step s of a sample is q_bar + chi2_0 s h - chi1, where
 chi2_0 is the UIO's chi2 at the sample's first step (the model stays evaluated at q_bar); with
 st_chatter_cutoff = f_c > 0 the sample mean of B(q_bar) z2 goes through a second-order
-Butterworth low-pass at f_c (SciPy's design at fs = 1 kHz, direct form) before the filter (12).
-With law 2 both are ignored, and so_chatter_cutoff = f_c > 0 puts the same low-pass there (the
+Butterworth low-pass at f_c (SciPy's design at fs = 1 kHz, direct form) before the filter (12);
+with st_velocity_cutoff = f_v > 0 the UIO's model is evaluated at chi2 + z1_bar instead of chi2,
+z1_bar the UIO's z1 through a first-order low-pass z1_bar <- z1_bar + (1 - exp(-2 pi f_v h))
+(z1 - z1_bar), updated on each step after the model was evaluated with the previous z1_bar,
+from t_settle on (0 before).
+With law 2 all three are ignored, and so_chatter_cutoff = f_c > 0 puts the same low-pass there (the
 suboptimal refinement; law 1 ignores it).
 
 The four model evaluations of a step (UIO at (q_bar, chi2) or the momentum observer at
@@ -120,11 +124,13 @@ class Params:
     st_extrapolate_q: bool
     st_chatter_cutoff: float
     so_chatter_cutoff: float
+    st_velocity_cutoff: float
 
     VECTORS = ("l", "lc", "m", "I", "Jm", "kr", "Fv", "Fc", "lambda", "alpha", "U_M", "z_max", "T_tau", "T_q", "c_g", "c_b",
                "T_rev", "K_O")
     SCALARS = ("internal_step", "coulomb_velocity", "g", "alpha_star", "beta", "Kp", "Kd", "diff_L",
-               "filter_a", "filter_b", "t_settle", "v_rev", "st_chatter_cutoff", "so_chatter_cutoff")
+               "filter_a", "filter_b", "t_settle", "v_rev", "st_chatter_cutoff", "so_chatter_cutoff",
+               "st_velocity_cutoff")
     INTEGERS = ("law", "diff_order", "threshold_mode", "actuator_observer")
     BOOLEANS = ("momentum_filter", "st_extrapolate_q")
 
@@ -411,6 +417,11 @@ class NumpyFD:
         cutoff = p.st_chatter_cutoff if p.law == SUPER_TWISTING else p.so_chatter_cutoff
         self.chatter = Butterworth2(cutoff) if self.uio and cutoff > 0 else None
         self.chi2_0 = np.zeros(N)
+        # st_velocity_cutoff: z1_bar, z1 of the UIO through a first-order low-pass (exact for z1
+        # held over h); the UIO's model is evaluated at chi2 + z1_bar.
+        f_v = p.st_velocity_cutoff if st else 0.0
+        self.z1_gain = 1.0 - np.exp(-2.0 * np.pi * f_v * self.h) if f_v > 0 else 0.0
+        self.z1_bar = np.zeros(N)
         self.steps_in_sample = 0
         self.samples = 0
         self.settle_samples = int(np.ceil(p.t_settle / TS - 1e-6))
@@ -468,6 +479,10 @@ class NumpyFD:
         qd_eval = self.chi2.copy()
         if not self.uio:
             qd_eval[0] = v_hat
+        else:
+            qd_eval[0] = self.chi2[0] + self.z1_bar
+            if self.samples >= self.settle_samples:
+                self.z1_bar = self.z1_bar + (z1[0] - self.z1_bar) * self.z1_gain
         B, c_qd, ct_qd, g = self.arm.evaluate(q_eval, qd_eval)
         rhs = tau[None, :] - (c_qd + g + self.arm.friction(qd_eval))[rows]
         f_hat = np.linalg.solve(B[rows], rhs[..., None])[..., 0]

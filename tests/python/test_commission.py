@@ -68,7 +68,7 @@ def test_the_output_is_the_identified_model_and_margin_times_the_replayed_maxima
     assert set(out) == set(idf.MODEL_NAMES) | set(THRESHOLDS) | set(com.SAMPLING)
     assert {k: out[k] for k in idf.MODEL_NAMES} == result.fd_params
     assert {k: out[k] for k in com.SAMPLING} == {"st_extrapolate_q": True, "st_chatter_cutoff": 30.0,
-                                                 "so_chatter_cutoff": 15.0}
+                                                 "st_velocity_cutoff": 0.2, "so_chatter_cutoff": 15.0}
     tau = np.max([m[0] for m in maxima.values()], axis=0)
     rho = np.max([m[1] for m in maxima.values()], axis=0)
     assert [out[f"T_tau[{i}]"] for i in (1, 2, 3)] == pytest.approx(com.MARGIN * com.FIXED_HEADROOM * tau, rel=1e-12)
@@ -239,12 +239,12 @@ def test_the_commissioned_fd_isolates_a_small_fault(fault_runs, law, name):
 @pytest.mark.timeout(120)
 def test_the_super_twisting_refinements_lower_the_commissioned_floor(commissioned, excitation_log, fd_fmu):
     """The excitation log replayed into the commissioned super-twisting FD with and without
-    st_extrapolate_q and st_chatter_cutoff: without them the floor after t_settle is the chattering
+    st_extrapolate_q, st_chatter_cutoff and st_velocity_cutoff: without them the floor after t_settle is the chattering
     of z2 and the velocity-dependent bias of a held q_meas (measured 6.3-8.7 N.m on joint 1 on
     +-20 % plants); with them it falls several-fold (measured here: printed)."""
     out = commissioned[0]
     log = idf.read_log(excitation_log)
-    plain = {**out, "law": 1, "st_extrapolate_q": False, "st_chatter_cutoff": 0.0}
+    plain = {**out, "law": 1, "st_extrapolate_q": False, "st_chatter_cutoff": 0.0, "st_velocity_cutoff": 0.0}
     floor = {label: residual_maxima(replay(fd_fmu, log.tau, log.q_meas, params), T_SETTLE)[0]
              for label, params in (("paper", plain), ("refined", {**out, "law": 1}))}
     print(f"super-twisting, fault-free max |dtau_hat| on the log: {floor['paper']} -> {floor['refined']} N.m")

@@ -56,7 +56,7 @@ CONFIGURATION = {"threshold_mode": 2, **{f"c_g[{i}]": c for i, c in zip((1, 2, 3
                  **{f"T_rev[{i}]": c for i, c in zip((1, 2, 3), (2.0, 1.0, 0.1))}}
 MOMENTUM = {"actuator_observer": 2}
 #: The super-twisting refinements commission turns on (law 1 only).
-ST_SAMPLING = {"st_extrapolate_q": True, "st_chatter_cutoff": 30.0}
+ST_SAMPLING = {"st_extrapolate_q": True, "st_chatter_cutoff": 30.0, "st_velocity_cutoff": 0.2}
 #: The suboptimal refinement commission turns on (law 2 only).
 SO_SAMPLING = {"so_chatter_cutoff": 15.0}
 #: UIO: both laws in both threshold modes, super-twisting with its refinements; generalized momentum: each law with r unfiltered and
