@@ -66,7 +66,7 @@ def model_error(plant_fmu: str, rng: np.random.Generator, level: float) -> dict[
     return out
 
 
-def noisier(plant_fmu: str, factor: float) -> dict[str, float]:
+def noise_scaled(plant_fmu: str, factor: float) -> dict[str, float]:
     """Plant parameters with every joint's sensor noise std `factor` x its start value."""
     start = start_values(plant_fmu)
     return {f"noise_std[{j}]": factor * start[f"noise_std[{j}]"] for j in range(1, joints(plant_fmu) + 1)}
@@ -130,7 +130,7 @@ def calibrate(plant: str, fd: str, gains: dict, level: float = 0.02, draws: int 
               noise_margin: float = NOISE_MARGIN) -> dict:
     """FD start values: `gains` and T_tau[j], T_q[k] = margin x the larger of the two laws'
     fault-free maxima over `fault_free_set(plant, seed, draws, level)`, run at the plant's sensor
-    noise and, with `noise_margin` > 1, again at `noise_margin` x it (`noisier`); T_kink[j] =
+    noise and, with `noise_margin` > 1, again at `noise_margin` x it (`noise_scaled`); T_kink[j] =
     KINK_MARGIN x the largest kink statistic of q_meas[j] over the same runs, at least KINK_FLOOR.
     As in `commission`: the first kink of a run opens an episode, so a T_kink set at the plant's
     noise alone latches a sensor fault on a noisier sensor with no residual raised."""
@@ -139,7 +139,7 @@ def calibrate(plant: str, fd: str, gains: dict, level: float = 0.02, draws: int 
     probe = {f"T_kink[{j + 1}]": KINK_PROBE for j in range(n)}
     tuning = fault_free_set(plant, seed, draws, level)
     if noise_margin > 1.0:
-        tuning += [(f"{name}, noise x {noise_margin:g}", {**params, **noisier(plant, noise_margin)})
+        tuning += [(f"{name}, noise x {noise_margin:g}", {**params, **noise_scaled(plant, noise_margin)})
                    for name, params in tuning]
     cases = [(law, name, params) for law in LAWS for name, params in tuning]
     runs = run_all([(plant, fd, t_end, params, {**gains, **probe, "law": LAWS[law]}) for law, _, params in cases],
@@ -201,7 +201,7 @@ def held_out_cases(plant: str, actuator: float = 0.1, sensor_deg: float = 2.0, l
     # The same plants at the noise the thresholds hold at (calibrate's noise_margin), other seeds;
     # no draw of rng, so that the other cases do not change.
     cases += [Case(name=f"{c.name}, noise x {NOISE_MARGIN:g}",
-                   plant={**c.plant, **noisier(plant, NOISE_MARGIN), "noise_seed": c.plant["noise_seed"] + 1},
+                   plant={**c.plant, **noise_scaled(plant, NOISE_MARGIN), "noise_seed": c.plant["noise_seed"] + 1},
                    code=0, t_fault=math.inf) for c in cases[-2:]]
     for j in range(1, n + 1) if ramp_deg > 0 else ():
         value = (-1.0 if j % 2 else 1.0) * math.radians(ramp_deg)

@@ -28,8 +28,8 @@ the output also holds ``actuator_observer`` = 2. T_q and T_kink come from the GO
 UIO (the GOS does not depend on the actuator observer). The FMU's default T_tau is one vector for
 both observers: set the ones of the observer you run.
 
-The super-twisting UIO runs with ``st_extrapolate_q`` and ``st_chatter_cutoff`` (ST_SAMPLING), the
-suboptimal UIO with ``so_chatter_cutoff`` (SO_SAMPLING), in the replays and in the output;
+The super-twisting UIO runs with ``st_extrapolate_q``, ``st_chatter_cutoff`` and ``st_velocity_cutoff``
+(ST_SAMPLING), the suboptimal UIO with ``so_chatter_cutoff`` (SO_SAMPLING), in the replays and in the output;
 ``--paper-sampling`` leaves them off (the FD's defaults).
 
 ``--threshold-mode 1`` (the default): fixed T_tau = margin x FIXED_HEADROOM x the largest
@@ -168,7 +168,11 @@ NOISE_SEED = 20261218
 #: and a 30 Hz Butterworth on B z2 before the filter (12). On drawn +-20 % plants 6-8 they took the
 #: super-twisting Delta tau_hat error on 0.2 x steps of joints 1, 2 from 3.7-15 % to 0.3-1.2 %; its
 #: fault-free floor on joint 1 is 1.2-2.0 N.m over 600 s on plants 11-20, against 6-9 N.m before
-#: (docs/calibration.md); ``--paper-sampling`` leaves them off.
+#: (docs/calibration.md); ``--paper-sampling`` leaves them off. And n_hat at qd_hat plus z1 low-passed at
+#: 0.2 Hz (st_velocity_cutoff): with q_meas held, a large fault biases qd_hat by the mean of z1, and n_hat's
+#: Coulomb term at that velocity took 5 % off Delta tau_hat of a joint-3 step at rest; on tuning plants 1-5
+#: the super-twisting error on the actuator steps went from at most 4.8 % to 0.5 %
+#: (docs/calibration.md#the-super-twisting-bias).
 ST_SAMPLING = {"st_extrapolate_q": True, "st_chatter_cutoff": 30.0, "st_velocity_cutoff": 0.2}
 #: The suboptimal UIO's refinement that `commission` turns on (law 2 only): a 15 Hz Butterworth on
 #: B z2 before the filter (12). With q_meas held over the sample, the suboptimal z2 wanders on the

@@ -77,7 +77,7 @@ pub struct FdParams<const N: usize> {
     /// paper). In [0, 500). With q̄ held over the sample, z2 = α sign e1 can hold a large
     /// B⁻¹Δτ only by a lopsided duty cycle of sign e1, and then z1 = λ √|e1| sign e1 has a
     /// mean: χ̂1 moves at χ̂2 + z1, so on average χ̂2 = q̇ − z̄1, and n̂'s friction at χ̂2 is
-    /// read at a velocity the arm does not have (docs/calibration.md#super-twisting-bias).
+    /// read at a velocity the arm does not have (docs/calibration.md#the-super-twisting-bias).
     pub st_velocity_cutoff: f64,
     /// Suboptimal UIO (law 2 only; beyond the paper): cut-off f_c of the same
     /// [`ChatterFilter`](super::filter::ChatterFilter) on B(q̄) z2 before the filter (12)
