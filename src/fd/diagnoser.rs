@@ -330,6 +330,12 @@ where
         self.settle_samples = samples_in(params.t_settle);
         self.latch_samples = latch_samples(&params);
         self.z1_gain = low_pass_gain(params.velocity_cutoff(), params.h);
+        if let ActuatorEstimator::Uio(uio) = &mut self.actuator
+            && self.z1_gain == 0.0
+        {
+            // Off means n̂ at χ̂2 again, not at χ̂2 plus a z̄1 frozen where it was.
+            uio.clear_z1_bar();
+        }
         self.params = params;
         Ok(())
     }
@@ -952,6 +958,27 @@ mod tests {
         let st_refined = fault_run(refined(Law::SuperTwisting));
         assert_eq!(st.fd.dtau_hat(), st_refined.fd.dtau_hat());
         assert_eq!(st.fd.rho_filtered(), st_refined.fd.rho_filtered());
+    }
+
+    /// `st_velocity_cutoff` acts with law 1 only, and switched off while running it leaves n̂
+    /// at χ̂2 again (z̄1 cleared, not frozen where it was).
+    #[test]
+    fn the_friction_velocity_acts_with_super_twisting_only_and_switches_off_cleanly() {
+        let with_cutoff = |law| FdParams {
+            st_velocity_cutoff: 0.2,
+            ..test_params(law, 2.5e-4)
+        };
+        let fault_run = |params| run(Coupled3::default(), params, actuator_2_fault, 5.0);
+        let so = fault_run(test_params(Law::Suboptimal, 2.5e-4));
+        let so_cutoff = fault_run(with_cutoff(Law::Suboptimal));
+        assert_eq!(so.fd.dtau_hat(), so_cutoff.fd.dtau_hat());
+        let mut st = fault_run(with_cutoff(Law::SuperTwisting)).fd;
+        let uio = st.uio().unwrap();
+        assert_ne!(uio.velocity(), *uio.chi2(), "z̄1 is 0 after 3 s of a fault");
+        st.set_params(test_params(Law::SuperTwisting, 2.5e-4))
+            .unwrap();
+        let uio = st.uio().unwrap();
+        assert_eq!(uio.velocity(), *uio.chi2());
     }
 
     /// The momentum observer in place of the UIO (`actuator_observer = 2`), r with and without

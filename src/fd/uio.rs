@@ -108,6 +108,11 @@ impl<const N: usize> Uio<N> {
         self.chi2 + self.z1_bar
     }
 
+    /// z̄1 = 0: n̂ at χ̂2 (the low-pass switched off while running).
+    pub(crate) fn clear_z1_bar(&mut self) {
+        self.z1_bar = Vector::zeros();
+    }
+
     /// z2 applied over the last step (raw, unfiltered).
     pub fn z2(&self) -> &Vector<N> {
         &self.z2
