@@ -1,8 +1,8 @@
-//! `fmi2Instantiate`'s callback struct on every built library: FMI 2.0.4 (section 2.1.5)
-//! requires it with `logger`, `allocateMemory` and `freeMemory`. A NULL struct or a NULL logger
+//! `fmi2Instantiate`'s callback struct on every built library. A NULL struct or a NULL logger
 //! gives NULL and nothing is logged (there is nothing to log to), as in the Modelica
-//! Reference-FMUs; a NULL allocateMemory or freeMemory gives NULL with the reason logged; the
-//! library stays usable for the next, complete call.
+//! Reference-FMUs, and the library stays usable for the next, complete call. NULL
+//! allocateMemory and freeMemory are accepted: the FMUs declare
+//! `canNotUseMemoryManagementFunctions` and never call them.
 
 use fmi2::ffi::Fmi2Status;
 use fmu_conformance::Which;
@@ -65,25 +65,33 @@ fn a_null_logger_gives_null() {
 }
 
 #[test]
-fn null_memory_functions_give_null_and_say_so() {
+fn null_memory_functions_are_accepted_and_never_called() {
+    // canNotUseMemoryManagementFunctions="true": an importer that honours it (fmusim) passes
+    // NULL allocateMemory and freeMemory; the instance runs as with them.
     for which in Which::ALL {
         let f = Fmu::instantiate_with(
             which,
             &Args {
                 memory: false,
+                logging_on: true,
                 ..Args::valid(which)
             },
         );
         assert!(
-            f.c.is_null(),
-            "{which:?}: an instance without allocateMemory"
+            !f.c.is_null(),
+            "{which:?}: refused without allocateMemory/freeMemory: {:?}",
+            f.messages()
         );
-        f.last_error_contains(&[
-            "fmi2Instantiate",
-            "functions->allocateMemory and functions->freeMemory are NULL",
-            "FMI 2.0 requires logger, allocateMemory and freeMemory",
-        ]);
-        assert_eq!(f.messages().len(), 1, "{which:?}: {:?}", f.messages());
-        still_instantiates(which);
+        f.expect(f.setup(0.0, None), Fmi2Status::Ok, "fmi2SetupExperiment");
+        f.expect(f.enter_init(), Fmi2Status::Ok, "fmi2EnterInitializationMode");
+        f.expect(f.exit_init(), Fmi2Status::Ok, "fmi2ExitInitializationMode");
+        for k in 0..100 {
+            f.expect(f.step(k as f64 * 1e-3, 1e-3), Fmi2Status::Ok, "fmi2DoStep");
+        }
+        assert!(
+            f.messages().iter().all(|m| m.status == Fmi2Status::Ok),
+            "{which:?}: {:?}",
+            f.messages()
+        );
     }
 }

@@ -32,12 +32,15 @@ class Fmu:
 
     ``Fmu(path).start(params)`` instantiates, sets the parameters (by name, of any type) and
     initializes; ``set``/``get`` take lists of names; ``step`` advances one communication step.
+    ``memory=False`` passes NULL allocateMemory and freeMemory, as an importer does that honours
+    ``canNotUseMemoryManagementFunctions`` (fmusim).
     """
 
     path: str
     name: str = "instance"
     logging: bool = False
     unzipdir: str | None = None
+    memory: bool = True
     log: list[LogRecord] = field(default_factory=list)
 
     def __post_init__(self):
@@ -59,9 +62,9 @@ class Fmu:
         self._logger = fmi2CallbackLoggerTYPE(_logger)
         self._callbacks = fmi2CallbackFunctions()
         self._callbacks.logger = self._logger
-        # FMI 2.0 requires allocateMemory and freeMemory (the FMUs refuse NULL ones).
-        self._callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-        self._callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        if self.memory:
+            self._callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+            self._callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
         self.time = 0.0
 
     # -- life cycle ------------------------------------------------------------------------------

@@ -12,6 +12,10 @@ importers use to initialize, connect and step (all Jacobi at 1 ms once running):
   connection; the connections are applied before each step, the first included.
 - ``ssp``: FMPy's SSP runner (fmpy/ssp/simulation.py): initialized before connecting, every
   connector at 0.0 over the first step, then the values after each step.
+- ``fmusim``: the Modelica Association's fmusim (Reference-FMUs): NULL allocateMemory and
+  freeMemory (the FMUs declare canNotUseMemoryManagementFunctions), start values and inputs set
+  in the Instantiated state, before fmi2SetupExperiment (no stop time), Initialization Mode
+  entered and left with nothing set, the inputs applied before each step.
 """
 
 from __future__ import annotations
@@ -23,7 +27,7 @@ import numpy as np
 from manipulator_fd.fmu import Fmu, vector
 from manipulator_fd.master import joints, simulate
 
-ORDERS = ("master", "omsimulator", "zero_inputs", "initialize_first", "ssp")
+ORDERS = ("master", "omsimulator", "zero_inputs", "initialize_first", "ssp", "fmusim")
 
 
 @dataclass
@@ -59,16 +63,26 @@ def couple(order: str, plant_fmu: str, fd_fmu: str, t_end: float, plant_params: 
         run = simulate(plant_fmu, fd_fmu, t_end, plant_params=plant_params, fd_params=fd_params, h=h)
         return Verdict.of(run.t, run["fault"], run["t_fault"], run.stack("dtau_hat"),
                           np.column_stack([run[n] for n in fd_flags]))
-    plant, fd = Fmu(plant_fmu, name="plant"), Fmu(fd_fmu, name="fd")
+    memory = order != "fmusim"
+    plant, fd = Fmu(plant_fmu, name="plant", memory=memory), Fmu(fd_fmu, name="fd", memory=memory)
     try:
         p, f = plant.slave, fd.slave
         out, inp = plant.vrs(coupling), fd.vrs(coupling)
-        for m in (plant, fd):
-            m.slave.instantiate(callbacks=m._callbacks)
-            m.slave.setupExperiment(startTime=0.0, stopTime=t_end)
-            m.slave.enterInitializationMode()
-        plant.set_many(plant_params)
-        fd.set_many(fd_params)
+        if order == "fmusim":
+            for m, params in ((plant, plant_params), (fd, fd_params)):
+                m.slave.instantiate(callbacks=m._callbacks)
+                m.set_many(params)
+            f.setReal(inp, p.getReal(out))
+            for m in (plant, fd):
+                m.slave.setupExperiment(startTime=0.0)
+                m.slave.enterInitializationMode()
+        else:
+            for m in (plant, fd):
+                m.slave.instantiate(callbacks=m._callbacks)
+                m.slave.setupExperiment(startTime=0.0, stopTime=t_end)
+                m.slave.enterInitializationMode()
+            plant.set_many(plant_params)
+            fd.set_many(fd_params)
         if order == "omsimulator":
             f.setReal(inp, p.getReal(out))
         elif order == "zero_inputs":

@@ -1,6 +1,6 @@
 """Every importer gets the same diagnosis: the paper's 12 experiments and the fault-free run of
 both laws, coupled in the initialization orders of the project's master, OMSimulator, an
-importer that starts the FD from zeros, libcosim and FMPy's SSP runner (importer_orders.py).
+importer that starts the FD from zeros, libcosim, FMPy's SSP runner and fmusim (importer_orders.py).
 
 The FD starts its observers again from q̄ when it jumps (from its initial value at the first step) within
 t_settle, so what it was given at initialization cannot matter: the same latched code, no

@@ -150,12 +150,11 @@ pub fn get_version() -> *const c_char {
 
 /// `fmi2Instantiate`.
 ///
-/// FMI 2.0.4 (section 2.1.5) requires the callback struct with `logger`, `allocateMemory` and
-/// `freeMemory`; `stepFinished` and `componentEnvironment` may be NULL. A NULL struct or a NULL
-/// logger gives NULL with nothing logged (there is nothing to log to), as in the Modelica
-/// Reference-FMUs. A NULL `allocateMemory` or `freeMemory` gives NULL too, with an error logged:
-/// the FMU never calls them (Rust's allocator serves it), but an importer that omits them does
-/// not follow the standard and would fail with other FMUs.
+/// A NULL callback struct or a NULL logger gives NULL with nothing logged (there is nothing to
+/// log to), as in the Modelica Reference-FMUs. `allocateMemory` and `freeMemory` may be NULL:
+/// the FMU declares `canNotUseMemoryManagementFunctions="true"` and never calls them (Rust's
+/// allocator serves it), so an importer that honours the flag passes NULL for both (fmusim).
+/// `stepFinished` and `componentEnvironment` may be NULL too.
 ///
 /// # Safety
 /// String arguments NULL or NUL-terminated; `functions` NULL or a valid callback struct.
@@ -203,17 +202,6 @@ pub unsafe fn instantiate<M: Model>(
             );
             std::ptr::null_mut()
         };
-        let null_memory = match (cb.allocate_memory, cb.free_memory) {
-            (Some(_), Some(_)) => None,
-            (None, Some(_)) => Some("functions->allocateMemory is"),
-            (Some(_), None) => Some("functions->freeMemory is"),
-            (None, None) => Some("functions->allocateMemory and functions->freeMemory are"),
-        };
-        if let Some(null) = null_memory {
-            return fail(format_args!(
-                "{null} NULL: FMI 2.0 requires logger, allocateMemory and freeMemory"
-            ));
-        }
         let Some(name) = name.filter(|n| !n.trim().is_empty()) else {
             return fail(format_args!("instanceName must be a non-empty string"));
         };

@@ -74,8 +74,9 @@ pub type CallbackFreeMemory = unsafe extern "C" fn(*mut c_void);
 /// `fmi2StepFinished`.
 pub type StepFinished = unsafe extern "C" fn(Fmi2ComponentEnvironment, c_int);
 
-/// `fmi2CallbackFunctions`. `fmi2Instantiate` requires `logger`, `allocateMemory` and
-/// `freeMemory` (FMI 2.0.4, section 2.1.5); `stepFinished` and `componentEnvironment` may be NULL.
+/// `fmi2CallbackFunctions`. `fmi2Instantiate` requires `logger`; the FMU never calls
+/// `allocateMemory` and `freeMemory` (it declares `canNotUseMemoryManagementFunctions`), so they,
+/// `stepFinished` and `componentEnvironment` may be NULL.
 #[repr(C)]
 #[derive(Clone, Copy)]
 pub struct Fmi2CallbackFunctions {

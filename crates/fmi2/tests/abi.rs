@@ -457,8 +457,9 @@ fn instantiate_checks_guid_type_and_name() {
     assert!(log.0.lock().unwrap()[0].2.contains("Co-Simulation"));
     let (c, _log, _f) = Fmu::with("  ", &good, FMI2_COSIMULATION, false);
     assert!(c.is_null());
-    // The callback struct decides: FMI 2.0.4 (2.1.5) requires logger, allocateMemory and
-    // freeMemory; a NULL resource location is accepted.
+    // The callback struct decides: a NULL struct or logger is refused; NULL allocateMemory and
+    // freeMemory are accepted (canNotUseMemoryManagementFunctions: fmusim passes NULL for both);
+    // a NULL resource location is accepted.
     let g = CString::new(good).unwrap();
     let (_, log, full) = Fmu::with("x", "{wrong}", FMI2_COSIMULATION, false);
     log.0.lock().unwrap().clear();
@@ -480,30 +481,29 @@ fn instantiate_checks_guid_type_and_name() {
     };
     assert!(instantiate(&no_logger).is_null());
     assert!(log.0.lock().unwrap().is_empty(), "nothing to log to");
-    for (cb, named) in [
-        (
-            Fmi2CallbackFunctions {
-                allocate_memory: None,
-                ..*full
-            },
-            "functions->allocateMemory is NULL",
-        ),
-        (
-            Fmi2CallbackFunctions {
-                free_memory: None,
-                ..*full
-            },
-            "functions->freeMemory is NULL",
-        ),
+    for cb in [
+        Fmi2CallbackFunctions {
+            allocate_memory: None,
+            ..*full
+        },
+        Fmi2CallbackFunctions {
+            free_memory: None,
+            ..*full
+        },
+        Fmi2CallbackFunctions {
+            allocate_memory: None,
+            free_memory: None,
+            ..*full
+        },
     ] {
-        assert!(instantiate(&cb).is_null());
-        let (status, cat, msg) = log.0.lock().unwrap().pop().unwrap();
-        assert_eq!((status, cat.as_str()), (3, "logStatusError"));
-        assert!(
-            msg.contains(named) && msg.contains("FMI 2.0 requires"),
-            "{msg}"
-        );
+        let c = instantiate(&cb);
+        assert!(!c.is_null(), "NULL memory callbacks are never called");
+        unsafe { abi::free_instance::<Dummy>(c) };
     }
+    assert!(
+        log.0.lock().unwrap().iter().all(|(status, _, _)| *status < 3),
+        "no error logged"
+    );
     let c = instantiate(&*full);
     assert!(!c.is_null());
     unsafe { abi::free_instance::<Dummy>(c) };
