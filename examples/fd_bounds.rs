@@ -63,7 +63,10 @@ fn run(setup: impl Fn(&mut Plant), t_end: f64, t_from: f64) -> Bounds {
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     if !args.is_empty() {
-        robot_bounds::main(&robot_bounds::Args::parse(&args));
+        if let Err(e) = robot_bounds::Args::parse(&args).and_then(|a| robot_bounds::main(&a)) {
+            eprintln!("fd_bounds: {e}");
+            std::process::exit(2);
+        }
         return;
     }
     let t_end = 10.0;
@@ -143,7 +146,7 @@ mod robot_bounds {
 
     impl Args {
         /// `--robot URDF [--robot-config TOML] [--error E] [--fault F] [--json FILE]`.
-        pub fn parse(args: &[String]) -> Self {
+        pub fn parse(args: &[String]) -> Result<Self, String> {
             let usage = "usage: fd_bounds [--robot URDF [--robot-config TOML] [--error E] [--fault F] [--json FILE]]";
             let mut a = Args {
                 urdf: PathBuf::new(),
@@ -156,27 +159,28 @@ mod robot_bounds {
             while let Some(flag) = it.next() {
                 let mut value = || {
                     it.next()
-                        .unwrap_or_else(|| panic!("{flag} needs a value\n{usage}"))
-                        .clone()
+                        .cloned()
+                        .ok_or_else(|| format!("{flag} needs a value\n{usage}"))
                 };
                 let number = |v: String| {
                     v.parse::<f64>()
-                        .unwrap_or_else(|_| panic!("{flag} {v}: not a number\n{usage}"))
+                        .ok()
+                        .filter(|x| x.is_finite() && *x >= 0.0)
+                        .ok_or_else(|| format!("{flag} {v}: not a number ≥ 0\n{usage}"))
                 };
                 match flag.as_str() {
-                    "--robot" => a.urdf = value().into(),
-                    "--robot-config" => a.config = Some(value().into()),
-                    "--error" => a.error = number(value()),
-                    "--fault" => a.fault = number(value()),
-                    "--json" => a.json = Some(value().into()),
-                    _ => panic!("unknown argument {flag}\n{usage}"),
+                    "--robot" => a.urdf = value()?.into(),
+                    "--robot-config" => a.config = Some(value()?.into()),
+                    "--error" => a.error = number(value()?)?,
+                    "--fault" => a.fault = number(value()?)?,
+                    "--json" => a.json = Some(value()?.into()),
+                    _ => return Err(format!("unknown argument {flag}\n{usage}")),
                 }
             }
-            assert!(
-                !a.urdf.as_os_str().is_empty(),
-                "--robot is required\n{usage}"
-            );
-            a
+            if a.urdf.as_os_str().is_empty() {
+                return Err(format!("--robot is required\n{usage}"));
+            }
+            Ok(a)
         }
     }
 
@@ -196,14 +200,16 @@ mod robot_bounds {
         setup: impl Fn(&mut ChainPlant<N>),
         t_end: f64,
         t_from: f64,
-    ) -> (Vector<N>, Vector<N>, f64) {
+    ) -> Result<(Vector<N>, Vector<N>, f64), String> {
         let sink = LogSink::silent();
         let mut log = Logger::new(&sink);
         let mut plant = ChainPlant::<N>::new(&InstanceContext::default());
         plant.p = manipulator_plant::chain::defaults::<N>(d);
         setup(&mut plant);
-        plant.initialize(0.0, &mut log).expect("plant parameters");
-        let true_arm = plant.p.robot.chain().expect("plant arm");
+        plant
+            .initialize(0.0, &mut log)
+            .map_err(|e| format!("the chain plant: {}", e.0))?;
+        let true_arm = plant.p.robot.chain().map_err(|e| e.to_string())?;
         let h = plant.fixed_step();
         let n = (t_end / h).round() as usize;
         let (mut phi_max, mut dphi_max, mut g_max) =
@@ -227,9 +233,11 @@ mod robot_bounds {
                 }
             }
             prev = Some(phi);
-            plant.step(t, h, &mut log).expect("plant step");
+            plant
+                .step(t, h, &mut log)
+                .map_err(|e| format!("the chain plant at t = {t:.3} s: {}", e.0))?;
         }
-        (phi_max, dphi_max, g_max)
+        Ok((phi_max, dphi_max, g_max))
     }
 
     /// max_i (B⁻¹ ∂g/∂q)_ii at q, ∂g/∂q by central differences.
@@ -249,9 +257,9 @@ mod robot_bounds {
             .fold(0.0, f64::max)
     }
 
-    pub fn main(args: &Args) {
+    pub fn main(args: &Args) -> Result<(), String> {
         let d = ChainDescription::from_files(&args.urdf, args.config.as_deref())
-            .unwrap_or_else(|e| panic!("{}: {e}", args.urdf.display()));
+            .map_err(|e| format!("{}: {e}", args.urdf.display()))?;
         match d.dof() {
             2 => bounds::<2>(&d, args),
             3 => bounds::<3>(&d, args),
@@ -259,12 +267,17 @@ mod robot_bounds {
             5 => bounds::<5>(&d, args),
             6 => bounds::<6>(&d, args),
             7 => bounds::<7>(&d, args),
-            n => panic!("{n} moving joints: 2 to 7 are supported"),
+            n => Err(format!(
+                "{}: {n} moving joints: 2 to 7 are supported",
+                args.urdf.display()
+            )),
         }
     }
 
-    fn bounds<const N: usize>(d: &ChainDescription, args: &Args) {
-        let nominal: SerialChain<N> = d.build().expect("the URDF's chain");
+    fn bounds<const N: usize>(d: &ChainDescription, args: &Args) -> Result<(), String> {
+        let nominal: SerialChain<N> = d
+            .build()
+            .map_err(|e| format!("{}: {e}", args.urdf.display()))?;
         let (t_end, t_from) = (6.0, 1.0);
         let (mut f_plus, mut f_dot, mut g_max) =
             (Vector::<N>::zeros(), Vector::<N>::zeros(), 0.0f64);
@@ -290,14 +303,14 @@ mod robot_bounds {
         };
         record(
             "fault-free, default noise".into(),
-            run(d, &nominal, |_| {}, t_end, t_from),
+            run(d, &nominal, |_| {}, t_end, t_from)?,
             true,
         );
         let e = args.error;
         for s in [1.0 + e, 1.0 - e] {
             record(
                 format!("fault-free, bodies x {s}"),
-                run(d, &nominal, |p| scaled(&mut p.p.robot, s), t_end, t_from),
+                run(d, &nominal, |p| scaled(&mut p.p.robot, s), t_end, t_from)?,
                 true,
             );
         }
@@ -317,7 +330,7 @@ mod robot_bounds {
                     },
                     t_end,
                     t_from,
-                );
+                )?;
                 record(
                     format!(
                         "actuator {:+} tau_max on joint {j}, bodies x {s}",
@@ -353,8 +366,9 @@ mod robot_bounds {
         json += &format!("  \"Kp\": {kp},\n  \"Kd\": {kd}\n}}\n");
         print!("{json}");
         if let Some(path) = &args.json {
-            std::fs::write(path, &json).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+            std::fs::write(path, &json).map_err(|e| format!("{}: {e}", path.display()))?;
             println!("written to {}", path.display());
         }
+        Ok(())
     }
 }

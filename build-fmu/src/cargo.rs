@@ -119,8 +119,7 @@ pub fn build_release_lib(
 
 /// The cdylib of a robot's FMU (`--robot`): as [`build_release_lib`] with the feature
 /// `chain-fmu-exports` and `MANIPULATOR_JOINTS = joints`, the number of joints the model is
-/// compiled for. One target directory serves every N: cargo tracks the variable and rebuilds
-/// only the model crate when it changes.
+/// compiled for. The caller gives each N its own `target_dir`.
 pub fn build_chain_lib(
     cargo: &OsString,
     workspace: &Path,

@@ -122,6 +122,8 @@ pub fn build(args: &RobotArgs, ctx: &Context) -> Result<Vec<Packaged>, Error> {
     stage(&staged, &files)?;
     let job = Job {
         ctx,
+        description: &d,
+        urdf: &args.urdf,
         staged: &staged,
         resources: &files,
         id: &id,
@@ -141,6 +143,8 @@ pub fn build(args: &RobotArgs, ctx: &Context) -> Result<Vec<Packaged>, Error> {
 /// One robot's packaging.
 struct Job<'a> {
     ctx: &'a Context,
+    description: &'a ChainDescription,
+    urdf: &'a Path,
     staged: &'a Path,
     resources: &'a [FmuFile],
     id: &'a str,
@@ -163,6 +167,15 @@ const PLANT: ModelSpec = ModelSpec {
 
 impl Job<'_> {
     fn both<const N: usize>(&self) -> Result<Vec<Packaged>, Error> {
+        // Before any build: an arm the plant cannot integrate (nor the FD's model, on the same
+        // step) gets no FMUs at all.
+        let urdf = |e: String| Error::Robot(format!("{}: {e}", self.urdf.display()));
+        let chain = self
+            .description
+            .build::<N>()
+            .map_err(|e| urdf(e.to_string()))?;
+        let plant = manipulator_plant::chain::defaults::<N>(self.description);
+        manipulator_plant::check_integrable(&plant, &chain).map_err(urdf)?;
         Ok(vec![
             self.one::<ChainFd<N>>(&FD, &format!("ManipulatorFD_{}", self.id))?,
             self.one::<ChainPlant<N>>(&PLANT, &format!("ManipulatorPlant_{}", self.id))?,
@@ -172,9 +185,15 @@ impl Job<'_> {
     /// Build `spec`'s cdylib for N joints and package it as `<name>.fmu`, with the model
     /// description of `M` instantiated from the staged resources.
     fn one<M: Model>(&self, spec: &ModelSpec, name: &str) -> Result<Packaged, Error> {
-        // A target directory of its own: the chain cdylibs have the same file names as the
-        // default FMUs' (no hash), so sharing one would make each build overwrite the other.
-        let target = self.ctx.target_dir.with_file_name("fmu-robot");
+        // A target directory per N: the chain cdylibs have the same file names whatever N (no
+        // hash) and as the default FMUs', so a shared directory would hold whichever N was built
+        // last. Here no binary for one N can ever be read for another, whatever cargo's change
+        // tracking does and whichever builds run side by side.
+        let target = self
+            .ctx
+            .target_dir
+            .with_file_name("fmu-robot")
+            .join(format!("n{}", self.joints));
         cargo::build_chain_lib(
             &self.ctx.cargo,
             &self.ctx.workspace,

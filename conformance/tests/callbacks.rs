@@ -83,7 +83,11 @@ fn null_memory_functions_are_accepted_and_never_called() {
             f.messages()
         );
         f.expect(f.setup(0.0, None), Fmi2Status::Ok, "fmi2SetupExperiment");
-        f.expect(f.enter_init(), Fmi2Status::Ok, "fmi2EnterInitializationMode");
+        f.expect(
+            f.enter_init(),
+            Fmi2Status::Ok,
+            "fmi2EnterInitializationMode",
+        );
         f.expect(f.exit_init(), Fmi2Status::Ok, "fmi2ExitInitializationMode");
         for k in 0..100 {
             f.expect(f.step(k as f64 * 1e-3, 1e-3), Fmi2Status::Ok, "fmi2DoStep");

@@ -26,6 +26,14 @@ pub trait PlantArm<const N: usize>: ArmParams<N> {
     fn instantiate(_context: &InstanceContext) -> Result<ArmPlantParams<N, Self>, ModelError> {
         Ok(Self::default_params())
     }
+
+    /// How joint `i` (from 0) is named in messages.
+    fn joint_name(&self, i: usize) -> String {
+        format!("joint {}", i + 1)
+    }
+
+    /// The viscous friction F_v of joint `i` (from 0).
+    fn viscous(&self, i: usize) -> f64;
 }
 
 /// Resolvers on the motors with a 16-bit converter: 2π/2^16 per motor turn, divided by the gear
@@ -38,6 +46,10 @@ pub fn resolver_step(kr: f64) -> f64 {
 pub const NOISE_STD: f64 = 5e-6;
 
 impl PlantArm<3> for Planar3Params {
+    fn viscous(&self, i: usize) -> f64 {
+        self.fv[i]
+    }
+
     fn info() -> ModelInfo {
         table::info()
     }

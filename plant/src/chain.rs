@@ -61,6 +61,14 @@ impl<const N: usize> PlantArm<N> for ChainParams<N> {
             robot::fmi::read_robot::<N>(context.resource_dir.as_deref()).map_err(ModelError)?;
         Ok(defaults(&d))
     }
+
+    fn joint_name(&self, i: usize) -> String {
+        format!("joint {:?}", self.joints[i].name)
+    }
+
+    fn viscous(&self, i: usize) -> f64 {
+        self.joints[i].fv
+    }
 }
 
 /// The default plant parameters of the arm `d` (N moving joints), derived from it:

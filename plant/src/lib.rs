@@ -109,6 +109,46 @@ pub struct ArmPlantParams<const N: usize, P> {
     pub noise_seed: i32,
 }
 
+/// The largest viscous rate × internal step the plant's RK4 is run at: its stability interval
+/// on the negative real axis ends at 2.785.
+pub const MAX_VISCOUS_RATE_STEP: f64 = 2.5;
+
+/// Whether RK4 at `p.internal_step` integrates every joint of `arm` stably at the reference's
+/// start q_offset: each joint's viscous rate F_v,j (B⁻¹)_jj, the real eigenvalue of a joint
+/// whose own torque moves it with the rest of the arm free, times the step at most
+/// [`MAX_VISCOUS_RATE_STEP`]. (The Coulomb term's slope F_c / v_c is steeper still, but
+/// bounded: past it the arm chatters within ±v_c instead of diverging.) A light joint with
+/// damping (a gripper with no drive data) fails it and would diverge within milliseconds; the
+/// error names the joint and what to give.
+pub fn check_integrable<const N: usize, P: PlantArm<N>>(
+    p: &ArmPlantParams<N, P>,
+    arm: &P::Arm,
+) -> Result<(), String> {
+    let q = Vector::<N>::from(p.q_offset);
+    let Some(b) = arm.inertia(&q).cholesky() else {
+        return Err(format!(
+            "the arm's inertia B(q_offset = {:?}) is not positive definite",
+            p.q_offset
+        ));
+    };
+    let b_inv = b.inverse();
+    for j in 0..N {
+        let rate = p.robot.viscous(j) * b_inv[(j, j)];
+        if rate * p.internal_step > MAX_VISCOUS_RATE_STEP {
+            return Err(format!(
+                "{}: its viscous friction decays at F_v (B⁻¹)_jj = {rate:.0} 1/s at q_offset, \
+                 too fast for the plant's RK4 at internal_step = {} s (rate × step {:.1} > {MAX_VISCOUS_RATE_STEP}): \
+                 give the joint's drive in the side file (jm and kr: the rotor's kr² jm adds to its inertia), \
+                 lower its damping, or make it a fixed joint",
+                p.robot.joint_name(j),
+                p.internal_step,
+                rate * p.internal_step
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// The parameters of the 3-link plant [`Plant`].
 pub type PlantParams = ArmPlantParams<3, Planar3Params>;
 
@@ -486,6 +526,7 @@ impl<const N: usize, P: PlantArm<N>> Model for ArmPlant<N, P> {
             )));
         }
         self.p.fault.validate(N).map_err(ModelError)?;
+        check_integrable(&self.p, &arm).map_err(ModelError)?;
         if self.p.trajectory == Trajectory::Excitation
             && !(self.p.exc_freq.is_finite() && self.p.exc_freq > 0.0)
         {

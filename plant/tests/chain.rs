@@ -304,7 +304,7 @@ fn instantiation_errors_name_what_is_wrong() {
     let bad = urdf.replace(r#"<mass value="20.0"/>"#, r#"<mass value="-2"/>"#);
     let e = instantiate_error::<3>("mass", &[("robot.urdf", &bad)]);
     assert!(
-        e.ends_with(r#"robot.urdf: link "link2" has mass -2: must be > 0"#),
+        e.ends_with(r#"robot.urdf: link "link2": <mass value="-2"> must be finite and ≥ 0"#),
         "{e}"
     );
     // The side file: an unknown key, named with the file; a value the chain refuses.
@@ -330,4 +330,50 @@ fn instantiation_errors_name_what_is_wrong() {
     // Not a URDF.
     let e = instantiate_error::<3>("garbage", &[("robot.urdf", "<robot")]);
     assert!(e.contains("robot.urdf: URDF: "), "{e}");
+}
+
+/// A revolute gripper joint as URDFs ship one (3e-4 kg m², damping and friction 1, no drive
+/// data) after the 3-link's flange.
+fn with_gripper(urdf: &str) -> String {
+    urdf.replace(
+        "</robot>",
+        r#"<joint name="gripper_joint" type="revolute"><parent link="tool0"/><child link="finger"/>
+    <origin xyz="0.05 0 0"/><axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="10" velocity="2"/>
+    <dynamics damping="1.0" friction="1.0"/></joint>
+  <link name="finger"><inertial><origin xyz="0.02 0 0"/><mass value="0.2"/>
+    <inertia ixx="1e-4" ixy="0" ixz="0" iyy="2e-4" iyz="0" izz="2e-4"/></inertial></link>
+</robot>"#,
+    )
+}
+
+#[test]
+fn a_joint_too_stiff_for_the_integrator_is_refused_naming_it_and_a_drive_makes_it_run() {
+    let (urdf, toml) = smart3_files();
+    let urdf = with_gripper(&urdf);
+    let dir = resources("gripper", &[("robot.urdf", &urdf), ("robot.toml", &toml)]);
+    let mut plant = ChainPlant::<4>::instantiate(&context(&dir)).expect("instantiates");
+    let _ = std::fs::remove_dir_all(&dir);
+    let sink = LogSink::silent();
+    let e = plant
+        .initialize(0.0, &mut Logger::new(&sink))
+        .unwrap_err()
+        .0;
+    assert!(
+        e.starts_with(r#"joint "gripper_joint": its viscous friction decays at"#)
+            && e.contains("internal_step = 0.001 s")
+            && e.contains("side file (jm and kr"),
+        "{e}"
+    );
+    // Its drive given: kr² jm = 0.1 kg m² slows the viscous decay to about 10 1/s; the arm runs
+    // and stays finite.
+    let side = format!("{toml}\n[joints.gripper_joint]\njm = 1e-5\nkr = 100\n");
+    let dir = resources(
+        "gripper-drive",
+        &[("robot.urdf", &urdf), ("robot.toml", &side)],
+    );
+    let mut plant = ChainPlant::<4>::instantiate(&context(&dir)).expect("instantiates");
+    let _ = std::fs::remove_dir_all(&dir);
+    run_samples(&mut plant, 2.0, |p| {
+        assert!(p.q().iter().all(|x| x.is_finite() && x.abs() < 10.0));
+    });
 }

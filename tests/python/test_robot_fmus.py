@@ -100,9 +100,20 @@ def test_a_missing_or_foreign_urdf_is_an_error_naming_it(ur5_fd):
     assert any("has 5 moving joints" in m and "built for N = 6" in m for m in messages), messages
 
 
+#: A revolute gripper joint as URDFs ship one: 3e-4 kg m² about its axis, damping and friction of
+#: 1, no drive data. Its friction decays at about 3e5 1/s, which no 1 ms RK4 integrates.
+GRIPPER = """<joint name="gripper_joint" type="revolute"><parent link="tool0"/><child link="finger"/>
+    <origin xyz="0.05 0 0"/><axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="10" velocity="2"/>
+    <dynamics damping="1.0" friction="1.0"/></joint>
+  <link name="finger"><inertial><origin xyz="0.02 0 0"/><mass value="0.2"/>
+    <inertia ixx="1e-4" ixy="0" ixz="0" iyy="2e-4" iyz="0" izz="2e-4"/></inertial></link>
+</robot>"""
+
+
 @pytest.mark.parametrize("edit, expected", [
     (lambda t: t.replace('type="revolute"', 'type="floating"', 1), "floating"),
     (lambda t: t.replace('<mass value="20.0"', '<mass value="-1"', 1), "mass"),
+    (lambda t: t.replace("</robot>", GRIPPER), 'joint "gripper_joint"'),
 ])
 def test_a_bad_urdf_stops_the_build_naming_the_element(repo_root, tmp_path, edit, expected):
     src = repo_root / "crates/robot/robots/smart3_planar.urdf"
@@ -113,6 +124,29 @@ def test_a_bad_urdf_stops_the_build_naming_the_element(repo_root, tmp_path, edit
     assert out.returncode == 1, out.stderr
     assert "--robot" in out.stderr and expected in out.stderr, out.stderr
     assert not list(tmp_path.glob("*.fmu"))
+
+
+def test_robots_of_another_n_build_right_the_first_time(repo_root, tmp_path):
+    """N = 6, 7, 6 in a row into one --out: each build's FMUs instantiate with their own URDF
+    and step (a binary built for the previous N would refuse: "built for N = 7")."""
+    from manipulator_fd import robots
+    for robot, n in (("ur5", 6), ("panda", 7), ("ur5", 6)):
+        urdf, side = robots.export(robot, tmp_path / "src" / robot)
+        out = subprocess.run(["cargo", "build-fmu", "--out", str(tmp_path / "dist"), "--robot", str(urdf),
+                              "--robot-config", str(side)],
+                             cwd=repo_root, capture_output=True, text=True, timeout=600)
+        assert out.returncode == 0, out.stderr
+        for kind in ("FD", "Plant"):
+            f = Fmu(str(tmp_path / "dist" / f"Manipulator{kind}_{robot}.fmu"), name=kind)
+            try:
+                f.start()
+                assert sum(name.startswith("tau[") for name in f.vars) == n
+                for _ in range(10):
+                    f.step(1e-3)
+            except Exception as e:
+                raise AssertionError(f"{kind} of {robot} (N = {n}): {e}; log {[r.message for r in f.log]}")
+            finally:
+                f.close()
 
 
 ROBOT_FMUS = [(kind, robot) for robot in (UR5, "panda") for kind in ("FD", "Plant")]

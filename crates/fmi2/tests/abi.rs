@@ -501,7 +501,11 @@ fn instantiate_checks_guid_type_and_name() {
         unsafe { abi::free_instance::<Dummy>(c) };
     }
     assert!(
-        log.0.lock().unwrap().iter().all(|(status, _, _)| *status < 3),
+        log.0
+            .lock()
+            .unwrap()
+            .iter()
+            .all(|(status, _, _)| *status < 3),
         "no error logged"
     );
     let c = instantiate(&*full);

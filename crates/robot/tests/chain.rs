@@ -217,6 +217,25 @@ fn a_link_split_by_a_fixed_joint_has_the_dynamics_of_the_whole_link() {
     }
 }
 
+#[test]
+fn a_massless_frame_link_is_a_point_mass_merged_into_its_parent() {
+    // A tool frame as URDFs ship them: mass 1e-9, no inertia, on a fixed joint (Pinocchio
+    // accepts it). It adds its point mass to body 4 and nothing else.
+    let frame = arm4_urdf(false).replace(
+        r#"<link name="tool0"/>"#,
+        r#"<link name="tool0"><inertial><origin xyz="0 0 0"/><mass value="1e-9"/>
+           <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/></inertial></link>"#,
+    );
+    let with = SerialChain::<4>::from_urdf_str(&frame, Some(ARM4_SIDE)).unwrap();
+    let without = arm4(false);
+    assert_eq!(with.joints()[3].mass, 0.5 + 1e-9);
+    let mut rng = SplitMix64(3);
+    for _ in 0..50 {
+        let q = rng.vector::<4>(-PI, PI);
+        assert!(rel(&with.inertia(&q), &without.inertia(&q)) < 1e-7);
+    }
+}
+
 /// The algebra that ties the algorithms together, on the 3-D arm: RNEA = B q̈ + C q̇ + g,
 /// C q̇ from the Christoffel matrix equals the RNEA's, Ḃ = C + Cᵀ (so Ḃ − 2C is skew), Cᵀq̇
 /// equals the matrix's transpose times q̇, and Ḃ equals a central difference of the CRBA along q̇.
@@ -352,16 +371,30 @@ fn malformed_input_is_rejected_by_name() {
         (
             good.replace(r#"iyy="0.0012""#, r#"iyy="-0.0012""#),
             None,
-            ChainError::InertiaNotPositiveDefinite {
+            ChainError::InertiaNotPositiveSemiDefinite {
                 link: "link4".into(),
+                inertia: [0.001, -0.0012, 0.0008, 0.0, 0.0, 0.0],
             },
         ),
         (
             good.replace(r#"<mass value="0.5"/>"#, r#"<mass value="-0.5"/>"#),
             None,
-            ChainError::NonPositiveMass {
+            ChainError::NegativeMass {
                 link: "link4".into(),
                 mass: -0.5,
+            },
+        ),
+        (
+            // A moving body that is only a point mass: no inertia about its own axis.
+            good.replace(
+                r#"<mass value="0.5"/>
+    <inertia ixx="0.001" ixy="0" ixz="0" iyy="0.0012" iyz="0" izz="0.0008"/>"#,
+                r#"<mass value="0.5"/>
+    <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>"#,
+            ),
+            None,
+            ChainError::InertiaNotPositiveDefinite {
+                link: "body of joint j4".into(),
             },
         ),
         (

@@ -30,6 +30,11 @@ pub enum ChainError {
     NonPositiveMass { link: String, mass: f64 },
     /// An inertia about the centre of mass that is not symmetric positive definite.
     InertiaNotPositiveDefinite { link: String },
+    /// A link's `<inertial>` whose mass is negative or not finite.
+    NegativeMass { link: String, mass: f64 },
+    /// A link's `<inertia>` that is not symmetric positive semi-definite (ixx, iyy, izz, ixy,
+    /// ixz, iyz).
+    InertiaNotPositiveSemiDefinite { link: String, inertia: [f64; 6] },
     /// A side-file entry for a joint that is not a moving joint of the URDF.
     UnknownSideJoint { joint: String },
     /// A value out of its range: `key` of `joint` (or of the chain when `None`).
@@ -84,6 +89,15 @@ impl fmt::Display for ChainError {
             Self::InertiaNotPositiveDefinite { link } => write!(
                 f,
                 "the inertia of link {link:?} about its centre of mass is not symmetric positive definite"
+            ),
+            Self::NegativeMass { link, mass } => write!(
+                f,
+                "link {link:?}: <mass value=\"{mass}\"> must be finite and ≥ 0"
+            ),
+            Self::InertiaNotPositiveSemiDefinite { link, inertia: i } => write!(
+                f,
+                "link {link:?}: <inertia ixx=\"{}\" iyy=\"{}\" izz=\"{}\" ixy=\"{}\" ixz=\"{}\" iyz=\"{}\"> is not positive semi-definite (a point mass has all six 0)",
+                i[0], i[1], i[2], i[3], i[4], i[5]
             ),
             Self::UnknownSideJoint { joint } => write!(
                 f,

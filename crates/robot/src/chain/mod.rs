@@ -507,6 +507,19 @@ fn check_body(j: &ChainJoint) -> Result<(), ChainError> {
     Ok(())
 }
 
+/// Symmetric (to rounding) with no eigenvalue below −1e-12 of the largest entry: a link's own
+/// inertia (zero for a point mass).
+pub(crate) fn positive_semi_definite(i: &Matrix3<f64>) -> bool {
+    let scale = i.amax();
+    if !i.iter().all(|x| x.is_finite()) {
+        return false;
+    }
+    if scale == 0.0 {
+        return true;
+    }
+    (i - i.transpose()).amax() <= 1e-12 * scale && i.symmetric_eigenvalues().min() >= -1e-12 * scale
+}
+
 /// Symmetric (to rounding) and Cholesky-factorizable.
 pub(crate) fn positive_definite(i: &Matrix3<f64>) -> bool {
     let scale = i.amax();

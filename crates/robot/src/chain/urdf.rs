@@ -32,7 +32,7 @@ use serde::Deserialize;
 use urdf_rs::JointType;
 
 use super::spatial::Inertia;
-use super::{ChainError, ChainJoint, JointKind, SerialChain, positive_definite};
+use super::{ChainError, ChainJoint, JointKind, SerialChain, positive_semi_definite};
 use crate::math;
 
 /// The side file's content (see the module docs); unknown keys are errors.
@@ -148,8 +148,10 @@ impl Pose {
 }
 
 /// The link's inertial as a spatial inertia in its own frame; `None` when it has none (URDF's
-/// absent `<inertial>` reads as all zeros). A present one needs mass > 0 and a symmetric
-/// positive-definite inertia.
+/// absent `<inertial>` reads as all zeros). A present one needs mass ≥ 0 and a symmetric
+/// positive semi-definite inertia, as Pinocchio accepts: a frame link of a tool or a gripper
+/// with a tiny mass and no inertia is a point mass, merged into the body it is fixed to. Only
+/// each moving body as a whole must have a positive-definite inertia (`check_body`).
 fn link_inertia(link: &urdf_rs::Link) -> Result<Option<Inertia>, ChainError> {
     let inertial = &link.inertial;
     let t = &inertial.inertia;
@@ -160,15 +162,16 @@ fn link_inertia(link: &urdf_rs::Link) -> Result<Option<Inertia>, ChainError> {
     if m == 0.0 && ic.iter().all(|&x| x == 0.0) {
         return Ok(None);
     }
-    if !(m > 0.0 && m.is_finite()) {
-        return Err(ChainError::NonPositiveMass {
+    if !(m >= 0.0 && m.is_finite()) {
+        return Err(ChainError::NegativeMass {
             link: link.name.clone(),
             mass: m,
         });
     }
-    if !positive_definite(&ic) {
-        return Err(ChainError::InertiaNotPositiveDefinite {
+    if !positive_semi_definite(&ic) {
+        return Err(ChainError::InertiaNotPositiveSemiDefinite {
             link: link.name.clone(),
+            inertia: [t.ixx, t.iyy, t.izz, t.ixy, t.ixz, t.iyz],
         });
     }
     let origin = Pose::from_urdf(&inertial.origin);
