@@ -26,6 +26,7 @@ and fault-free runs. It prints one line per run and the share correctly isolated
 from __future__ import annotations
 
 import argparse
+import sys
 import json
 import math
 import multiprocessing
@@ -35,6 +36,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .calibrate import T_SETTLE, residual_maxima
+from .fmu import FmuError
 from .commission import KINK_FLOOR, KINK_MARGIN, NOISE_MARGIN
 from .master import joints, simulate
 from .scenarios import LAWS
@@ -277,6 +279,16 @@ def main(argv=None):
     dia.add_argument("--sensor", type=float, default=2.0, help="sensor steps [deg]")
     dia.add_argument("--ramp", type=float, default=0.0, help="also sensor ramps of this size over 1 s [deg]")
     args = ap.parse_args(argv)
+    try:
+        return _run(args)
+    except (OSError, ValueError, KeyError, FmuError) as e:
+        # A file that cannot be read, an FMU that refuses its parameters or its resources
+        # (with the reason the FMU logged).
+        print(f"arm {args.command}: error: {e}", file=sys.stderr)
+        return 2
+
+
+def _run(args) -> int:
     if args.command == "calibrate":
         out = calibrate(args.plant, args.fd, read_json(args.gains), args.error, args.draws, margin=args.margin,
                         workers=args.workers, noise_margin=args.noise_margin)

@@ -17,6 +17,10 @@ from fmpy.fmi2 import (
 )
 
 
+class FmuError(Exception):
+    """An FMI call that failed, with what the FMU logged about it."""
+
+
 @dataclass
 class LogRecord:
     """One message the FMU sent to the logger."""
@@ -69,13 +73,18 @@ class Fmu:
 
     # -- life cycle ------------------------------------------------------------------------------
     def start(self, params: dict | None = None, start_time: float = 0.0, stop_time: float | None = None):
-        """Instantiate, set `params` and initialize."""
-        self.slave.instantiate(callbacks=self._callbacks, loggingOn=self.logging)
-        self.slave.setupExperiment(startTime=start_time, stopTime=stop_time)
-        self.slave.enterInitializationMode()
-        if params:
-            self.set_many(params)
-        self.slave.exitInitializationMode()
+        """Instantiate, set `params` and initialize; an FMI call that fails raises
+        :class:`FmuError` with the FMU's messages."""
+        try:
+            self.slave.instantiate(callbacks=self._callbacks, loggingOn=self.logging)
+            self.slave.setupExperiment(startTime=start_time, stopTime=stop_time)
+            self.slave.enterInitializationMode()
+            if params:
+                self.set_many(params)
+            self.slave.exitInitializationMode()
+        except Exception as e:
+            said = "; ".join(r.message for r in self.log if r.status >= 2)
+            raise FmuError(f"{self.path}: {e}" + (f": {said}" if said else "")) from e
         self.time = start_time
         return self
 
