@@ -375,8 +375,8 @@ def load_mjcf(path: str | Path, side: str | Path | None = None, *, friction_scal
     """An arm from an MJCF file: its joints (hinge or slide, a serial chain), in the model's order,
     with the file's armature, damping and frictionloss (scaled by `friction_scale`), torque
     limits from the joints' actuatorfrcrange; a side file, if given, overrides the drive data and
-    sets the reference as for a URDF. The MJCF's own contacts and actuators are kept (the torques
-    are applied as qfrc_applied, not through its actuators)."""
+    sets the reference as for a URDF. The MJCF's contacts are kept; its actuators are disabled
+    (the torques are applied as qfrc_applied)."""
     path = str(path)
     try:
         model = mujoco.MjModel.from_xml_path(path)
@@ -394,17 +394,22 @@ def load_mjcf(path: str | Path, side: str | Path | None = None, *, friction_scal
     frc = model.jnt_actfrclimited.astype(bool)
     effort = np.where(frc, np.abs(model.jnt_actfrcrange).max(axis=1), np.inf)
     freq = [Q_FREQ_SPREAD[0] + (Q_FREQ_SPREAD[1] - Q_FREQ_SPREAD[0]) * i / max(n - 1, 1) for i in range(n)]
-    # Without a side file the armature stands as kr = 1, jm = armature.
+    # The file's armature stands for kr² jm: jm = armature / kr² where the side file gives no jm.
+    kr = col("kr", [1.0] * n)
+    label = model.names[:model.names.index(b"\0")].decode() if model.names else ""
     arm = Arm(
-        name=Path(path).stem, source=path, model=model, nominal=None, joints=names,
+        name=label or Path(path).stem, source=path, model=model, nominal=None, joints=names,
         tau_max=col("tau_max", effort), lower=lower, upper=upper, velocity_max=np.full(n, np.inf),
         q_offset=col("q_offset", np.where(limited, 0.5 * (lower + upper), 0.0)),
         q_amp=col("q_amp", np.minimum(Q_AMP_MAX, 0.25 * span)), q_freq=col("q_freq", freq),
-        jm=col("jm", model.dof_armature.copy()), kr=col("kr", [1.0] * n),
+        jm=col("jm", model.dof_armature / kr ** 2), kr=kr,
         fv=col("fv", model.dof_damping.copy()), fc=col("fc", model.dof_frictionloss.copy()),
         gravity=float(sf.get("gravity", -model.opt.gravity[2])),
         coulomb_velocity=float(sf.get("coulomb_velocity", 0.01)), friction_scale=friction_scale)
     _set_drives(model, arm, friction_scale)
+    # The torques enter as qfrc_applied: the file's actuators (position servos, say) would add
+    # their own forces at ctrl = 0.
+    model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_ACTUATION)
     mujoco.mj_setConst(model, mujoco.MjData(model))
     arm.nominal = copy.deepcopy(model)
     arm.nominal.dof_frictionloss[:] = 0.0

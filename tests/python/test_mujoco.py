@@ -62,7 +62,8 @@ def rel(a, b):
 def test_mass_matrix_bias_and_gravity_agree_with_pinocchio(robot, exported):
     """B(q) + diag(kr² jm), C(q, q̇) q̇ + g(q) and g(q) of MuJoCo's model of the URDF equal
     Pinocchio's (buildModelFromUrdf, which merges the fixed joints' links into the body above as
-    MuJoCo's fusestatic does) on random states. Measured: at most 2.2e-15 (UR5), 1.7e-15 (Panda)."""
+    MuJoCo's fusestatic does) on random states. Measured: at most 2.1e-15, 1.2e-15, 1.3e-15 (UR5),
+    1.3e-15, 1.3e-15, 1.4e-15 (Panda)."""
     urdf, toml = exported[robot]
     arm = mp.load_urdf(urdf, toml)
     pm = pin.buildModelFromUrdf(str(urdf))
