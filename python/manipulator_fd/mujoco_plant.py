@@ -857,9 +857,10 @@ def verdict(r: Result) -> Verdict:
 
 def table(results: list[Result]) -> str:
     """One row per run, as ``./run`` prints them: injected and isolated fault, detection time and
-    delay, when the code appeared, false alarm, Δτ̂ error over the last second (actuator faults)."""
+    delay, when the code appeared, false alarm, Δτ̂ error over the last second (actuator faults),
+    and the samples with a torque clipped at its limit."""
     head = (f"{'run':<28} {'injected':>8} {'isolated':>8} {'detected at [s]':>15} {'delay [ms]':>10} "
-            f"{'code [ms]':>9} {'false alarm':>11} {'dtau err':>8} {'wall [s]':>8}")
+            f"{'code [ms]':>9} {'false alarm':>11} {'dtau err':>8} {'clipped':>7} {'wall [s]':>8}")
     lines = [head, "-" * len(head)]
     for r in results:
         v = verdict(r)
@@ -876,7 +877,7 @@ def table(results: list[Result]) -> str:
         lines.append(f"{f.describe() if f else 'fault-free':<28} {v.injected:>8} {v.code:>8} "
                      f"{fmt(v.t_fault, '15.3f')} {fmt(delay, '10.0f')} {fmt(coded, '9.0f')} "
                      f"{'yes' if v.false_alarm else 'no':>11} {fmt(err, '7.1f') + ('%' if err is not None else ''):>8} "
-                     f"{r.wall_time:>8.2f}")
+                     f"{int(r.saturated.sum()):>7} {r.wall_time:>8.2f}")
     return "\n".join(lines)
 
 

@@ -277,8 +277,8 @@ def test_fault_free_ur5_tracks_its_reference(fault_free_ur5):
     assert not r.fd["r_q"][r.t > r.t_settle].any()
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "FD defaults (the 3-link's thresholds) on the UR5: fault-free max |dtau_hat_3| is 2.56 N.m on "
+@pytest.mark.xfail(strict=True, raises=AssertionError, reason=(
+    "FD defaults (the 3-link's thresholds, super-twisting law) on the UR5: fault-free max |dtau_hat_3| is 2.56 N.m on "
     "MuJoCo (2.51 on the project's own ManipulatorPlant_ur5) against T_tau[3] = 1.09 N.m, so r_tau[3] "
     "is raised from 1.03 s and code 3 latched at 1.12 s; the UR5 needs its calibrated thresholds "
     "(docs/robots.md, arm calibrate)"))
@@ -299,6 +299,32 @@ def test_actuator_fault_is_estimated_on_mujoco(exported, ur5_fd):
     assert np.abs(np.delete(v.dtau_hat_last, 1)).max() < 1.0, v.dtau_hat_last
     text = mp.table([r])
     assert "actuator 2 +15 N.m" in text.splitlines()[2]
+
+
+def test_the_suboptimal_fd_raises_nothing_then_isolates_an_actuator_fault(exported, ur5_fd):
+    """The suboptimal law (law = 2), friction off and the FD's Fc = 0, defaults otherwise: nothing
+    raised between t_settle and an actuator step of 15 N·m on joint 2 at 3 s, then code 2 within
+    100 ms (measured 53 ms, t_fault 44 ms after the onset), Δτ̂_2 within 5 % (measured 0.0 %)."""
+    urdf, toml = exported["ur5"]
+    arm = mp.load_urdf(urdf, toml, friction_scale=0.0)
+    params = {"law": 2, **{f"Fc[{j}]": 0.0 for j in range(1, arm.n + 1)}}
+    r = mp.simulate(arm, 4.5, fault=mp.Fault("actuator", 2, 15.0, 3.0), fd_fmu=ur5_fd, fd_params=params)
+    v = mp.verdict(r)
+    assert not v.false_alarm and v.code == 2, v
+    assert 3.0 <= v.first_code < 3.1 and 3.0 <= v.t_fault < 3.1, v
+    assert v.dtau_hat_last[1] == pytest.approx(15.0, rel=0.05), v.dtau_hat_last
+
+
+@pytest.mark.xfail(strict=True, raises=AssertionError, reason=(
+    "MuJoCo's dry friction sticks the UR5's wrist 3 at its reversal near 1.875 s; at the break-away "
+    "(about 1.955 s) the slope of q_meas[6] changes beyond the FD's tanh friction model, q_kink[6] "
+    "rises at 1.974 s with the default T_kink = 2e-5 rad and the kink alone latches sensor 6 "
+    "(code 12) with no residual; with T_kink = 1e-4 rad nothing is raised"))
+def test_with_dry_friction_the_suboptimal_fd_raises_nothing(exported, ur5_fd):
+    urdf, toml = exported["ur5"]
+    arm = mp.load_urdf(urdf, toml)
+    v = mp.verdict(mp.simulate(arm, 2.5, fd_fmu=ur5_fd, fd_params={"law": 2}))
+    assert v.code == 0 and not v.false_alarm, v
 
 
 def test_the_log_round_trips_through_the_commissioning_reader(fault_free_ur5, tmp_path):
