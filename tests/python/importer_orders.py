@@ -12,10 +12,12 @@ importers use to initialize, connect and step (all Jacobi at 1 ms once running):
   connection; the connections are applied before each step, the first included.
 - ``ssp``: FMPy's SSP runner (fmpy/ssp/simulation.py): initialized before connecting, every
   connector at 0.0 over the first step, then the values after each step.
-- ``fmusim``: the Modelica Association's fmusim (Reference-FMUs): NULL allocateMemory and
-  freeMemory (the FMUs declare canNotUseMemoryManagementFunctions), start values and inputs set
-  in the Instantiated state, before fmi2SetupExperiment (no stop time), Initialization Mode
-  entered and left with nothing set, the inputs applied before each step.
+- ``fmusim``: the Modelica Association's fmusim (Reference-FMUs), which runs one FMU with its
+  inputs from a file: NULL allocateMemory and freeMemory (the FMUs declare
+  canNotUseMemoryManagementFunctions), start values and inputs set in the Instantiated state,
+  before fmi2SetupExperiment (no stop time), Initialization Mode entered and left with nothing
+  set, the inputs applied before each step. The plant runs so first; the FD is given its
+  outputs as fmusim's input file would.
 """
 
 from __future__ import annotations
@@ -69,13 +71,18 @@ def couple(order: str, plant_fmu: str, fd_fmu: str, t_end: float, plant_params: 
         p, f = plant.slave, fd.slave
         out, inp = plant.vrs(coupling), fd.vrs(coupling)
         if order == "fmusim":
+            # fmusim runs one FMU, its inputs from a file: here the plant, then the FD with the
+            # plant's outputs as that file (an output cannot be read before initialization).
             for m, params in ((plant, plant_params), (fd, fd_params)):
                 m.slave.instantiate(callbacks=m._callbacks)
                 m.set_many(params)
-            f.setReal(inp, p.getReal(out))
-            for m in (plant, fd):
+                if m is fd:
+                    f.setReal(inp, p.getReal(out))
                 m.slave.setupExperiment(startTime=0.0)
                 m.slave.enterInitializationMode()
+                if m is plant:
+                    p.exitInitializationMode()
+            f.exitInitializationMode()
         else:
             for m in (plant, fd):
                 m.slave.instantiate(callbacks=m._callbacks)
@@ -83,12 +90,12 @@ def couple(order: str, plant_fmu: str, fd_fmu: str, t_end: float, plant_params: 
                 m.slave.enterInitializationMode()
             plant.set_many(plant_params)
             fd.set_many(fd_params)
-        if order == "omsimulator":
-            f.setReal(inp, p.getReal(out))
-        elif order == "zero_inputs":
-            f.setReal(inp, [0.0] * len(inp))
-        for m in (plant, fd):
-            m.slave.exitInitializationMode()
+            if order == "omsimulator":
+                f.setReal(inp, p.getReal(out))
+            elif order == "zero_inputs":
+                f.setReal(inp, [0.0] * len(inp))
+            for m in (plant, fd):
+                m.slave.exitInitializationMode()
         n = int(round(t_end / h))
         t = np.arange(n + 1) * h
         reals = np.empty((n + 1, len(fd_reals)))
