@@ -276,18 +276,19 @@ def _filtered(log: Log, cutoff: float):
     return q, qd, qdd, tau
 
 
-def _weighted_fit(A, y, joint):
-    """Per-joint scaled, Huber-reweighted least squares of y = A β. Returns β, its covariance, the
-    row weights and the condition number of the weighted, column-scaled A."""
-    beta, *_ = linalg.lstsq(A, y)
-    sigma = np.array([np.std((y - A @ beta)[joint == j]) for j in range(3)])
+def _weighted_fit(A, y, joint, driver=None):
+    """Per-joint scaled, Huber-reweighted least squares of y = A β (`joint`: the joint 0..N-1 of
+    each row). Returns β, its covariance and the condition number of the weighted, column-scaled
+    A. `driver`: scipy.linalg.lstsq's lapack_driver (None: its default, gelsd)."""
+    beta, *_ = linalg.lstsq(A, y, lapack_driver=driver)
+    sigma = np.array([np.std((y - A @ beta)[joint == j]) for j in range(int(joint.max()) + 1)])
     if not np.all(sigma > 0):
         raise IdentificationError("the torques are fitted exactly: not a measured log")
     scale = 1.0 / sigma[joint]
     w = np.ones_like(y)
     for _ in range(30):
         sw = scale * np.sqrt(w)
-        beta_new, *_ = linalg.lstsq(A * sw[:, None], y * sw)
+        beta_new, *_ = linalg.lstsq(A * sw[:, None], y * sw, lapack_driver=driver)
         r = (y - A @ beta_new) * scale
         s = 1.4826 * np.median(np.abs(r - np.median(r)))  # robust std of the scaled residual
         k = 1.345 * s
@@ -427,22 +428,31 @@ def drawn_plant(seed: int, spread: float = SPREAD) -> dict:
             for name in DRAWN for i in (1, 2, 3)}
 
 
+def log_columns(n: int = 3) -> list[str]:
+    """The columns of a log of n joints: time, tau[1..n], q_meas[1..n] (COLUMNS for n = 3)."""
+    return ["time"] + [f"tau[{i}]" for i in range(1, n + 1)] + [f"q_meas[{i}]" for i in range(1, n + 1)]
+
+
 def record_excitation(plant_fmu: str, path: str, plant_params: dict | None = None, duration: float = EXCITATION_DURATION,
                       noise_scale: float = 1.0) -> str:
-    """Run the plant alone on trajectory = 2 and write time, tau[1..3], q_meas[1..3] at 1 kHz to
-    the CSV `path` (the format of ``fmpy simulate --output-file``)."""
+    """Run the plant alone on trajectory = 2 and write time, tau[1..N], q_meas[1..N] at 1 kHz to
+    the CSV `path` (the format of ``fmpy simulate --output-file``); N is the plant's (3 for
+    ManipulatorPlant.fmu, the arm's for a chain plant)."""
     from fmpy import read_model_description, simulate_fmu
     from fmpy.util import write_csv
 
     params = dict(plant_params or {})
     md = read_model_description(plant_fmu)
     start = {v.name: v.start for v in md.modelVariables}
-    for i in (1, 2, 3):
+    n = 0
+    while f"tau[{n + 1}]" in start:
+        n += 1
+    for i in range(1, n + 1):
         name = f"noise_std[{i}]"
         params[name] = noise_scale * float(params.get(name, start[name]))
     params["trajectory"] = 2
     result = simulate_fmu(plant_fmu, stop_time=duration, step_size=TS, output_interval=TS,
-                          start_values=params, output=COLUMNS[1:])
+                          start_values=params, output=log_columns(n)[1:])
     write_csv(path, result)
     return path
 
@@ -459,7 +469,8 @@ def write_report(ident: Identification, directory: str) -> list[str]:
     import matplotlib.pyplot as plt
 
     os.makedirs(directory, exist_ok=True)
-    fig, axes = plt.subplots(3, 1, figsize=(9, 8), sharex=True)
+    n = ident.tau_measured.shape[1]  # 3, or a chain's N (chain_identify.ChainIdentification)
+    fig, axes = plt.subplots(n, 1, figsize=(9, max(8.0, 2.2 * n)), sharex=True)
     for j, ax in enumerate(axes):
         ax.plot(ident.t, ident.tau_measured[:, j], "k", lw=1.0, label="measured (filtered)")
         ax.plot(ident.t, ident.tau_predicted[:, j], "C1--", lw=0.9, label=r"predicted $Y\hat\beta$")
