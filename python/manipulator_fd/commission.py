@@ -51,6 +51,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import sys
 
@@ -59,7 +60,8 @@ from fmpy import read_model_description
 
 from . import identify as ident
 from .calibrate import residual_maxima
-from .master import replay
+from .chain_regressor import ChainError, is_chain_fmu
+from .master import joints, replay
 from .scenarios import LAWS
 
 #: Default margin on the fault-free residual maxima (the one of the FMU's defaults).
@@ -76,6 +78,9 @@ KINK_WB, KINK_WA, KINK_D, KINK_RHO_MIN = 40, 25, 3, 0.8
 #: The smallest T_kink set [rad] (a log without noise would otherwise make the test flag
 #: rounding).
 KINK_FLOOR = 1e-6
+#: T_kink of the replays that read the FD's kink statistic from its kink_slope output (a chain FD:
+#: `thresholds(probe_kink=True)`), its smallest value, as `arm calibrate`'s KINK_PROBE.
+KINK_PROBE = 1e-9
 
 
 def model_acceleration(tau: np.ndarray, q_meas: np.ndarray, fd_params: dict) -> np.ndarray:
@@ -233,22 +238,24 @@ LOAD_COEFFICIENTS = ("c_g", "c_b", "T_rev")
 _T_PROBE = 1e-6
 
 
-def _unit(name: str) -> dict:
-    """FD start values that make T_tau_eff - T_tau the filtered feature of coefficient `name`."""
-    return {"threshold_mode": 2, **{f"T_tau[{i}]": _T_PROBE for i in (1, 2, 3)},
-            **{f"{c}[{i}]": float(c == name) for c in LOAD_COEFFICIENTS for i in (1, 2, 3)}}
+def _unit(name: str, n: int = 3) -> dict:
+    """FD start values (n joints) that make T_tau_eff - T_tau the filtered feature of coefficient
+    `name`."""
+    joints = range(1, n + 1)
+    return {"threshold_mode": 2, **{f"T_tau[{i}]": _T_PROBE for i in joints},
+            **{f"{c}[{i}]": float(c == name) for c in LOAD_COEFFICIENTS for i in joints}}
 
 
 def configuration_fit(dtau: np.ndarray, features: np.ndarray, margin: float = MARGIN) -> np.ndarray:
     """Per joint j, (T_tau, c_g, c_b, T_rev) >= 0 minimising the mean of T_tau + features[:, j] @ c
     over the samples subject to T_tau + features[:, j] @ c >= margin |dtau[:, j]| at every sample.
 
-    `dtau` (n, 3); `features` (n, 3, 3): the filtered |g|, |B v'|, exp(-|v|/v_rev) per sample and
-    joint. Returns (3, 4). T_tau is kept >= 1e-3 of the fixed threshold (the FD needs T_tau > 0)."""
+    `dtau` (n, N); `features` (n, N, 3): the filtered |g|, |B v'|, exp(-|v|/v_rev) per sample and
+    joint. Returns (N, 4). T_tau is kept >= 1e-3 of the fixed threshold (the FD needs T_tau > 0)."""
     from scipy.optimize import linprog
 
-    out = np.zeros((3, 1 + features.shape[2]))
-    for j in range(3):
+    out = np.zeros((dtau.shape[1], 1 + features.shape[2]))
+    for j in range(dtau.shape[1]):
         a = np.column_stack([np.ones(len(dtau)), features[:, j, :]])
         need = margin * np.abs(dtau[:, j])
         floor = 1e-3 * need.max()
@@ -261,40 +268,50 @@ def configuration_fit(dtau: np.ndarray, features: np.ndarray, margin: float = MA
 
 
 def thresholds(fd_fmu: str, log: ident.Log, fd_params: dict, laws, margin: float = MARGIN, mode: int = 1,
-               noise_margin: float = NOISE_MARGIN, headroom: float | None = None):
+               noise_margin: float = NOISE_MARGIN, headroom: float | None = None, probe_kink: bool = False):
     """{law name: (max |dtau_hat|, max |rho|)} of the FD with `fd_params` replaying `log` (and, with
     `noise_margin` > 1, `noisier(log, noise_margin)`), and the thresholds over `laws` and both
-    replays ({"T_tau[1]": ..., "T_q[3]": ...}): T_q margin × the maxima of |rho|; with `mode` 1,
-    T_tau margin × headroom × the maxima of |dtau_hat|; with `mode` 2, T_tau and the coefficients
-    of threshold mode 2 from `configuration_fit` at margin × headroom. `headroom` None: the mode's
-    own, FIXED_HEADROOM or CONFIGURATION_HEADROOM."""
+    replays ({"T_tau[1]": ..., "T_q[3]": ...}, one per joint of the FD): T_q margin × the maxima of
+    |rho|; with `mode` 1, T_tau margin × headroom × the maxima of |dtau_hat|; with `mode` 2, T_tau
+    and the coefficients of threshold mode 2 from `configuration_fit` at margin × headroom.
+    `headroom` None: the mode's own, FIXED_HEADROOM or CONFIGURATION_HEADROOM. `probe_kink`: the
+    replays also run with T_kink = KINK_PROBE, so that the FD's kink_slope output carries the kink
+    statistic of every sample (as `arm calibrate` reads it), and T_kink[j] = KINK_MARGIN x its
+    largest |kink_slope_j| after t_settle over them, at least KINK_FLOOR, is added (the residuals
+    do not depend on T_kink)."""
     if headroom is None:
         headroom = CONFIGURATION_HEADROOM if mode == 2 else FIXED_HEADROOM
+    n = joints(fd_fmu)
     t_settle = float(fd_params.get("t_settle", fd_start(fd_fmu, "t_settle")))
     logs = [log] + ([noisier(log, noise_margin)] if noise_margin > 1.0 else [])
-    maxima, dtau, feats = {}, [], []
+    probe = {f"T_kink[{j}]": KINK_PROBE for j in range(1, n + 1)} if probe_kink else {}
+    maxima, dtau, feats, kink = {}, [], [], np.zeros(n)
     for law in laws:
         for lg in logs:
-            first = _unit(LOAD_COEFFICIENTS[0]) if mode == 2 else {}
-            run = replay(fd_fmu, lg.tau, lg.q_meas, {**fd_params, **first, "law": LAWS[law]})
+            first = _unit(LOAD_COEFFICIENTS[0], n) if mode == 2 else {}
+            run = replay(fd_fmu, lg.tau, lg.q_meas, {**fd_params, **first, **probe, "law": LAWS[law]})
             m = residual_maxima(run, t_settle)
             maxima[law] = m if law not in maxima else tuple(np.maximum(a, b) for a, b in zip(maxima[law], m))
+            if probe_kink:
+                kink = np.maximum(kink, np.abs(run.stack("kink_slope")[run.t > t_settle]).max(axis=0))
             if mode == 2:
                 after = run.t > t_settle
                 f = [run.stack("T_tau_eff")[after] - _T_PROBE]
                 for name in LOAD_COEFFICIENTS[1:]:
-                    again = replay(fd_fmu, lg.tau, lg.q_meas, {**fd_params, **_unit(name), "law": LAWS[law]})
+                    again = replay(fd_fmu, lg.tau, lg.q_meas, {**fd_params, **_unit(name, n), "law": LAWS[law]})
                     f.append(again.stack("T_tau_eff")[after] - _T_PROBE)
                 dtau.append(run.stack("dtau_hat")[after])
                 feats.append(np.stack(f, axis=2))
     tau = np.max([m[0] for m in maxima.values()], axis=0)
     rho = np.max([m[1] for m in maxima.values()], axis=0)
-    out = {f"T_tau[{i + 1}]": float(margin * headroom * tau[i]) for i in range(3)}
-    out.update({f"T_q[{i + 1}]": float(margin * rho[i]) for i in range(3)})
+    out = {f"T_tau[{i + 1}]": float(margin * headroom * tau[i]) for i in range(n)}
+    out.update({f"T_q[{i + 1}]": float(margin * rho[i]) for i in range(n)})
+    if probe_kink:
+        out.update({f"T_kink[{j + 1}]": float(max(KINK_MARGIN * kink[j], KINK_FLOOR)) for j in range(n)})
     if mode == 2:
         fit = configuration_fit(np.vstack(dtau), np.vstack(feats), margin * headroom)
         out["threshold_mode"] = 2
-        for i in range(3):
+        for i in range(n):
             out[f"T_tau[{i + 1}]"] = float(fit[i, 0])
             for k, name in enumerate(LOAD_COEFFICIENTS):
                 out[f"{name}[{i + 1}]"] = float(fit[i, 1 + k])
@@ -345,10 +362,136 @@ def commission(log: ident.Log, fd_fmu: str, law: int | None = None, margin: floa
     return out, result, maxima
 
 
+# -- the log against the FD FMU ------------------------------------------------------------------
+
+
+def _column_list(names) -> str:
+    """Column names with runs tau[1], ..., tau[k] written tau[1..k]."""
+    import re
+
+    out, i, names = [], 0, list(names)
+    while i < len(names):
+        m = re.fullmatch(r"(\w+)\[(\d+)\]", names[i])
+        if m:
+            j, k = i, int(m.group(2))
+            while j + 1 < len(names) and names[j + 1] == f"{m.group(1)}[{k + j + 1 - i}]":
+                j += 1
+            if j > i + 1:
+                out.append(f"{m.group(1)}[{k}..{k + j - i}]")
+                i = j + 1
+                continue
+        out.append(names[i])
+        i += 1
+    return ", ".join(out)
+
+
+def read_fd_log(path: str, fd_fmu: str) -> ident.Log:
+    """The log at `path` for the FD FMU `fd_fmu` of N joints (its number of tau[j] inputs): its
+    columns must be exactly time, tau[1..N], q_meas[1..N] (any order), every value a finite number.
+    Refused otherwise (IdentificationError) with the FMU's N and the offending or missing columns
+    named, a value by its line, row and column. The sampling and the length are then checked as
+    by `identify.check_log`."""
+    import csv
+
+    n = joints(fd_fmu)
+    want = ident.log_columns(n)
+    fmu = os.path.basename(fd_fmu)
+    try:
+        f = open(path, newline="")
+    except OSError as e:
+        raise ident.IdentificationError(f"{path}: cannot read the log ({e.strerror})") from None
+    with f:
+        reader = csv.reader(f)
+        header = [h.strip() for h in next(reader, [])]
+        missing = [c for c in want if c not in header]
+        extra = [c for c in header if c not in want]
+        twice = sorted({c for c in header if header.count(c) > 1})
+        if missing or extra or twice:
+            what = "; ".join(x for x in (f"missing {_column_list(missing)}" if missing else "",
+                                          f"unexpected {_column_list(extra)}" if extra else "",
+                                          f"repeated {', '.join(twice)}" if twice else "") if x)
+            raise ident.IdentificationError(
+                f"{path}: the log's columns do not fit {fmu}, whose N = {n} joints need exactly the columns "
+                f"{_column_list(want)}: {what}; the log has {_column_list(header) or 'no header'}")
+        idx = [header.index(c) for c in want]
+        rows = []
+        for line, row in enumerate(reader, start=2):
+            try:
+                values = [float(row[i]) for i in idx]
+            except (ValueError, IndexError):
+                bad = next(c for c, i in zip(want, idx) if i >= len(row) or not _is_float(row[i]))
+                raise ident.IdentificationError(f"{path}, line {line} (data row {line - 1}): not a number in column {bad}"
+                                                f" ({row[header.index(bad)] if header.index(bad) < len(row) else 'missing'!r})") from None
+            if not all(map(math.isfinite, values)):
+                col = want[next(k for k, v in enumerate(values) if not math.isfinite(v))]
+                raise ident.IdentificationError(
+                    f"{path}, line {line} (data row {line - 1}): non-finite value {values[want.index(col)]} in column {col}: "
+                    "commissioning needs a complete fault-free log")
+            rows.append(values)
+    data = np.array(rows, dtype=float).reshape(-1, len(want))
+    return ident.check_log(ident.Log(t=data[:, 0], tau=data[:, 1:n + 1], q_meas=data[:, n + 1:]), path)
+
+
+def _is_float(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
+# -- any serial arm: the chain FD -----------------------------------------------------------------
+
+
+def commission_chain(log: ident.Log, fd_fmu: str, law: int | None = None, margin: float = MARGIN,
+                     data_sheet: dict | None = None, verbose: bool = False, mode: int = 1, actuator_observer: int = 1,
+                     noise_margin: float = NOISE_MARGIN, st_sampling: bool = True, headroom: float | None = None,
+                     so_sampling: bool = True, gains: dict | None = None):
+    """`commission` for a chain FD FMU (`cargo build-fmu --robot`, N joints): the model by
+    `chain_identify.identify_chain` (the FMU's own robot, resources/robot.urdf and robot.toml, as
+    the prior; `data_sheet` FD start values replace its values), then the thresholds from the log
+    replayed through the FD with it (`thresholds`, both laws unless `law`, at the log's noise and
+    `noise_margin` x it) and T_kink from the FD's own kink statistic over the same replays
+    (`probe_kink`). `gains`: FD start values (the observer gains of `fd_bounds --json`) used in
+    the replays and written out. Returns (FD start values, ChainIdentification, residual maxima
+    per law)."""
+    from .chain_identify import identify_chain
+    from .chain_regressor import read_fmu_chain
+
+    if actuator_observer not in (1, 2):
+        raise ValueError(f"actuator_observer = {actuator_observer!r}: 1 (UIO) or 2 (generalized momentum)")
+    chain = read_fmu_chain(fd_fmu)
+    if data_sheet:
+        chain = chain.with_fd_params(data_sheet)
+    result = identify_chain(log, chain)
+    if verbose:
+        print(result.summary())
+    laws = [name for name, code in LAWS.items() if law is None or code == law]
+    observer = {} if actuator_observer == 1 else {"actuator_observer": actuator_observer}
+    sampling = {**ST_SAMPLING, **(SO_SAMPLING if so_sampling else {})} if st_sampling else {}
+    extra = dict(gains or {})
+    maxima, limits = thresholds(fd_fmu, log, {**extra, **result.fd_params, **observer, **sampling}, laws, margin, mode,
+                                noise_margin, headroom, probe_kink=True)
+    out = {**extra, **result.fd_params, **limits, **observer, **sampling}
+    if law is not None:
+        out["law"] = int(law)
+    if verbose:
+        n = chain.n
+        fmt = lambda v, p: np.array2string(np.asarray(v), precision=p, floatmode="maxprec")  # noqa: E731
+        for name, (tau, rho) in maxima.items():
+            print(f"{name:<15} fault-free max |dtau_hat| = {fmt(tau, 3)} N.m   max |rho| = {fmt(rho, 4)} rad/s2")
+        h = headroom if headroom is not None else (CONFIGURATION_HEADROOM if mode == 2 else FIXED_HEADROOM)
+        for key, label in (("T_tau", f"x {margin} x headroom {h:g}, N.m"), ("T_q", f"x {margin}, rad/s2"),
+                           ("T_kink", f"x {KINK_MARGIN:g}, rad")):
+            print(f"{key} ({label}) = {fmt([limits[f'{key}[{i}]'] for i in range(1, n + 1)], 4)}")
+    return out, result, maxima
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
                                  epilog="See the module's docstring for the steps.")
-    ap.add_argument("log", help="fault-free CSV log (time, tau[1..3], q_meas[1..3] at 1 kHz); written first with --plant")
+    ap.add_argument("log", help="fault-free CSV log: exactly the columns time, tau[1..N], q_meas[1..N] at 1 kHz, N the FD "
+                    "FMU's (3 for ManipulatorFD.fmu); written first with --plant")
     ap.add_argument("--out", required=True, help="the FD start values (JSON): identified model and thresholds")
     ap.add_argument("--law", type=int, choices=(1, 2), help="1 super-twisting, 2 suboptimal (default: thresholds for both)")
     ap.add_argument("--actuator-observer", type=int, choices=(1, 2), default=1,
@@ -362,7 +505,10 @@ def main(argv=None):
                     help=f"thresholds hold up to this x the log's sensor noise (default {NOISE_MARGIN:g}; 1: the log alone)")
     ap.add_argument("--paper-sampling", action="store_true",
                     help="leave both laws' refinements off (st_extrapolate_q, st_chatter_cutoff, so_chatter_cutoff; SAMPLING)")
-    ap.add_argument("--fd", default=os.path.join("dist", "ManipulatorFD.fmu"), help="the FD FMU to calibrate")
+    ap.add_argument("--fd", default=os.path.join("dist", "ManipulatorFD.fmu"),
+                    help="the FD FMU to calibrate: the 3-link's, or a chain FD of cargo build-fmu --robot (its URDF the prior)")
+    ap.add_argument("--gains", metavar="JSON", help="FD start values used in the replays and written out (a chain FD: "
+                    "the observer gains of fd_bounds --json)")
     ap.add_argument("--data-sheet", metavar="JSON", help="FD parameters known from the data sheet (see identify)")
     ap.add_argument("--report", metavar="DIR", help="the identification's report (torque_fit.png, identification.txt)")
     ap.add_argument("--plant", metavar="FMU", help="record LOG.csv first: this plant on trajectory = 2")
@@ -375,13 +521,22 @@ def main(argv=None):
             ident.record_excitation(args.plant, args.log, ident.load_json(args.plant_params) if args.plant_params else None,
                               args.duration, args.noise_scale)
             print(f"recorded {args.duration:g} s of trajectory = 2 to {args.log}")
-        log = ident.read_log(args.log)
+        log = read_fd_log(args.log, args.fd)
         sheet = ident.load_json(args.data_sheet) if args.data_sheet else None
-        out, result, _ = commission(log, args.fd, args.law, args.margin, sheet, verbose=True,
-                                    mode=args.threshold_mode, actuator_observer=args.actuator_observer,
-                                    noise_margin=args.noise_margin, st_sampling=not args.paper_sampling,
-                                    headroom=args.headroom)
-    except ident.IdentificationError as e:
+        gains = ident.load_json(args.gains) if args.gains else None
+        if is_chain_fmu(args.fd):
+            out, result, _ = commission_chain(log, args.fd, args.law, args.margin, sheet, verbose=True,
+                                              mode=args.threshold_mode, actuator_observer=args.actuator_observer,
+                                              noise_margin=args.noise_margin, st_sampling=not args.paper_sampling,
+                                              headroom=args.headroom, gains=gains)
+        else:
+            if gains:
+                ap.error("--gains is for a chain FD FMU (the 3-link FD's gains are its defaults)")
+            out, result, _ = commission(log, args.fd, args.law, args.margin, sheet, verbose=True,
+                                        mode=args.threshold_mode, actuator_observer=args.actuator_observer,
+                                        noise_margin=args.noise_margin, st_sampling=not args.paper_sampling,
+                                        headroom=args.headroom)
+    except (ident.IdentificationError, ChainError) as e:
         print(f"commission: {e}", file=sys.stderr)
         return 2
     if args.report:
