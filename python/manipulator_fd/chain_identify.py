@@ -7,9 +7,12 @@
    within the joint limits, ±π where there are none, q̇ and q̈ uniform in ±1), its columns
    normalized (columns that are zero at every state, parameters τ does not depend on at all,
    left out), and factored by QR with column pivoting, W P = Q R. The rank is the number of
-   |R_kk| > RANK_TOL |R_11|, RANK_TOL = 1e-8 (measured on the UR5 and the Panda: the smallest
-   kept |R_kk| / |R_11| is 0.47-0.49, the largest dropped 1e-14: the tolerance sits in a gap of
-   13 orders of magnitude). The pivoted columns are the base set; each base parameter is its
+   |R_kk| > RANK_TOL |R_11|, RANK_TOL = 1e-4. Measured: the smallest kept |R_kk| / |R_11| is
+   0.45-0.46 on the UR5, the Panda, the Kinova j2s6s200 and the xArm7, the largest dropped 1e-14
+   on the UR5 and the Panda; the Kinova's 1.4e-9 and the xArm7's 4e-6 (its Ia[2]) are
+   combinations that are dependent but for the URDF's rounded angles (rpy 1.5708 for π/2: joint
+   frames 4e-6 off square), which no log can tell apart, so dropped. The pivoted columns are the
+   base set; each base parameter is its
    parameter plus the combination of the dropped ones that the QR gives (β = K π, with
    K = [1, R11⁻¹ R12] in the pivoted, scaled coordinates), and τ = Y_b β with Y_b the base
    columns of Y. UR5: 52 base parameters of 78, Panda: 62 of 91.
@@ -62,8 +65,9 @@ from .chain_regressor import Chain, body_from_parameters, inertia_matrix
 #: Random states of the base-parameter QR, and its seed.
 BASE_STATES = 200
 BASE_SEED = 20260101
-#: Rank tolerance of the pivoted QR: |R_kk| > RANK_TOL |R_11| of the column-normalized regressor.
-RANK_TOL = 1e-8
+#: Rank tolerance of the pivoted QR: |R_kk| > RANK_TOL |R_11| of the column-normalized regressor
+#: (module docs, item 1).
+RANK_TOL = 1e-4
 #: Random workspace states of the parameter scales (refusal), and their seed.
 SCALE_STATES = 2000
 SCALE_SEED = 20260102
@@ -77,7 +81,7 @@ MIN_MOVING = 200
 #: Refusal bounds: condition number of the weighted, column-scaled regressor, and the std of a
 #: base parameter relative to its scale (item 3 of the module docs).
 COND_MAX = 1000.0
-REL_STD_MAX = 0.02
+REL_STD_MAX = 0.01
 
 
 @dataclass

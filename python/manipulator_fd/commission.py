@@ -4,6 +4,17 @@
            [--actuator-observer 1|2]
     python -m manipulator_fd.commission LOG.csv --out fd_params.json --plant dist/ManipulatorPlant.fmu
            [--plant-params P.json] [--duration 60] [--noise-scale k]
+    python -m manipulator_fd.commission LOG.csv --fd dist/ManipulatorFD_<robot>.fmu --out fd_params.json
+           [--gains GAINS.json]
+
+LOG.csv must have exactly the columns time, tau[1..N], q_meas[1..N] (any order), N the FD FMU's
+number of tau[j] inputs, every value finite (`read_fd_log`: refused naming the FMU's N and the
+offending or missing columns, a bad value by line, row and column). ManipulatorFD.fmu (N = 3)
+is commissioned as below; a chain FD of `cargo build-fmu --robot` by `commission_chain`: its
+robot (resources/robot.urdf, robot.toml) as the prior, the base parameters identified by
+`chain_identify`, mapped to its m, com, I, Jm, Fv, Fc, then the thresholds of steps 2-3 for its
+N joints, T_kink from the FD's own kink statistic (docs/calibration.md, "Commissioning any
+serial arm").
 
 1. Identification of the base parameters from LOG.csv (``manipulator_fd.identify``), mapped to the
    FD's own parameter names.

@@ -167,20 +167,27 @@ def test_the_reader_refuses_what_the_chain_fd_refuses():
         cr.chain_from_urdf(empty)
 
 
-@pytest.mark.parametrize("robot,count", [("ur5", 52), ("panda", 62)])
-def test_the_base_parameters(dist, robot, count):
-    """The pivoted QR's rank, with the tolerance in a wide gap (kept |R_kk|/|R_11| above 0.1,
-    dropped below 1e-12), and τ = Y_b K π for any π on other random states."""
-    chain = cr.read_fmu_chain(str(dist / f"ManipulatorFD_{robot}.fmu"))
+@pytest.mark.parametrize("robot,count,dropped", [("ur5", 52, 1e-12), ("panda", 62, 1e-12), ("kinova", 52, 1e-8),
+                                                  ("xarm7", 62, 1e-5), ("rpr", 21, 1e-12)])
+def test_the_base_parameters(dist, tmp_path, robot, count, dropped):
+    """The pivoted QR's rank, with the tolerance RANK_TOL in a wide gap (kept |R_kk|/|R_11| above
+    0.1, dropped below `dropped`: the Kinova's and the xArm7's largest dropped ones, 1.4e-9 and
+    4e-6, are dependent combinations but for their URDFs' rounded angles), and τ = Y_b K π for any
+    π on other random states (to the dropped size)."""
+    if robot in ("ur5", "panda"):
+        chain = cr.read_fmu_chain(str(dist / f"ManipulatorFD_{robot}.fmu"))
+    else:
+        path = ERD / "xarm_description/urdf/xarm7.urdf" if robot == "xarm7" else urdf_path(robot, tmp_path)
+        chain = cr.chain_from_urdf(path.read_text())
     base = ci.base_set(chain)
     print(f"{robot}: {base.size} base parameters of {chain.n_parameters}, gap {base.gap}")
     assert base.size == count
-    assert base.gap[0] > 0.1 and base.gap[1] < 1e-12
+    assert base.gap[0] > 0.1 and base.gap[1] < dropped and ci.RANK_TOL >= 10 * dropped
     rng = np.random.default_rng(8)
     q, qd, qdd = ci.random_states(chain, 100, seed=9, velocity=2.0, acceleration=3.0)
     Y = chain.regressor(q, qd, qdd)
     for pi in (chain.parameters(), rng.normal(size=chain.n_parameters)):
-        assert rel(base.regressor(q, qd, qdd) @ base.of(pi), Y @ pi) < 1e-10
+        assert rel(base.regressor(q, qd, qdd) @ base.of(pi), Y @ pi) < max(1e-10, 10 * dropped)
     # The friction parameters are base parameters of their own.
     assert set(range(11 * chain.n, 13 * chain.n)) <= set(base.columns)
 
@@ -243,7 +250,7 @@ def test_the_identified_model_predicts_the_logs_torques(ur5, ur5_log, ur5_plant_
     chain = r.base.chain
     print(r.summary())
     assert r.cond < ci.COND_MAX / 10 and r.share.max() < ci.REL_STD_MAX / 5
-    # The equations of joints below STICTION_VELOCITY are left out (measured ~9 % of them).
+    # The equations of joints below STICTION_VELOCITY are left out (measured 15 % of them).
     log = com.read_fd_log(ur5_log, ur5[0])
     _, qd, _, _ = idf._filtered(log, r.cutoff)
     idx = np.nonzero((log.t >= log.t[0] + idf.T_SKIP) & (log.t <= log.t[-1] - 0.5))[0][::10]
