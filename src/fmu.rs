@@ -36,6 +36,12 @@ pub trait FdArm<const N: usize>: ArmParams<N> {
     /// The nominal model of the instance fmi2Instantiate makes (read from its resources, for a
     /// chain).
     fn from_context(context: &InstanceContext) -> Result<Self, ModelError>;
+    /// Start values beyond [`FdArm::default_params`] that come with the nominal model (a
+    /// chain's `resources/fd.toml`: gains and thresholds designed for that arm), by variable
+    /// name, and the file they came from.
+    fn start_values(_context: &InstanceContext) -> Result<(Vec<(String, f64)>, String), ModelError> {
+        Ok((vec![], String::new()))
+    }
     /// Warn at initialization about parameters that do not fit the defaults they were
     /// calibrated with.
     fn check_params(_params: &FdParams<N>, _log: &mut Logger<'_>) {}
@@ -158,7 +164,10 @@ impl<const N: usize, P: FdArm<N>> Model for FdModel<N, P> {
     }
 
     fn instantiate(context: &InstanceContext) -> Result<Self, ModelError> {
-        Ok(Self::with_nominal(P::from_context(context)?))
+        let mut model = Self::with_nominal(P::from_context(context)?);
+        let (values, source) = P::start_values(context)?;
+        fmi2::variables::set_start_values(&mut model, &values, &source)?;
+        Ok(model)
     }
 
     fn fixed_step(&self) -> f64 {
@@ -298,6 +307,11 @@ impl<const N: usize> FdArm<N> for ChainParams<N> {
         robot::fmi::read_robot::<N>(context.resource_dir.as_deref())
             .map(|(params, _)| params)
             .map_err(ModelError)
+    }
+    fn start_values(context: &InstanceContext) -> Result<(Vec<(String, f64)>, String), ModelError> {
+        let values =
+            robot::fmi::read_start_values(context.resource_dir.as_deref()).map_err(ModelError)?;
+        Ok((values, format!("resources/{}", robot::fmi::START_VALUES_FILE)))
     }
 }
 

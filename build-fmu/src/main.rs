@@ -34,6 +34,7 @@
 
 mod binary;
 mod cargo;
+mod design;
 mod error;
 mod fmu_zip;
 mod package;
@@ -93,6 +94,7 @@ const MODELS: &[Entry] = &[
 
 const USAGE: &str = "usage: cargo build-fmu [--out <dir>] [--only <modelName>]... [--all-platforms]
        cargo build-fmu [--out <dir>] --robot <robot.urdf> [--robot-config <robot.toml>]
+       cargo build-fmu design --robot <robot.urdf> [--robot-config <robot.toml>] [--json <file>]
        cargo build-fmu inspect <library file>...";
 
 /// The parsed command line.
@@ -143,6 +145,40 @@ fn parse_args(args: impl IntoIterator<Item = String>) -> Result<Args, Error> {
     Ok(a)
 }
 
+/// `design`'s arguments: `--robot`, `--robot-config`, `--json`.
+fn parse_design_args(rest: &[String]) -> Result<(robot::RobotArgs, Option<PathBuf>), Error> {
+    let mut json = None;
+    let mut others = vec![];
+    let mut it = rest.iter();
+    while let Some(a) = it.next() {
+        match a.split_once('=') {
+            Some(("--json", v)) => json = Some(PathBuf::from(v)),
+            _ if a == "--json" => {
+                let v = it
+                    .next()
+                    .filter(|v| !v.is_empty())
+                    .ok_or_else(|| Error::Usage("--json needs a value".into()))?;
+                json = Some(PathBuf::from(v));
+            }
+            _ => others.push(a.clone()),
+        }
+    }
+    let a = parse_args(others)?;
+    let Some(urdf) = a.robot else {
+        return Err(Error::Usage("design needs --robot".into()));
+    };
+    if a.out.is_some() || a.help {
+        return Err(Error::Usage("design takes --robot, --robot-config and --json".into()));
+    }
+    Ok((
+        robot::RobotArgs {
+            urdf,
+            config: a.robot_config,
+        },
+        json,
+    ))
+}
+
 /// The workspace root: this crate's parent folder.
 fn workspace_root() -> PathBuf {
     let here = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
@@ -190,6 +226,11 @@ fn run() -> Result<(), Error> {
     let argv: Vec<String> = std::env::args().skip(1).collect();
     if let Some(("inspect", files)) = argv.split_first().map(|(c, r)| (c.as_str(), r)) {
         print!("{}", inspect(files)?);
+        return Ok(());
+    }
+    if let Some(("design", rest)) = argv.split_first().map(|(c, r)| (c.as_str(), r)) {
+        let (args, json) = parse_design_args(rest)?;
+        print!("{}", robot::design_report(&args, json.as_deref())?);
         return Ok(());
     }
     let args = parse_args(argv)?;

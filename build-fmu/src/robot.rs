@@ -13,6 +13,7 @@
 //! `ManipulatorFD_<robot>`), so two robots' FMUs never share a binary name in one importer.
 
 use crate::cargo;
+use crate::design;
 use crate::error::Error;
 use crate::fmu_zip::FmuFile;
 use crate::package::{self, Context, ModelSpec, Packaged, fmu_files_of, write_fmu};
@@ -90,8 +91,8 @@ fn resources(args: &RobotArgs) -> Result<Vec<FmuFile>, Error> {
 }
 
 /// Write `files` (the `resources/...` entries) into `dir` as the FMU would unpack them, for
-/// the instantiation the modelDescription is written from.
-fn stage(dir: &Path, files: &[FmuFile]) -> Result<(), Error> {
+/// the instantiation the modelDescription is written from; `fresh`: empty `dir` first.
+fn stage(dir: &Path, files: &[FmuFile], fresh: bool) -> Result<(), Error> {
     let io = |path: &Path| {
         let path = path.to_path_buf();
         move |source| Error::Io {
@@ -101,7 +102,7 @@ fn stage(dir: &Path, files: &[FmuFile]) -> Result<(), Error> {
             source,
         }
     };
-    if dir.exists() {
+    if fresh && dir.exists() {
         fs::remove_dir_all(dir).map_err(io(dir))?;
     }
     fs::create_dir_all(dir).map_err(io(dir))?;
@@ -119,7 +120,7 @@ pub fn build(args: &RobotArgs, ctx: &Context) -> Result<Vec<Packaged>, Error> {
     let id = identifier(&d.name);
     let files = resources(args)?;
     let staged = ctx.target_dir.join("robots").join(&id).join("resources");
-    stage(&staged, &files)?;
+    stage(&staged, &files, true)?;
     let job = Job {
         ctx,
         description: &d,
@@ -176,15 +177,35 @@ impl Job<'_> {
             .map_err(|e| urdf(e.to_string()))?;
         let plant = manipulator_plant::chain::defaults::<N>(self.description);
         manipulator_plant::check_integrable(&plant, &chain).map_err(urdf)?;
+        // The FD's start values designed for this arm: resources/fd.toml of the FD FMU.
+        let design = design::design::<N>(self.description, &design::Options::default())
+            .map_err(|e| urdf(format!("designing the FD's gains and thresholds: {e}")))?;
+        let fd_values = FmuFile {
+            name: format!("resources/{}", robot::fmi::START_VALUES_FILE),
+            mode: 0o644,
+            data: design.toml().into_bytes(),
+        };
+        stage(self.staged, std::slice::from_ref(&fd_values), false)?;
+        let mut fd_resources = self.resources.to_vec();
+        fd_resources.push(fd_values);
         Ok(vec![
-            self.one::<ChainFd<N>>(&FD, &format!("ManipulatorFD_{}", self.id))?,
-            self.one::<ChainPlant<N>>(&PLANT, &format!("ManipulatorPlant_{}", self.id))?,
+            self.one::<ChainFd<N>>(&FD, &format!("ManipulatorFD_{}", self.id), &fd_resources)?,
+            self.one::<ChainPlant<N>>(
+                &PLANT,
+                &format!("ManipulatorPlant_{}", self.id),
+                self.resources,
+            )?,
         ])
     }
 
     /// Build `spec`'s cdylib for N joints and package it as `<name>.fmu`, with the model
     /// description of `M` instantiated from the staged resources.
-    fn one<M: Model>(&self, spec: &ModelSpec, name: &str) -> Result<Packaged, Error> {
+    fn one<M: Model>(
+        &self,
+        spec: &ModelSpec,
+        name: &str,
+        resources: &[FmuFile],
+    ) -> Result<Packaged, Error> {
         // A target directory per N: the chain cdylibs have the same file names whatever N (no
         // hash) and as the default FMUs', so a shared directory would hold whichever N was built
         // last. Here no binary for one N can ever be read for another, whatever cargo's change
@@ -217,8 +238,37 @@ impl Job<'_> {
             &md,
             M::info().documentation,
             vec![(Platform::Linux64, so)],
-            self.resources.to_vec(),
+            resources.to_vec(),
         )?;
         write_fmu(self.ctx, name, &files)
     }
+}
+
+/// `design --robot URDF [--robot-config TOML] [--json FILE]`: the FD start values that
+/// `--robot` packages, with what they were measured on; the JSON is what `arm calibrate
+/// --gains` reads.
+pub fn design_report(args: &RobotArgs, json: Option<&Path>) -> Result<String, Error> {
+    let d = describe(args)?;
+    let report = |n: Result<(Vec<String>, String), String>| {
+        n.map_err(|e| Error::Robot(format!("{}: {e}", args.urdf.display())))
+    };
+    let o = design::Options::default();
+    let (lines, text) = report(match d.dof() {
+        2 => design::design::<2>(&d, &o).map(|x| (x.report.clone(), x.json())),
+        3 => design::design::<3>(&d, &o).map(|x| (x.report.clone(), x.json())),
+        4 => design::design::<4>(&d, &o).map(|x| (x.report.clone(), x.json())),
+        5 => design::design::<5>(&d, &o).map(|x| (x.report.clone(), x.json())),
+        6 => design::design::<6>(&d, &o).map(|x| (x.report.clone(), x.json())),
+        7 => design::design::<7>(&d, &o).map(|x| (x.report.clone(), x.json())),
+        n => unreachable!("describe() admits 2..=7 joints, not {n}"),
+    })?;
+    if let Some(path) = json {
+        fs::write(path, &text).map_err(|source| Error::Io {
+            model: String::new(),
+            action: "writing",
+            path: path.to_path_buf(),
+            source,
+        })?;
+    }
+    Ok(format!("{}\n{text}", lines.join("\n")))
 }

@@ -280,7 +280,7 @@ def main(argv=None):
     dia.add_argument("--ramp", type=float, default=0.0, help="also sensor ramps of this size over 1 s [deg]")
     args = ap.parse_args(argv)
     try:
-        return _run(args)
+        return _command(args)
     except (OSError, ValueError, KeyError, FmuError) as e:
         # A file that cannot be read, an FMU that refuses its parameters or its resources
         # (with the reason the FMU logged).
@@ -288,7 +288,7 @@ def main(argv=None):
         return 2
 
 
-def _run(args) -> int:
+def _command(args) -> int:
     if args.command == "calibrate":
         out = calibrate(args.plant, args.fd, read_json(args.gains), args.error, args.draws, margin=args.margin,
                         workers=args.workers, noise_margin=args.noise_margin)

@@ -763,3 +763,50 @@ pub fn check_start_values<M: crate::Model>(model: &M) -> Result<(), crate::Model
     }
     Ok(())
 }
+
+/// Set the start values `values` (variable name, value) of `model` through its variable table,
+/// as an importer's fmi2SetReal/fmi2SetInteger before initialization would: each name must be a
+/// settable parameter, a Real value finite and within its range, an Integer value integral and
+/// within its range. The error names `source` (the file they came from), the variable and the
+/// value; on an error nothing after it is set.
+pub fn set_start_values<M: crate::Model>(
+    model: &mut M,
+    values: &[(String, f64)],
+    source: &str,
+) -> Result<(), crate::ModelError> {
+    let vars = M::variables();
+    for (name, x) in values {
+        let err = |why: String| crate::ModelError(format!("{source}: {name} = {x}: {why}"));
+        let v = vars
+            .iter()
+            .find(|v| &v.name == name)
+            .ok_or_else(|| err("no such variable".into()))?;
+        if v.causality != Causality::Parameter {
+            return Err(err(format!("{} is not a parameter", v.causality.as_str())));
+        }
+        let out = |lo: Option<f64>, hi: Option<f64>| {
+            lo.is_some_and(|lo| *x < lo) || hi.is_some_and(|hi| *x > hi)
+        };
+        match v.kind {
+            Kind::Real { min, max, set, .. } => {
+                let set = set.ok_or_else(|| err("not settable".into()))?;
+                if !x.is_finite() || out(min, max) {
+                    return Err(err(format!("outside its range [{min:?}, {max:?}]")));
+                }
+                set(model, v.index, *x);
+            }
+            Kind::Integer { min, max, set, .. } => {
+                let set = set.ok_or_else(|| err("not settable".into()))?;
+                let (lo, hi) = (min.map(f64::from), max.map(f64::from));
+                if x.fract() != 0.0 || out(lo, hi) || x.abs() > f64::from(i32::MAX) {
+                    return Err(err(format!(
+                        "not an Integer within its range [{min:?}, {max:?}]"
+                    )));
+                }
+                set(model, v.index, *x as i32);
+            }
+            _ => return Err(err(format!("a {} variable", v.kind.type_name()))),
+        }
+    }
+    Ok(())
+}

@@ -169,6 +169,35 @@ pub fn read_robot<const N: usize>(
     Ok((params, description))
 }
 
+/// The FD start values designed for the arm, next to its URDF (`cargo build-fmu --robot`
+/// writes them: gains and thresholds for that arm).
+pub const START_VALUES_FILE: &str = "fd.toml";
+
+/// The start values of `resources/fd.toml` in the resources folder `dir`: variable name =
+/// number, in the file's order; none when the file is absent. The error names the file and
+/// the key.
+#[cfg(feature = "urdf")]
+pub fn read_start_values(dir: Option<&std::path::Path>) -> Result<Vec<(String, f64)>, String> {
+    let Some(path) = dir.map(|d| d.join(START_VALUES_FILE)).filter(|p| p.is_file()) else {
+        return Ok(vec![]);
+    };
+    let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let table: toml::Table = text
+        .parse()
+        .map_err(|e| format!("{}: {e}", path.display()))?;
+    table
+        .iter()
+        .map(|(k, v)| match v {
+            toml::Value::Float(x) => Ok((k.clone(), *x)),
+            toml::Value::Integer(i) => Ok((k.clone(), *i as f64)),
+            other => Err(format!(
+                "{}: {k} = {other}: a start value must be a number",
+                path.display()
+            )),
+        })
+        .collect()
+}
+
 /// The number of joints of a chain FMU's cdylib from the compile-time value of
 /// `MANIPULATOR_JOINTS` (`option_env!`): a decimal in 2..=7, 3 when unset. Any other value
 /// stops the build with a message.
