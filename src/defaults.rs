@@ -168,7 +168,7 @@ pub const ALPHA_OVER_F_PLUS: f64 = 2.0;
 /// of its unknown input, by the rules of this module: α, λ of (8) ([`ALPHA_OVER_F_PLUS`],
 /// [`LAMBDA_OVER_BOUND`]), z_max = [`MARGIN`] f⁺ and U_M of (11) ([`suboptimal_f`], [`w_min`]),
 /// with β = [`BETA`]. [`params`] is this with the 3-link arm's [`F_PLUS`], [`F_PLUS_DOT`];
-/// `cargo run --release --example fd_bounds -- --robot URDF` measures another arm's.
+/// `cargo build-fmu design --robot URDF` measures another arm's (build-fmu/src/design.rs).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Gains<const M: usize> {
     /// Super-twisting α of (8): [`ALPHA_OVER_F_PLUS`] × f⁺ (α > f⁺).

@@ -39,7 +39,9 @@ pub trait FdArm<const N: usize>: ArmParams<N> {
     /// Start values beyond [`FdArm::default_params`] that come with the nominal model (a
     /// chain's `resources/fd.toml`: gains and thresholds designed for that arm), by variable
     /// name, and the file they came from.
-    fn start_values(_context: &InstanceContext) -> Result<(Vec<(String, f64)>, String), ModelError> {
+    fn start_values(
+        _context: &InstanceContext,
+    ) -> Result<(Vec<(String, f64)>, String), ModelError> {
         Ok((vec![], String::new()))
     }
     /// Warn at initialization about parameters that do not fit the defaults they were
@@ -311,7 +313,10 @@ impl<const N: usize> FdArm<N> for ChainParams<N> {
     fn start_values(context: &InstanceContext) -> Result<(Vec<(String, f64)>, String), ModelError> {
         let values =
             robot::fmi::read_start_values(context.resource_dir.as_deref()).map_err(ModelError)?;
-        Ok((values, format!("resources/{}", robot::fmi::START_VALUES_FILE)))
+        Ok((
+            values,
+            format!("resources/{}", robot::fmi::START_VALUES_FILE),
+        ))
     }
 }
 

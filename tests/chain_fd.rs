@@ -14,10 +14,11 @@ use manipulator_plant::fault::FaultKind;
 mod deadline;
 
 /// A resources folder with the 3-link arm's URDF and side file, as `cargo build-fmu --robot`
-/// stages them.
-fn smart3_resources() -> PathBuf {
+/// stages them, named `tag` (tests run side by side).
+fn smart3_resources(tag: &str) -> PathBuf {
     let robots = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("crates/robot/robots");
-    let dir = std::env::temp_dir().join(format!("manipulator-fd-chain-{}", std::process::id()));
+    let dir =
+        std::env::temp_dir().join(format!("manipulator-fd-chain-{}-{tag}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     for (from, to) in [
@@ -81,7 +82,7 @@ fn the_chain_fd_on_the_3_link_urdf_is_the_closed_form_fd() {
     let _bound = deadline::bound(std::time::Duration::from_secs(300));
     let sink = LogSink::silent();
     let mut log = Logger::new(&sink);
-    let dir = smart3_resources();
+    let dir = smart3_resources("closed-form");
     let context = InstanceContext {
         instance_name: "chain".into(),
         resource_dir: Some(dir.clone()),
@@ -144,5 +145,79 @@ fn advance<P: FdArm<3>>(
     let h = fd.fixed_step();
     for i in 0..(1e-3 / h).round() as usize {
         fd.step(t + i as f64 * h, h, log).unwrap();
+    }
+}
+
+/// resources/fd.toml (what `cargo build-fmu --robot` designs for the arm) sets the chain FD's
+/// start values by variable name; a key or value the table refuses is an error naming the file,
+/// the variable and the value.
+#[test]
+fn the_designed_start_values_of_resources_fd_toml_are_the_fds() {
+    let start = |fd: &ChainFd<3>, name: &str| {
+        let v = ChainFd::<3>::variables()
+            .into_iter()
+            .find(|v| v.name == name)
+            .unwrap();
+        match v.value_of(fd) {
+            fmi2::variables::Start::Real(x) => x,
+            fmi2::variables::Start::Integer(i) => f64::from(i),
+            other => panic!("{other:?}"),
+        }
+    };
+    let instantiate = |toml: &str| {
+        let dir = smart3_resources("designed");
+        std::fs::write(dir.join("fd.toml"), toml).unwrap();
+        let context = InstanceContext {
+            instance_name: "chain".into(),
+            resource_dir: Some(dir.clone()),
+        };
+        let fd = ChainFd::<3>::instantiate(&context);
+        let _ = std::fs::remove_dir_all(&dir);
+        fd
+    };
+    let fd =
+        instantiate("\"T_tau[2]\" = 3.5\n\"alpha[1]\" = 7.25\n\"law\" = 2\nKp = 20\n").unwrap();
+    assert_eq!(
+        [
+            start(&fd, "T_tau[2]"),
+            start(&fd, "alpha[1]"),
+            start(&fd, "law"),
+            start(&fd, "Kp")
+        ],
+        [3.5, 7.25, 2.0, 20.0]
+    );
+    // The rest keeps the defaults.
+    let dir = smart3_resources("plain");
+    let plain = ChainFd::<3>::instantiate(&InstanceContext {
+        instance_name: "chain".into(),
+        resource_dir: Some(dir.clone()),
+    })
+    .unwrap();
+    let _ = std::fs::remove_dir_all(&dir);
+    assert_eq!(start(&fd, "T_tau[1]"), start(&plain, "T_tau[1]"));
+    for (toml, says) in [
+        (
+            "\"T_tau[9]\" = 1.0\n",
+            "resources/fd.toml: T_tau[9] = 1: no such variable",
+        ),
+        (
+            "\"T_tau[1]\" = -1.0\n",
+            "resources/fd.toml: T_tau[1] = -1: outside its range",
+        ),
+        (
+            "\"law\" = 1.5\n",
+            "resources/fd.toml: law = 1.5: not an Integer",
+        ),
+        (
+            "\"dtau_hat[1]\" = 1.0\n",
+            "dtau_hat[1] = 1: output is not a parameter",
+        ),
+        (
+            "\"T_tau[1]\" = \"big\"\n",
+            "T_tau[1] = \"big\": a start value must be a number",
+        ),
+    ] {
+        let e = instantiate(toml).err().expect(toml).0;
+        assert!(e.contains(says), "{toml}: {e}");
     }
 }

@@ -168,7 +168,9 @@ fn parse_design_args(rest: &[String]) -> Result<(robot::RobotArgs, Option<PathBu
         return Err(Error::Usage("design needs --robot".into()));
     };
     if a.out.is_some() || a.help {
-        return Err(Error::Usage("design takes --robot, --robot-config and --json".into()));
+        return Err(Error::Usage(
+            "design takes --robot, --robot-config and --json".into(),
+        ));
     }
     Ok((
         robot::RobotArgs {

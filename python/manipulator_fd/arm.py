@@ -1,14 +1,14 @@
 """Calibration and diagnosis of any arm's FMUs (`cargo build-fmu --robot`, N joints).
 
-    python -m manipulator_fd.arm calibrate --fd FD.fmu --plant PLANT.fmu --gains GAINS.json
+    python -m manipulator_fd.arm calibrate --fd FD.fmu --plant PLANT.fmu [--gains GAINS.json]
                                            [--error 0.02] [--draws 4] [--write fd_params.json]
     python -m manipulator_fd.arm diagnose  --fd FD.fmu --plant PLANT.fmu --fd-params fd_params.json
                                            [--actuator 0.1] [--sensor 2] [--ramp 2]
 
-The gains come from `cargo run --release --example fd_bounds -- --robot URDF --robot-config
-TOML --json GAINS.json`: the bounds of the unknown input of the observers measured on that arm's
-plant with the design faults and the model error, turned into gains by the rules (8) and (11)
-(src/defaults.rs, `Gains::from_bounds`). The thresholds are calibrated here as for the 3-link
+The gains are the FD FMU's own (`cargo build-fmu --robot` designs them: the bounds of the unknown
+input of the observers measured on that arm's plant with the design faults and the model error,
+turned into gains by the rules (8) and (11), build-fmu/src/design.rs), or those of `--gains
+GAINS.json` (`cargo build-fmu design --robot URDF --json GAINS.json` writes them). The thresholds are calibrated here as for the 3-link
 arm (`calibrate.py`): margin x the largest fault-free residual after t_settle, over a tuning set
 of fault-free runs of plants whose per-body masses, inertias, rotor inertias and viscous
 frictions are each off by an independent uniform draw in +-`error` (seeded), with both laws, at
@@ -267,7 +267,7 @@ def main(argv=None):
         p.add_argument("--error", type=float, default=0.02, help="model error: +- this share per body parameter")
         p.add_argument("--workers", type=int, default=1, help="processes running the coupled runs")
     cal = sub.choices["calibrate"]
-    cal.add_argument("--gains", required=True, help="JSON of fd_bounds --json")
+    cal.add_argument("--gains", help="FD gains as JSON (cargo build-fmu design --json); default the FD FMU's own")
     cal.add_argument("--draws", type=int, default=4)
     cal.add_argument("--margin", type=float, default=1.25)
     cal.add_argument("--noise-margin", type=float, default=NOISE_MARGIN,
@@ -290,7 +290,7 @@ def main(argv=None):
 
 def _command(args) -> int:
     if args.command == "calibrate":
-        out = calibrate(args.plant, args.fd, read_json(args.gains), args.error, args.draws, margin=args.margin,
+        out = calibrate(args.plant, args.fd, read_json(args.gains) if args.gains else {}, args.error, args.draws, margin=args.margin,
                         workers=args.workers, noise_margin=args.noise_margin)
         text = json.dumps(out, indent=2)
         if args.write:

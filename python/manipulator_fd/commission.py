@@ -463,7 +463,7 @@ def commission_chain(log: ident.Log, fd_fmu: str, law: int | None = None, margin
     the prior; `data_sheet` FD start values replace its values), then the thresholds from the log
     replayed through the FD with it (`thresholds`, both laws unless `law`, at the log's noise and
     `noise_margin` x it) and T_kink from the FD's own kink statistic over the same replays
-    (`probe_kink`). `gains`: FD start values (the observer gains of `fd_bounds --json`) used in
+    (`probe_kink`). `gains`: FD start values (the observer gains of `cargo build-fmu design --json`; default the FD FMU's own) used in
     the replays and written out. Returns (FD start values, ChainIdentification, residual maxima
     per law)."""
     from .chain_identify import identify_chain
@@ -519,7 +519,7 @@ def main(argv=None):
     ap.add_argument("--fd", default=os.path.join("dist", "ManipulatorFD.fmu"),
                     help="the FD FMU to calibrate: the 3-link's, or a chain FD of cargo build-fmu --robot (its URDF the prior)")
     ap.add_argument("--gains", metavar="JSON", help="FD start values used in the replays and written out (a chain FD: "
-                    "the observer gains of fd_bounds --json)")
+                    "the observer gains of cargo build-fmu design --json)")
     ap.add_argument("--data-sheet", metavar="JSON", help="FD parameters known from the data sheet (see identify)")
     ap.add_argument("--report", metavar="DIR", help="the identification's report (torque_fit.png, identification.txt)")
     ap.add_argument("--plant", metavar="FMU", help="record LOG.csv first: this plant on trajectory = 2")

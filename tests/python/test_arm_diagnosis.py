@@ -2,9 +2,9 @@
 --robot` (scripts/robot-fmus), commissioned as a user would, then judged on held-out runs.
 
 For each robot, the workflow of docs/robots.md ("Your own arm"):
-1. gains: `cargo run --release --example fd_bounds -- --robot URDF --robot-config TOML --json
-   GAINS`, the bounds of the observers' unknown input with 10 %-of-rated-torque actuator steps
-   on plants 2 % off, turned into gains by the rules (8) and (11);
+1. gains: the FD FMU's own, designed by `cargo build-fmu --robot` from the bounds of the
+   observers' unknown input with 10 %-of-rated-torque actuator steps on plants 2 % off, turned
+   into gains by the rules (8) and (11) (build-fmu/src/design.rs);
 2. thresholds: `python -m manipulator_fd.arm calibrate`, 1.25 x the largest fault-free residual
    over a tuning set (2 nominal plants and 8 plants with every body's m, I, Jm, Fv independently
    off by up to +-2 %, seed 100), both laws, at the plant's sensor noise and at twice it;
@@ -20,9 +20,6 @@ Every faulty run must latch the injected fault's code (j actuator j, N + j senso
 
 from __future__ import annotations
 
-import json
-import subprocess
-
 import pytest
 
 from manipulator_fd import arm
@@ -33,23 +30,31 @@ ROBOTS = ("ur5", "panda")
 
 
 @pytest.fixture(scope="module", params=ROBOTS)
-def commissioned(request, repo_root, dist, tmp_path_factory):
+def commissioned(request, dist):
     """(robot, FD path, plant path, FD start values) after steps 1 and 2."""
     robot = request.param
     fd, plant = dist / f"ManipulatorFD_{robot}.fmu", dist / f"ManipulatorPlant_{robot}.fmu"
     for f in (fd, plant):
         if not f.is_file():
             pytest.fail(f"{f} not found: run scripts/robot-fmus first", pytrace=False)
-    from manipulator_fd.robots import export
-    d = tmp_path_factory.mktemp(robot)
-    urdf, toml = export(robot, d)
-    gains = d / "gains.json"
-    subprocess.run(["cargo", "run", "--quiet", "--example", "fd_bounds", "--",
-                    "--robot", str(urdf), "--robot-config", str(toml), "--json", str(gains)],
-                   cwd=repo_root, check=True, capture_output=True, timeout=900)
-    params = arm.calibrate(str(plant), str(fd), json.loads(gains.read_text()), level=0.02, draws=8,
-                           seed=100, verbose=False, workers=2)
+    params = arm.calibrate(str(plant), str(fd), {}, level=0.02, draws=8, seed=100, verbose=False,
+                           workers=2)
     return robot, str(fd), str(plant), params
+
+
+@pytest.mark.parametrize("robot", ROBOTS)
+def test_the_fd_as_built_isolates_every_joints_faults_and_raises_nothing_fault_free(dist, robot):
+    """No calibration at all: the start values `cargo build-fmu --robot` designed for the arm
+    (resources/fd.toml), on the same held-out set (seed 200; the design ran on other plants)."""
+    fd, plant = str(dist / f"ManipulatorFD_{robot}.fmu"), str(dist / f"ManipulatorPlant_{robot}.fmu")
+    cases = arm.held_out_cases(plant, actuator=0.1, sensor_deg=2.0, level=0.02, seed=200)
+    verdicts = arm.diagnose(plant, fd, {}, cases, verbose=False, workers=2)
+    wrong = [f"{v.law} {v.case.name}: code {v.fault}, want {v.case.code}"
+             + (", false alarm" if v.false_alarm else "") for v in verdicts if not v.correct]
+    assert not wrong, "\n".join(wrong)
+    late = [f"{v.law} {v.case.name}: {v.latched_after:.3f} s" for v in verdicts
+            if v.case.code and v.latched_after > 0.3]
+    assert not late, "\n".join(late)
 
 
 def test_the_commissioned_fd_isolates_every_joints_faults_and_raises_nothing_fault_free(commissioned):

@@ -59,6 +59,21 @@ def test_the_robot_fd_validates_and_carries_its_robot(ur5_fd):
     assert float(names["kr[1]"].start) == 101.0
 
 
+def test_the_robot_fd_carries_the_start_values_designed_for_its_arm(ur5_fd):
+    """resources/fd.toml (build-fmu/src/design.rs) is what the modelDescription says, bit for
+    bit: gains and thresholds of the UR5, not the 3-link's cycled over the joints."""
+    import tomllib
+    with zipfile.ZipFile(ur5_fd) as z:
+        designed = tomllib.loads(z.read("resources/fd.toml").decode())
+    start = {v.name: v.start for v in read_model_description(ur5_fd).modelVariables}
+    assert {f"{g}[{j}]" for g in ("alpha", "lambda", "z_max", "U_M", "T_tau", "T_q", "T_kink")
+            for j in range(1, 7)} | {"Kp", "Kd"} == set(designed)
+    for name, x in designed.items():
+        assert float(start[name]) == x, name
+    # The 3-link's T_tau is [40.94, 14.20, 1.09]: the UR5's big joints need far less.
+    assert all(0 < designed[f"T_tau[{j}]"] < 10 for j in range(1, 7))
+
+
 def instantiate_unpacked(fmu: str, edit) -> list[str]:
     """Unpack `fmu`, apply `edit(resources_dir)`, instantiate it with FMPy; the messages logged
     (fmi2Instantiate must fail: FMPy raises)."""

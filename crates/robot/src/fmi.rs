@@ -178,7 +178,10 @@ pub const START_VALUES_FILE: &str = "fd.toml";
 /// the key.
 #[cfg(feature = "urdf")]
 pub fn read_start_values(dir: Option<&std::path::Path>) -> Result<Vec<(String, f64)>, String> {
-    let Some(path) = dir.map(|d| d.join(START_VALUES_FILE)).filter(|p| p.is_file()) else {
+    let Some(path) = dir
+        .map(|d| d.join(START_VALUES_FILE))
+        .filter(|p| p.is_file())
+    else {
         return Ok(vec![]);
     };
     let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
