@@ -374,6 +374,7 @@ pub fn params() -> FdParams<N> {
         t_persist: 0.0,
         t_replace: 0.7,
         t_kink_memory: 1.0,
+        v_stick: 0.0,
         actuator_faults_only: false,
     }
 }
@@ -431,6 +432,7 @@ pub fn params_extended<const M: usize>() -> FdParams<M> {
         t_persist: p.t_persist,
         t_replace: p.t_replace,
         t_kink_memory: p.t_kink_memory,
+        v_stick: p.v_stick,
         actuator_faults_only: p.actuator_faults_only,
     }
 }

@@ -839,6 +839,15 @@ pub fn table<M: Embeds<FdModel<N, P>>, const N: usize, P: FdArm<N>>() -> Vec<Var
     .parameter(|m, _, x| m.embedded_mut().params.t_kink_memory = x)
     .unit("s")
     .range(0.0, 100.0);
+    t.real(
+        "v_stick",
+        Shape::Scalar,
+        "Beyond the paper, for joints with dry friction: no kink of q_meas[j] where its velocity is below v_stick, and the kink test's model without its Coulomb term (a joint that sticks and breaks away kinks); 0: off",
+        |m, _| m.embedded().params.v_stick,
+    )
+    .parameter(|m, _, x| m.embedded_mut().params.v_stick = x)
+    .unit("rad/s")
+    .range(0.0, 10.0);
     t.boolean(
         "actuator_faults_only",
         Shape::Scalar,

@@ -19,6 +19,13 @@
 //!   both laws and those gains: T_τ,j = `margin` × max |Δτ̂_j|, T_q,k = `margin` × max over
 //!   i ≠ k of |ρ̃_k^(i)|, T_kink,j = 3 × the largest kink statistic of q̄_j (at least 1e-6 rad),
 //!   every maximum after t_settle.
+//! - **Dry friction** (beyond the paper): a real joint sticks, carrying any friction torque in
+//!   [−F_s, F_s] at rest, where the FD's model has F_c tanh(q̇ / v_c). Where a joint is slow the
+//!   actuator thresholds get the allowance T_rev,j = F_c,j of `threshold_mode` 2
+//!   (T_τ,j + F * T_rev,j exp(−|v̂_j| / v_rev), v_rev = 0.05 rad/s, c_g = c_b = 0), and the kink
+//!   test reports nothing where the joint sticks (`v_stick` = 0.05 rad/s). Measured on MuJoCo's
+//!   dry friction (docs/mujoco.md): fault-free |Δτ̂_j| of a stuck joint up to 0.26 F_c,j and
+//!   0.39 F_c,j within 50 ms of its break-away; the thresholds above are measured with both on.
 
 use fmi2::log::LogSink;
 use fmi2::{InstanceContext, Logger, Model};
@@ -63,6 +70,9 @@ const KINK_MARGIN: f64 = 3.0;
 const KINK_FLOOR: f64 = 1e-6;
 /// T_kink while the statistic is measured: every centre sample reports its slope change.
 const KINK_PROBE: f64 = 1e-9;
+/// The velocity below which a joint may stick: the kink test's gate and the width of the
+/// reversal allowance \[rad/s\].
+const V_STICK: f64 = 0.05;
 /// Floors of the bounds: a joint no scenario moves would get no gain at all.
 const F_PLUS_FLOOR: f64 = 1e-3;
 const F_DOT_FLOOR: f64 = 1e-2;
@@ -82,6 +92,8 @@ pub struct Design<const N: usize> {
     pub t_q: Vector<N>,
     /// T_kink \[rad\].
     pub t_kink: Vector<N>,
+    /// T_rev: the allowance of a slow joint's dry friction, F_c \[N m\].
+    pub t_rev: Vector<N>,
     /// One line per run measured and the bounds f⁺, ḟ⁺ and gravity stiffness, for the report.
     pub report: Vec<String>,
 }
@@ -98,11 +110,15 @@ impl<const N: usize> Design<N> {
             ("T_tau", &self.t_tau),
             ("T_q", &self.t_q),
             ("T_kink", &self.t_kink),
+            ("T_rev", &self.t_rev),
         ] {
             out.extend((0..N).map(|j| (format!("{name}[{}]", j + 1), v[j])));
         }
         out.push(("Kp".into(), self.kp));
         out.push(("Kd".into(), self.kd));
+        out.push(("threshold_mode".into(), 2.0));
+        out.push(("v_rev".into(), V_STICK));
+        out.push(("v_stick".into(), V_STICK));
         out
     }
 
@@ -338,6 +354,9 @@ pub fn design<const N: usize>(d: &ChainDescription, o: &Options) -> Result<Desig
     fd.kp = kp;
     fd.kd = kd;
     fd.t_kink = Vector::<N>::repeat(KINK_PROBE);
+    fd.v_stick = V_STICK;
+    // T_τ is measured without the allowance (the fixed part of T_τ_eff), as threshold mode 1.
+    let t_rev = Vector::<N>::from_fn(|j, _| nominal.joints()[j].fc);
     let mut max = [Vector::<N>::zeros(); 3];
     for law in [Law::SuperTwisting, Law::Suboptimal] {
         fd.law = law;
@@ -367,6 +386,7 @@ pub fn design<const N: usize>(d: &ChainDescription, o: &Options) -> Result<Desig
         t_tau: max[0] * o.margin,
         t_q: max[1] * o.margin,
         t_kink: max[2].map(|x| (KINK_MARGIN * x).max(KINK_FLOOR)),
+        t_rev,
         report,
     })
 }

@@ -379,11 +379,20 @@ where
             }
             self.q_sample = *q_meas;
             let model = &self.model;
+            let v_stick = self.params.v_stick;
             self.kink_slope = self.kinks.push(
                 q_meas,
                 tau,
-                |q, qd, tau| model.forward_dynamics(q, qd, tau),
+                |q, qd, tau| {
+                    if v_stick > 0.0 {
+                        // The model without its Coulomb term (FdParams::v_stick).
+                        model.forward_dynamics(q, qd, &(tau + model.coulomb(qd)))
+                    } else {
+                        model.forward_dynamics(q, qd, tau)
+                    }
+                },
                 &self.params.t_kink,
+                v_stick,
             );
         }
         let h = self.params.h;
@@ -745,6 +754,7 @@ mod tests {
             t_persist: 0.1,
             t_replace: 0.7,
             t_kink_memory: 1.0,
+            v_stick: 0.0,
             actuator_faults_only: false,
         }
     }

@@ -46,6 +46,8 @@ pub const CENTRE_LAG: usize = 6;
 const W: usize = WB + 1 + WA;
 /// The acceleration step is tried at the centre and up to D samples on either side.
 const D: usize = 3;
+/// The velocity of q̄_j at the centre, for the stick gate, is its slope over ±G samples.
+const G: usize = 5;
 /// Share of the slope change's fit that no acceleration step may reach for a kink.
 pub const RHO_MIN: f64 = 0.8;
 /// The sampling period the detector is fed at \[s\].
@@ -161,6 +163,9 @@ fn weighted_joint<const N: usize>(
 pub struct KinkDetector<const N: usize> {
     #[serde(with = "serde_array")]
     r: [Vector<N>; W],
+    /// q̄ over the same samples, for the velocity at the centre (the stick gate).
+    #[serde(with = "serde_array")]
+    q_ring: [Vector<N>; W],
     /// Index of the newest r.
     head: usize,
     /// q̄ of the newest and of the sample before.
@@ -182,6 +187,7 @@ impl<const N: usize> KinkDetector<N> {
     pub fn new() -> Self {
         Self {
             r: [Vector::zeros(); W],
+            q_ring: [Vector::zeros(); W],
             head: W - 1,
             q: [Vector::zeros(); 2],
             tau: Vector::zeros(),
@@ -197,12 +203,19 @@ impl<const N: usize> KinkDetector<N> {
     /// Returns, per joint, the slope change ĉ_j at k − [`WA`] if q̄_j kinked there (|ĉ_j| >
     /// `t_kink[j]` and ρ_j > [`RHO_MIN`]), 0 otherwise: so a T_kink far below the arm's own
     /// figures makes it the statistic a threshold is calibrated from.
+    ///
+    /// `v_stick` > 0 (beyond the paper, for joints with dry friction): no kink of q̄_j where its
+    /// velocity at the centre (its slope over ±G samples) is below `v_stick`. A joint that
+    /// sticks at a reversal and breaks away kinks there, a change of q's slope that no model of
+    /// the friction as a function of q̇ predicts; a sensor ramp that starts while its joint
+    /// sticks is then missed until the joint moves.
     pub fn push(
         &mut self,
         q_bar: &Vector<N>,
         tau: &Vector<N>,
         f_hat: impl Fn(&Vector<N>, &Vector<N>, &Vector<N>) -> Vector<N>,
         t_kink: &Vector<N>,
+        v_stick: f64,
     ) -> [f64; N] {
         self.seen = self.seen.saturating_add(1);
         if self.seen >= 3 {
@@ -221,6 +234,7 @@ impl<const N: usize> KinkDetector<N> {
         }
         self.head = (self.head + 1) % W;
         self.r[self.head] = q_bar - self.x;
+        self.q_ring[self.head] = *q_bar;
         self.since_anchor += 1;
         if self.since_anchor >= W {
             self.move_anchor();
@@ -234,9 +248,17 @@ impl<const N: usize> KinkDetector<N> {
             return kink;
         }
         // A slope change above T_kink: do acceleration steps explain it as well?
+        let centre = (oldest + WB) % W;
+        let (after, before) = ((centre + G) % W, (centre + W - G) % W);
         for (j, kj) in kink.iter_mut().enumerate() {
             if c[j].abs() <= t_kink[j] {
                 continue;
+            }
+            if v_stick > 0.0 {
+                let v = (self.q_ring[after][j] - self.q_ring[before][j]) / (2.0 * G as f64 * TS);
+                if v.abs() < v_stick {
+                    continue;
+                }
             }
             let s = c[j] * c[j] * self.basis.hinge_norm2;
             let a = self
@@ -294,7 +316,7 @@ mod tests {
                 let t = k as f64 * TS;
                 let tau = Vector2::new(swing(t) + commanded(t), 0.0);
                 let kinked =
-                    d.push(&Vector2::new(q + sensor(t), 0.1), &tau, f_hat, &t_kink)[0] != 0.0;
+                    d.push(&Vector2::new(q + sensor(t), 0.1), &tau, f_hat, &t_kink, 0.0)[0] != 0.0;
                 // The plant: τ held over the sample, as a co-simulation master does.
                 let a = tau[0] + unseen(t);
                 q += TS * v + 0.5 * TS * TS * a;
@@ -329,7 +351,7 @@ mod tests {
             .map(|k| {
                 let q = 1e-5 * (k as f64 - 150.0).max(0.0);
                 let probe = Vector2::new(1e-12, 1e-12);
-                d.push(&Vector2::new(q, 0.1), &Vector2::zeros(), f_hat, &probe)[0]
+                d.push(&Vector2::new(q, 0.1), &Vector2::zeros(), f_hat, &probe, 0.0)[0]
             })
             .filter(|&c| c != 0.0)
             .collect();
@@ -362,6 +384,36 @@ mod tests {
         assert!(run(pulse, none, none, 500).is_empty());
         // The same velocity step from a torque the model did not see is one.
         assert!(!run(none, pulse, none, 500).is_empty());
+    }
+
+    #[test]
+    fn with_v_stick_a_break_away_from_rest_is_no_kink_and_a_ramp_of_a_moving_joint_still_is() {
+        // q̄_0 at rest until sample 150, then 0.02 rad/s (a joint that sticks and breaks away:
+        // its slope changes where the model sees no torque change); q̄_1 moving at 0.1 rad/s
+        // with a sensor ramp of 0.01 rad/s from sample 150.
+        let kinks = |v_stick: f64| {
+            let mut d = KinkDetector::<2>::new();
+            let f_hat = |_: &Vector2<f64>, _: &Vector2<f64>, u: &Vector2<f64>| *u;
+            let t_kink = Vector2::new(1e-6, 1e-6);
+            let mut found = [0usize; 2];
+            for k in 0..400 {
+                let t = k as f64 * TS;
+                let q = Vector2::new(
+                    0.02 * (t - 0.150).max(0.0),
+                    0.1 * t + 0.01 * (t - 0.150).max(0.0),
+                );
+                let c = d.push(&q, &Vector2::zeros(), f_hat, &t_kink, v_stick);
+                for j in 0..2 {
+                    found[j] += usize::from(c[j] != 0.0);
+                }
+            }
+            found
+        };
+        let off = kinks(0.0);
+        assert!(off[0] > 0 && off[1] > 0, "{off:?}");
+        let on = kinks(0.05);
+        assert_eq!(on[0], 0, "the break-away from rest");
+        assert_eq!(on[1], off[1], "the ramp of the moving joint");
     }
 
     /// ρ of a noise-free window r.

@@ -146,6 +146,11 @@ pub struct FdParams<const N: usize> {
     /// slope); in an episode it resolves the residuals to sensor j like a jump, but opens no
     /// episode ([`super::latch`]).
     pub t_kink: Vector<N>,
+    /// Beyond the paper, for joints with dry friction: no kink of q̄_j is reported where q̄_j's
+    /// velocity at the window's centre is below v_stick, and the kink test's model leaves the
+    /// Coulomb term out (a joint that sticks and breaks away kinks; tanh(q̄̇/v_c) of a noisy
+    /// q̄̇ flips within the stick band) \[rad/s\]; 0: off, the test as the FD has it.
+    pub v_stick: f64,
     /// Residuals are held at 0 for this long after the start (the observers start from an
     /// error and the filter from rest) \[s\].
     pub t_settle: f64,
@@ -334,6 +339,7 @@ impl<const N: usize> FdParams<N> {
         positive("t_window", None, self.t_window)?;
         non_negative("t_persist", None, self.t_persist)?;
         non_negative("t_replace", None, self.t_replace)?;
+        non_negative("v_stick", None, self.v_stick)?;
         non_negative("t_kink_memory", None, self.t_kink_memory)?;
         Ok(())
     }

@@ -3,10 +3,9 @@ from the URDF and the side file against Pinocchio, the side file's drive data on
 the controller, sensor and faults, a fault-free UR5 run coupled with its FD FMU, the log the
 commissioning reads, and the errors on bad input.
 
-The FD FMU is dist/ManipulatorFD_ur5.fmu as built (scripts/robot-fmus), with its default start
-values: the 3-link arm's thresholds repeated over the six joints (T_tau = 40.94, 14.2, 1.09, ...),
-not thresholds commissioned on the UR5. What it says on MuJoCo is asserted where it holds and
-marked xfail (strict) with the measured figures where it does not.
+The FD FMU is dist/ManipulatorFD_ur5.fmu as built (scripts/robot-fmus), with the start values
+`cargo build-fmu --robot` designed for the UR5 on the project's own plant (gains, thresholds,
+the dry-friction parts), not commissioned on MuJoCo.
 """
 
 from __future__ import annotations
@@ -277,12 +276,10 @@ def test_fault_free_ur5_tracks_its_reference(fault_free_ur5):
     assert not r.fd["r_q"][r.t > r.t_settle].any()
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError, reason=(
-    "FD defaults (the 3-link's thresholds, super-twisting law) on the UR5: fault-free max |dtau_hat_3| is 2.56 N.m on "
-    "MuJoCo (2.51 on the project's own ManipulatorPlant_ur5) against T_tau[3] = 1.09 N.m, so r_tau[3] "
-    "is raised from 1.03 s and code 3 latched at 1.12 s; the UR5 needs its calibrated thresholds "
-    "(docs/robots.md, arm calibrate)"))
 def test_fault_free_ur5_fd_raises_nothing_after_t_settle(fault_free_ur5):
+    """The FD as built (its designed start values, super-twisting): no residual and no code
+    (fault-free max |Δτ̂_j| 1.50, 1.54, 1.24, 0.27, 0.17, 0.10 N·m against T_tau 1.49, 2.90,
+    1.42, 0.31, 0.19, 0.16 plus the reversal allowance)."""
     v = mp.verdict(fault_free_ur5)
     assert v.code == 0 and v.first_flag is None and not v.false_alarm, v
 
@@ -315,16 +312,18 @@ def test_the_suboptimal_fd_raises_nothing_then_isolates_an_actuator_fault(export
     assert v.dtau_hat_last[1] == pytest.approx(15.0, rel=0.05), v.dtau_hat_last
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError, reason=(
-    "MuJoCo's dry friction sticks the UR5's wrist 3 at its reversal near 1.875 s; at the break-away "
-    "(about 1.955 s) the slope of q_meas[6] changes beyond the FD's tanh friction model, q_kink[6] "
-    "rises at 1.974 s with the default T_kink = 2e-5 rad and the kink alone latches sensor 6 "
-    "(code 12) with no residual; with T_kink = 1e-4 rad nothing is raised"))
-def test_with_dry_friction_the_suboptimal_fd_raises_nothing(exported, ur5_fd):
+@pytest.mark.parametrize("law", [1, 2])
+def test_with_dry_friction_the_fd_as_built_raises_nothing(exported, ur5_fd, law):
+    """MuJoCo's dry friction at the side file's fc: the wrist sticks at its reversals and breaks
+    away (UR5 joint 6 near 1.955 s). With the FD's dry-friction parts as built (the reversal
+    allowance T_rev = F_c, the kink test's stick gate v_stick = 0.05 rad/s) nothing is raised
+    over 8 s; without them the kink alone latched sensor 4 at 2.839 s with either law."""
     urdf, toml = exported["ur5"]
     arm = mp.load_urdf(urdf, toml)
-    v = mp.verdict(mp.simulate(arm, 2.5, fd_fmu=ur5_fd, fd_params={"law": 2}))
+    v = mp.verdict(mp.simulate(arm, 8.0, fd_fmu=ur5_fd, fd_params={"law": law}))
     assert v.code == 0 and not v.false_alarm, v
+    off = mp.verdict(mp.simulate(arm, 8.0, fd_fmu=ur5_fd, fd_params={"law": law, "v_stick": 0.0}))
+    assert off.code != 0, off
 
 
 def test_the_log_round_trips_through_the_commissioning_reader(fault_free_ur5, tmp_path):

@@ -66,12 +66,15 @@ def test_the_robot_fd_carries_the_start_values_designed_for_its_arm(ur5_fd):
     with zipfile.ZipFile(ur5_fd) as z:
         designed = tomllib.loads(z.read("resources/fd.toml").decode())
     start = {v.name: v.start for v in read_model_description(ur5_fd).modelVariables}
-    assert {f"{g}[{j}]" for g in ("alpha", "lambda", "z_max", "U_M", "T_tau", "T_q", "T_kink")
-            for j in range(1, 7)} | {"Kp", "Kd"} == set(designed)
+    assert {f"{g}[{j}]" for g in ("alpha", "lambda", "z_max", "U_M", "T_tau", "T_q", "T_kink", "T_rev")
+            for j in range(1, 7)} | {"Kp", "Kd", "threshold_mode", "v_rev", "v_stick"} == set(designed)
     for name, x in designed.items():
         assert float(start[name]) == x, name
     # The 3-link's T_tau is [40.94, 14.20, 1.09]: the UR5's big joints need far less.
     assert all(0 < designed[f"T_tau[{j}]"] < 10 for j in range(1, 7))
+    # Dry friction: the allowance of a slow joint is its Coulomb level (the side file's fc).
+    assert [designed[f"T_rev[{j}]"] for j in range(1, 7)] == [float(start[f"Fc[{j}]"]) for j in range(1, 7)]
+    assert designed["threshold_mode"] == 2 and designed["v_stick"] == 0.05
 
 
 def instantiate_unpacked(fmu: str, edit) -> list[str]:

@@ -38,6 +38,11 @@ pub trait Manipulator<const N: usize> {
     fn gravity(&self, q: &Vector<N>) -> Vector<N>;
     /// Friction torques (viscous F_v q̇, plus smoothed Coulomb where the model has it).
     fn friction(&self, qd: &Vector<N>) -> Vector<N>;
+    /// The smoothed Coulomb part of [`Manipulator::friction`], F_c tanh(q̇ / v_c) (none by
+    /// default).
+    fn coulomb(&self, _qd: &Vector<N>) -> Vector<N> {
+        Vector::<N>::zeros()
+    }
 
     /// Cᵀ(q, q̇) q̇, which the generalized-momentum observer needs: for p = B q̇,
     /// ṗ = τ + Cᵀ q̇ − g − friction (Ḃ = C + Cᵀ). It equals ∂T/∂q = ½ q̇ᵀ (∂B/∂q_j) q̇, so it

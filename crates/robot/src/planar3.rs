@@ -286,6 +286,11 @@ impl Manipulator<3> for Planar3 {
         Vector3::from_fn(|i, _| p.fv[i] * qd[i] + p.fc[i] * math::tanh(qd[i] / vc))
     }
 
+    fn coulomb(&self, qd: &Vector<3>) -> Vector<3> {
+        let p = &self.params;
+        Vector3::from_fn(|i, _| p.fc[i] * math::tanh(qd[i] / p.coulomb_velocity))
+    }
+
     fn n(&self, q: &Vector<3>, qd: &Vector<3>) -> Vector<3> {
         self.n_from(&Trig::new(q), qd)
     }

@@ -558,6 +558,11 @@ impl<const N: usize> Manipulator<N> for SerialChain<N> {
         self.friction_of(qd)
     }
 
+    fn coulomb(&self, qd: &Vector<N>) -> Vector<N> {
+        let vc = self.coulomb_velocity;
+        Vector::from_fn(|i, _| self.fc[i] * math::tanh(qd[i] / vc))
+    }
+
     /// RNEA (C q̇ + g in one pass) plus friction.
     fn n(&self, q: &Vector<N>, qd: &Vector<N>) -> Vector<N> {
         Self::rnea_from(&self.frames(q), qd, None, self.g) + self.friction_of(qd)
