@@ -318,6 +318,18 @@ def perturb(model: mujoco.MjModel, level: float, seed: int) -> dict:
     return factors
 
 
+def _with_nominal(arm: Arm, model: mujoco.MjModel, error: float, seed: int) -> Arm:
+    """`arm` with the plant `model`, its nominal copy and the plant's model error applied."""
+    mujoco.mj_setConst(model, mujoco.MjData(model))
+    arm.nominal = copy.deepcopy(model)
+    # The controller's model: the file's values, and no dry friction (computed torque does not
+    # compensate it; an inverse of the friction constraint would chatter).
+    arm.nominal.dof_frictionloss[:] = 0.0
+    if error > 0:
+        arm.error = perturb(model, error, seed)
+    return arm
+
+
 def load_urdf(urdf: str | Path, side: str | Path | None = None, *, friction_scale: float = 1.0,
               error: float = 0.0, seed: int = 0) -> Arm:
     """The arm of `urdf` with the side file `side` (the pair ``cargo build-fmu --robot`` takes).
@@ -360,14 +372,7 @@ def load_urdf(urdf: str | Path, side: str | Path | None = None, *, friction_scal
         gravity=float(sf.get("gravity", 9.81)), coulomb_velocity=float(sf.get("coulomb_velocity", 0.01)),
         friction_scale=friction_scale)
     _set_drives(model, arm, friction_scale)
-    mujoco.mj_setConst(model, mujoco.MjData(model))
-    arm.nominal = copy.deepcopy(model)
-    # The controller's model: the URDF's values, and no dry friction (computed torque does not
-    # compensate it; an inverse of the friction constraint would chatter).
-    arm.nominal.dof_frictionloss[:] = 0.0
-    if error > 0:
-        arm.error = perturb(model, error, seed)
-    return arm
+    return _with_nominal(arm, model, error, seed)
 
 
 def load_mjcf(path: str | Path, side: str | Path | None = None, *, friction_scale: float = 1.0,
@@ -410,12 +415,7 @@ def load_mjcf(path: str | Path, side: str | Path | None = None, *, friction_scal
     # The torques enter as qfrc_applied: the file's actuators (position servos, say) would add
     # their own forces at ctrl = 0.
     model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_ACTUATION)
-    mujoco.mj_setConst(model, mujoco.MjData(model))
-    arm.nominal = copy.deepcopy(model)
-    arm.nominal.dof_frictionloss[:] = 0.0
-    if error > 0:
-        arm.error = perturb(model, error, seed)
-    return arm
+    return _with_nominal(arm, model, error, seed)
 
 
 def load_robot(name: str, **kwargs) -> Arm:

@@ -42,6 +42,16 @@ def commissioned(request, dist):
     return robot, str(fd), str(plant), params
 
 
+def assert_right_and_in_time(verdicts):
+    """Every run latched its case's code, with no false alarm, within 300 ms of the onset."""
+    wrong = [f"{v.law} {v.case.name}: code {v.fault}, want {v.case.code}"
+             + (", false alarm" if v.false_alarm else "") for v in verdicts if not v.correct]
+    assert not wrong, "\n".join(wrong)
+    late = [f"{v.law} {v.case.name}: {v.latched_after:.3f} s" for v in verdicts
+            if v.case.code and v.latched_after > 0.3]
+    assert not late, "\n".join(late)
+
+
 @pytest.mark.parametrize("robot", ROBOTS)
 def test_the_fd_as_built_isolates_every_joints_faults_and_raises_nothing_fault_free(dist, robot):
     """No calibration at all: the start values `cargo build-fmu --robot` designed for the arm
@@ -49,12 +59,7 @@ def test_the_fd_as_built_isolates_every_joints_faults_and_raises_nothing_fault_f
     fd, plant = str(dist / f"ManipulatorFD_{robot}.fmu"), str(dist / f"ManipulatorPlant_{robot}.fmu")
     cases = arm.held_out_cases(plant, actuator=0.1, sensor_deg=2.0, level=0.02, seed=200)
     verdicts = arm.diagnose(plant, fd, {}, cases, verbose=False, workers=2)
-    wrong = [f"{v.law} {v.case.name}: code {v.fault}, want {v.case.code}"
-             + (", false alarm" if v.false_alarm else "") for v in verdicts if not v.correct]
-    assert not wrong, "\n".join(wrong)
-    late = [f"{v.law} {v.case.name}: {v.latched_after:.3f} s" for v in verdicts
-            if v.case.code and v.latched_after > 0.3]
-    assert not late, "\n".join(late)
+    assert_right_and_in_time(verdicts)
 
 
 def test_the_commissioned_fd_isolates_every_joints_faults_and_raises_nothing_fault_free(commissioned):
@@ -67,12 +72,7 @@ def test_the_commissioned_fd_isolates_every_joints_faults_and_raises_nothing_fau
     # rad), not the 3-link arm's default.
     assert all(arm.KINK_FLOOR < params[f"T_kink[{j}]"] < 1e-4 for j in range(1, n + 1))
     verdicts = arm.diagnose(plant, fd, params, cases, verbose=False, workers=2)
-    wrong = [f"{v.law} {v.case.name}: code {v.fault}, want {v.case.code}"
-             + (", false alarm" if v.false_alarm else "") for v in verdicts if not v.correct]
-    assert not wrong, "\n".join(wrong)
-    late = [f"{v.law} {v.case.name}: {v.latched_after:.3f} s" for v in verdicts
-            if v.case.code and v.latched_after > 0.3]
-    assert not late, "\n".join(late)
+    assert_right_and_in_time(verdicts)
 
 
 def test_two_actuator_faults_at_once_are_latched_as_several_actuators(commissioned):
