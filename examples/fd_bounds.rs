@@ -18,7 +18,7 @@ use fmi2::{InstanceContext, Logger, Model};
 use manipulator_fd::defaults::nominal;
 use manipulator_plant::Plant;
 use manipulator_plant::fault::{FaultKind, FaultProfile};
-use robot::{Manipulator, Matrix, Planar3, Vector};
+use robot::{Manipulator, Planar3, Vector};
 
 struct Bounds {
     phi: [f64; 3],

@@ -217,7 +217,7 @@ fn the_designed_start_values_of_resources_fd_toml_are_the_fds() {
             "T_tau[1] = \"big\": a start value must be a number",
         ),
     ] {
-        let e = instantiate(toml).err().expect(toml).0;
+        let e = instantiate(toml).expect_err(toml).0;
         assert!(e.contains(says), "{toml}: {e}");
     }
 }
