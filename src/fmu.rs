@@ -842,7 +842,7 @@ pub fn table<M: Embeds<FdModel<N, P>>, const N: usize, P: FdArm<N>>() -> Vec<Var
     t.real(
         "v_stick",
         Shape::Scalar,
-        "Beyond the paper, for joints with dry friction: no kink of q_meas[j] where its velocity is below v_stick, and the kink test's model without its Coulomb term (a joint that sticks and breaks away kinks); 0: off",
+        "Beyond the paper, for joints with dry friction: no kink of q_meas[j] where its velocity is below v_stick, and the kink test's Coulomb term at the differentiator's velocity (a joint that sticks and breaks away kinks; tanh of a noisy velocity flips in the stick band); 0: off",
         |m, _| m.embedded().params.v_stick,
     )
     .parameter(|m, _, x| m.embedded_mut().params.v_stick = x)

@@ -380,13 +380,17 @@ where
             self.q_sample = *q_meas;
             let model = &self.model;
             let v_stick = self.params.v_stick;
+            let v_hat = self.v_hat;
             self.kink_slope = self.kinks.push(
                 q_meas,
                 tau,
                 |q, qd, tau| {
                     if v_stick > 0.0 {
-                        // The model without its Coulomb term (FdParams::v_stick).
-                        model.forward_dynamics(q, qd, &(tau + model.coulomb(qd)))
+                        // The Coulomb term at the differentiator's velocity, not at q̄'s central
+                        // difference, whose noise flips tanh(q̇/v_c) in the stick band
+                        // (FdParams::v_stick).
+                        let coulomb = model.coulomb(qd) - model.coulomb(&v_hat);
+                        model.forward_dynamics(q, qd, &(tau + coulomb))
                     } else {
                         model.forward_dynamics(q, qd, tau)
                     }
