@@ -304,7 +304,9 @@ def test_failed_crashed_and_endless_runs_are_rows(tmp_path, dist, monkeypatch):
     assert len(rows) == 5
     bad = rows[c.scenarios[0]["run_id"]]
     assert bad["status"] == "error"
-    assert "FMICallException" in bad["error"] and "noise_std[1] = 5 is outside its range [0, 0.1]" in bad["error"]
+    # The FMI call that failed and what the FMU said of it (manipulator_fd.fmu.FmuError).
+    assert bad["error"].startswith("FmuError: ") and "fmi2SetReal failed" in bad["error"]
+    assert "noise_std[1] = 5 is outside its range [0, 0.1]" in bad["error"]
     assert rows[crash]["status"] == "error" and "worker process died" in rows[crash]["error"]
     assert rows[hang]["status"] == "error"
     assert rows[hang]["error"] == ("RunTimeout: still running at the per-run time limit of 8 s (run_timeout); "
