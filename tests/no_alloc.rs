@@ -87,6 +87,7 @@ fn coupled_steps_allocate_nothing(threshold_mode: i32, actuator_observer: i32) {
         ("st_chatter_cutoff", 30.0),
         ("st_velocity_cutoff", 0.2),
         ("so_chatter_cutoff", 15.0),
+        ("v_stick", 0.05),
     ] {
         set(&mut fd, name, x);
     }
@@ -106,6 +107,7 @@ fn coupled_steps_allocate_nothing(threshold_mode: i32, actuator_observer: i32) {
     fd.initialize(0.0, &mut log).unwrap();
     let p = fd.diagnoser().unwrap().params();
     assert!(p.extrapolates_q() && p.chatter_cutoff() == 30.0 && p.velocity_cutoff() == 0.2);
+    assert_eq!(p.v_stick, 0.05);
     let h = 1e-3;
     let before = allocations();
     for k in 0..10_000 {
