@@ -278,6 +278,16 @@ def configuration_fit(dtau: np.ndarray, features: np.ndarray, margin: float = MA
     return out
 
 
+def fixed_part(run, t_settle: float, t_tau) -> np.ndarray:
+    """max over the samples after t_settle of |Δτ̂_j| less what T_τ_eff,j adds there to the run's
+    fixed T_τ,j (threshold mode 2's allowances: a slow joint's dry friction T_rev, the
+    configuration terms), per joint, at least 0: the share of Δτ̂ the fixed threshold must cover.
+    Without allowances (threshold mode 1, or mode 2 with T_rev = c_g = c_b = 0) it is max |Δτ̂_j|."""
+    after = run.t > t_settle
+    allowance = run.stack("T_tau_eff")[after] - np.asarray(t_tau)
+    return np.maximum(np.abs(run.stack("dtau_hat")[after]) - allowance, 0.0).max(axis=0)
+
+
 def thresholds(fd_fmu: str, log: ident.Log, fd_params: dict, laws, margin: float = MARGIN, mode: int = 1,
                noise_margin: float = NOISE_MARGIN, headroom: float | None = None, probe_kink: bool = False):
     """{law name: (max |dtau_hat|, max |rho|)} of the FD with `fd_params` replaying `log` (and, with
@@ -302,6 +312,9 @@ def thresholds(fd_fmu: str, log: ident.Log, fd_params: dict, laws, margin: float
             first = _unit(LOAD_COEFFICIENTS[0], n) if mode == 2 else {}
             run = replay(fd_fmu, lg.tau, lg.q_meas, {**fd_params, **first, **probe, "law": LAWS[law]})
             m = residual_maxima(run, t_settle)
+            if mode == 1:
+                m = (fixed_part(run, t_settle, [float(fd_params.get(f"T_tau[{j}]", fd_start(fd_fmu, f"T_tau[{j}]")))
+                                                for j in range(1, n + 1)]), m[1])
             maxima[law] = m if law not in maxima else tuple(np.maximum(a, b) for a, b in zip(maxima[law], m))
             if probe_kink:
                 kink = np.maximum(kink, np.abs(run.stack("kink_slope")[run.t > t_settle]).max(axis=0))

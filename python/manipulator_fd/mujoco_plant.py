@@ -696,7 +696,7 @@ def parse_fault(text: str) -> Fault:
 class Result:
     """One run's time series at 1 kHz (row k at t_k = k TS): the arm's and, with an FD, its outputs.
     ``tau`` is the commanded torque (what the FD gets), ``dtau`` the actuator fault added to it;
-    ``fd``: the FD's ``fault``, ``t_fault``, ``dtau_hat``, ``r_tau``, ``r_q``, ``q_jump``, ``q_kink``
+    ``fd``: the FD's ``fault``, ``t_fault``, ``dtau_hat``, ``T_tau_eff``, ``r_tau``, ``r_q``, ``q_jump``, ``q_kink``
     (columns j - 1 of joint j)."""
 
     arm: Arm
@@ -752,7 +752,7 @@ def simulate(arm: Arm, t_end: float, reference: Reference | None = None, fault: 
         check_fd(arm, fd_fmu)
         fd = Fmu(str(fd_fmu), name="fd")
         vr_in = fd.vrs(vector("tau", n) + vector("q_meas", n))
-        real_names = vector("dtau_hat", n) + ["t_fault"]
+        real_names = vector("dtau_hat", n) + ["t_fault"] + vector("T_tau_eff", n)
         bool_names = vector("r_tau", n) + vector("r_q", n) + vector("q_jump", n) + vector("q_kink", n)
         vr_real, vr_bool, vr_int = fd.vrs(real_names), fd.vrs(bool_names), fd.vrs(["fault"])
         rec_real, rec_bool = np.zeros((rows, len(vr_real))), np.zeros((rows, len(vr_bool)), dtype=bool)
@@ -796,6 +796,7 @@ def simulate(arm: Arm, t_end: float, reference: Reference | None = None, fault: 
                 f.doStep(currentCommunicationPoint=tk, communicationStepSize=TS)
         if fd is not None:
             fd_out = {"fault": rec_int, "t_fault": rec_real[:, n], "dtau_hat": rec_real[:, :n],
+                      "T_tau_eff": rec_real[:, n + 1:],
                       "r_tau": rec_bool[:, :n], "r_q": rec_bool[:, n:2 * n], "q_jump": rec_bool[:, 2 * n:3 * n],
                       "q_kink": rec_bool[:, 3 * n:]}
             t_settle = float((fd_params or {}).get("t_settle", fd.vars["t_settle"].start or T_SETTLE))
