@@ -345,6 +345,7 @@ def main(argv=None) -> int:
     ap.add_argument("--report", default=str(REPO / "reports"))
     ap.add_argument("--quick", action="store_true", help="fault-free runs of 20 s, no report (a smoke run)")
     ap.add_argument("--reuse", action="store_true", help="keep the commissioning of an earlier run (same seeds)")
+    ap.add_argument("--seed", type=int, default=SEED, help=f"base of the seeds (default {SEED}, the held-out set)")
     args = ap.parse_args(argv)
     t0 = time.perf_counter()
     work, dist = Path(args.work), Path(args.dist)
@@ -353,7 +354,7 @@ def main(argv=None) -> int:
     for a, arm in enumerate(args.arms.split(",")):
         files = arm_files(arm, dist, work)
         for p, plant in enumerate(args.plants.split(",")):
-            seed = SEED + 100 * a + 1000 * p
+            seed = args.seed + 100 * a + 1000 * p
             fd_params = commission(files, plant, seed, work, args.reuse)
             print(f"{arm} / {plant}: commissioned (seed {seed})", flush=True)
             jobs += jobs_of(arm, plant, files, seed, fd_params, fault_free)

@@ -185,11 +185,12 @@ NOISE_SEED = 20261218
 #: super-twisting Delta tau_hat error on 0.2 x steps of joints 1, 2 from 3.7-15 % to 0.3-1.2 %; its
 #: fault-free floor on joint 1 is 1.2-2.0 N.m over 600 s on plants 11-20, against 6-9 N.m before
 #: (docs/calibration.md); ``--paper-sampling`` leaves them off. And n_hat at qd_hat plus z1 low-passed at
-#: 0.2 Hz (st_velocity_cutoff): with q_meas held, a large fault biases qd_hat by the mean of z1, and n_hat's
+#: 0.5 Hz (st_velocity_cutoff): with q_meas held, a large fault biases qd_hat by the mean of z1, and n_hat's
 #: Coulomb term at that velocity took 5 % off Delta tau_hat of a joint-3 step at rest; on tuning plants 1-5
-#: the super-twisting error on the actuator steps went from at most 4.8 % to 0.5 %
-#: (docs/calibration.md#the-super-twisting-bias).
-ST_SAMPLING = {"st_extrapolate_q": True, "st_chatter_cutoff": 30.0, "st_velocity_cutoff": 0.2}
+#: the super-twisting error on the actuator steps went from at most 4.8 % to 0.5 % (at 0.2 Hz). The bias
+#: follows the motion: on a MuJoCo Z1 (scripts/heldout_targets.py --seed 7000) 0.2 Hz lagged its 0.2-0.45 Hz
+#: sines and left up to 6.5 % on 5 % steps, 0.5 Hz 2.1 % (docs/calibration.md#the-super-twisting-bias).
+ST_SAMPLING = {"st_extrapolate_q": True, "st_chatter_cutoff": 30.0, "st_velocity_cutoff": 0.5}
 #: The suboptimal UIO's refinement that `commission` turns on (law 2 only): a 15 Hz Butterworth on
 #: B z2 before the filter (12). With q_meas held over the sample, the suboptimal z2 wanders on the
 #: sensor noise near every velocity reversal (no sawtooth of qd Ts there to dither its switching).

@@ -318,7 +318,8 @@ def test_an_unreachable_base_parameter_shrinks_the_correction_toward_the_urdf(ur
 def test_commission_writes_the_chain_fds_model_and_thresholds(ur5, ur5_log, ur5_identified, tmp_path):
     """`commission LOG --fd ManipulatorFD_ur5.fmu` (one law, the log alone, to keep it short):
     the identified model and T_tau, T_q, T_kink for the 6 joints, margin (x FIXED_HEADROOM) x the
-    maxima of the log replayed through the FD with that model, T_kink 3 x its kink_slope."""
+    maxima of the log replayed through the FD with that model (for T_tau, of |dtau_hat| less the
+    FD's allowances), T_kink 3 x its kink_slope."""
     out = tmp_path / "fd.json"
     assert com.main([ur5_log, "--fd", ur5[0], "--out", str(out), "--law", "2", "--noise-margin", "1"]) == 0
     values = json.loads(out.read_text())
@@ -332,7 +333,11 @@ def test_commission_writes_the_chain_fds_model_and_thresholds(ur5, ur5_log, ur5_
                                                **{f"T_kink[{j}]": com.KINK_PROBE for j in range(1, n + 1)}})
     tau, rho = residual_maxima(run, 1.0)
     kink = np.abs(run.stack("kink_slope")[run.t > 1.0]).max(axis=0)
-    assert [values[f"T_tau[{j}]"] for j in range(1, n + 1)] == pytest.approx(com.MARGIN * com.FIXED_HEADROOM * tau, rel=1e-12)
+    # The FD as built has the reversal allowance T_rev = F_c (threshold mode 2): T_tau covers what
+    # it leaves of |dtau_hat|, less than the maxima near the velocity reversals.
+    fixed = com.fixed_part(run, 1.0, [com.fd_start(ur5[0], f"T_tau[{j}]") for j in range(1, n + 1)])
+    assert np.all(fixed <= tau) and np.any(fixed < 0.9 * tau)
+    assert [values[f"T_tau[{j}]"] for j in range(1, n + 1)] == pytest.approx(com.MARGIN * com.FIXED_HEADROOM * fixed, rel=1e-12)
     assert [values[f"T_q[{j}]"] for j in range(1, n + 1)] == pytest.approx(com.MARGIN * rho, rel=1e-12)
     assert [values[f"T_kink[{j}]"] for j in range(1, n + 1)] == pytest.approx(com.KINK_MARGIN * kink, rel=1e-12)
     # The identified model takes the URDF's error out of the replay's floor (measured: printed).

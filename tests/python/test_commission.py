@@ -68,7 +68,7 @@ def test_the_output_is_the_identified_model_and_margin_times_the_replayed_maxima
     assert set(out) == set(idf.MODEL_NAMES) | set(THRESHOLDS) | set(com.SAMPLING)
     assert {k: out[k] for k in idf.MODEL_NAMES} == result.fd_params
     assert {k: out[k] for k in com.SAMPLING} == {"st_extrapolate_q": True, "st_chatter_cutoff": 30.0,
-                                                 "st_velocity_cutoff": 0.2, "so_chatter_cutoff": 15.0}
+                                                 "st_velocity_cutoff": 0.5, "so_chatter_cutoff": 15.0}
     tau = np.max([m[0] for m in maxima.values()], axis=0)
     rho = np.max([m[1] for m in maxima.values()], axis=0)
     assert [out[f"T_tau[{i}]"] for i in (1, 2, 3)] == pytest.approx(com.MARGIN * com.FIXED_HEADROOM * tau, rel=1e-12)
@@ -308,3 +308,16 @@ def test_the_momentum_observer_is_commissioned_with_its_own_t_tau(commissioned, 
     uio_tau, uio_rho = commissioned[2]["suboptimal"]
     assert not np.allclose(tau, uio_tau, rtol=0.05), (tau, uio_tau)
     assert [values[f"T_q[{i}]"] for i in (1, 2, 3)] == pytest.approx(com.MARGIN * uio_rho, rel=1e-9)
+
+
+def test_the_fixed_threshold_covers_what_the_allowances_leave_of_dtau_hat():
+    """T_tau from a replay: |dtau_hat| less T_tau_eff - T_tau (a slow joint's T_rev in threshold
+    mode 2), after t_settle, at least 0; without allowances it is max |dtau_hat|."""
+    from manipulator_fd.master import Run
+
+    t = np.arange(6) * 0.5
+    dtau = {"dtau_hat[1]": [9.0, 0.2, -0.9, 0.3, 0.1, 0.0], "dtau_hat[2]": [0.0, 0.1, -0.4, 0.2, 0.0, 0.0]}
+    # Joint 1 reverses at t = 1 s (allowance 0.8), joint 2 has none.
+    eff = {"T_tau_eff[1]": [1.0, 1.0, 1.8, 1.0, 1.0, 1.0], "T_tau_eff[2]": [0.5] * 6}
+    run = Run(t=t, signals={k: np.array(v) for k, v in {**dtau, **eff}.items()})
+    assert com.fixed_part(run, 0.25, [1.0, 0.5]) == pytest.approx([0.3, 0.4])
