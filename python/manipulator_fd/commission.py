@@ -512,6 +512,17 @@ def commission_chain(log: ident.Log, fd_fmu: str, law: int | None = None, margin
     return out, result, maxima
 
 
+def unreadable_fmu(path: str) -> str | None:
+    """Why the FMU `path` cannot be read (a missing file, not an FMU), or None."""
+    if not os.path.isfile(path):
+        return "no such FMU (build it with cargo build-fmu)"
+    try:
+        read_model_description(path)
+    except Exception as e:  # noqa: BLE001 - FMPy raises several kinds for a file that is no FMU
+        return f"not an FMU FMPy can read ({type(e).__name__}: {e})"
+    return None
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
                                  epilog="See the module's docstring for the steps.")
@@ -541,6 +552,11 @@ def main(argv=None):
     ap.add_argument("--duration", type=float, default=DURATION, help=f"recording length [s] (default {DURATION:g})")
     ap.add_argument("--noise-scale", type=float, default=1.0, help="x the plant's sensor noise for the recording")
     args = ap.parse_args(argv)
+    for flag, path in (("--fd", args.fd), ("--plant", args.plant)):
+        problem = unreadable_fmu(path) if path else None
+        if problem:
+            print(f"commission: {flag} {path}: {problem}", file=sys.stderr)
+            return 2
     try:
         if args.plant:
             ident.record_excitation(args.plant, args.log, ident.load_json(args.plant_params) if args.plant_params else None,

@@ -321,3 +321,13 @@ def test_the_fixed_threshold_covers_what_the_allowances_leave_of_dtau_hat():
     eff = {"T_tau_eff[1]": [1.0, 1.0, 1.8, 1.0, 1.0, 1.0], "T_tau_eff[2]": [0.5] * 6}
     run = Run(t=t, signals={k: np.array(v) for k, v in {**dtau, **eff}.items()})
     assert com.fixed_part(run, 0.25, [1.0, 0.5]) == pytest.approx([0.3, 0.4])
+
+
+def test_an_fd_that_is_not_there_or_no_fmu_is_refused_naming_it(excitation_log, tmp_path, capsys):
+    out = tmp_path / "fd.json"
+    assert com.main([excitation_log, "--fd", str(tmp_path / "none.fmu"), "--out", str(out)]) == 2
+    assert f"--fd {tmp_path / 'none.fmu'}: no such FMU" in capsys.readouterr().err
+    (tmp_path / "text.fmu").write_text("not a zip")
+    assert com.main([excitation_log, "--fd", str(tmp_path / "text.fmu"), "--out", str(out)]) == 2
+    assert "not an FMU FMPy can read (BadZipFile" in capsys.readouterr().err
+    assert not out.exists()
