@@ -50,7 +50,7 @@ sys.path.insert(0, str(REPO / "python"))
 
 from manipulator_fd import master  # noqa: E402
 from manipulator_fd import mujoco_plant as mp  # noqa: E402
-from manipulator_fd.arm import noise_scaled, start_values  # noqa: E402
+from manipulator_fd.arm import chain_error, noise_scaled, start_values  # noqa: E402
 from manipulator_fd.robots import ERD, write_urdf  # noqa: E402
 
 PYTHON = sys.executable
@@ -107,22 +107,6 @@ def arm_files(name: str, dist: Path, work: Path) -> ArmFiles:
         subprocess.run(["cargo", "build-fmu", "--out", str(out), "--robot", str(urdf), "--robot-config", str(side)],
                        cwd=REPO, check=True, timeout=1800)
     return ArmFiles(name, str(urdf), str(side), str(fd), str(plant))
-
-
-def chain_error(plant: str, spread: float, seed: int) -> dict:
-    """Chain plant start values with every body's m, com (each entry), I (its six entries
-    together) and every joint's Jm, Fv, Fc scaled by its own factor uniform in 1 ± spread."""
-    start = start_values(plant)
-    n = master.joints(plant)
-    rng = np.random.default_rng(seed)
-    out = {}
-    for i in range(1, n + 1):
-        for name in ("m", "Jm", "Fv", "Fc"):
-            out[f"{name}[{i}]"] = start[f"{name}[{i}]"] * rng.uniform(1 - spread, 1 + spread)
-        f = rng.uniform(1 - spread, 1 + spread)
-        out.update({f"I[{i},{k}]": start[f"I[{i},{k}]"] * f for k in range(1, 7)})
-        out.update({f"com[{i},{k}]": start[f"com[{i},{k}]"] * rng.uniform(1 - spread, 1 + spread) for k in (1, 2, 3)})
-    return out
 
 
 def run_cli(args: list[str], log_path: Path) -> None:
@@ -348,6 +332,9 @@ def main(argv=None) -> int:
     ap.add_argument("--seed", type=int, default=SEED, help=f"base of the seeds (default {SEED}, the held-out set)")
     args = ap.parse_args(argv)
     t0 = time.perf_counter()
+    # The code measured is the code at the start ("-dirty": with changes not committed).
+    commit = subprocess.run(["git", "describe", "--always", "--dirty", "--abbrev=7"], cwd=REPO, capture_output=True,
+                            text=True, timeout=60).stdout.strip()
     work, dist = Path(args.work), Path(args.dist)
     fault_free = 20.0 if args.quick else args.fault_free
     jobs = []
@@ -368,8 +355,6 @@ def main(argv=None) -> int:
             print(f"{mark} {o.plant:6} {o.arm:6} {LAWS[o.law]:14} {describe(o):36} code {o.code:3} "
                   f"alarm {o.alarm_at} {o.alarm_what} right from {o.right_from} dtau {o.dtau_last} {o.wall:.1f} s",
                   flush=True)
-    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=REPO, capture_output=True, text=True,
-                            timeout=60).stdout.strip()
     text, ok = report(outcomes, fault_free, commit, time.perf_counter() - t0)
     print(text)
     if not args.quick:

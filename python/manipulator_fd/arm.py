@@ -68,6 +68,23 @@ def model_error(plant_fmu: str, rng: np.random.Generator, level: float) -> dict[
     return out
 
 
+def chain_error(plant_fmu: str, spread: float, seed: int) -> dict[str, float]:
+    """Chain plant parameters with every body's m, com (each entry), I (its six entries together,
+    so that it stays positive definite) and every joint's Jm, Fv, Fc scaled by its own factor,
+    uniform in [1 - spread, 1 + spread] (numpy default_rng(seed)): the plant a commissioning
+    identifies."""
+    start = start_values(plant_fmu)
+    rng = np.random.default_rng(seed)
+    out = {}
+    for i in range(1, joints(plant_fmu) + 1):
+        for name in ("m", "Jm", "Fv", "Fc"):
+            out[f"{name}[{i}]"] = start[f"{name}[{i}]"] * rng.uniform(1 - spread, 1 + spread)
+        f = rng.uniform(1 - spread, 1 + spread)
+        out.update({f"I[{i},{k}]": start[f"I[{i},{k}]"] * f for k in range(1, 7)})
+        out.update({f"com[{i},{k}]": start[f"com[{i},{k}]"] * rng.uniform(1 - spread, 1 + spread) for k in (1, 2, 3)})
+    return out
+
+
 def noise_scaled(plant_fmu: str, factor: float) -> dict[str, float]:
     """Plant parameters with every joint's sensor noise std `factor` x its start value."""
     start = start_values(plant_fmu)

@@ -31,7 +31,7 @@ from manipulator_fd import chain_identify as ci
 from manipulator_fd import chain_regressor as cr
 from manipulator_fd import commission as com
 from manipulator_fd import identify as idf
-from manipulator_fd.arm import start_values
+from manipulator_fd.arm import chain_error, start_values
 from manipulator_fd.calibrate import residual_maxima
 from manipulator_fd.master import replay
 from manipulator_fd.robots import ERD, write_urdf
@@ -196,20 +196,8 @@ def test_the_base_parameters(dist, tmp_path, robot, count, dropped):
 
 
 def perturbed(plant: str, spread: float = SPREAD, seed: int = SEED) -> dict:
-    """Plant start values with every body's m, com (each entry), I (its six entries together, so
-    that it stays positive definite), and every joint's Jm, Fv, Fc scaled by its own factor
-    uniform in [1 - spread, 1 + spread]."""
-    start = start_values(plant)
-    n = chain_joints(plant)
-    rng = np.random.default_rng(seed)
-    out = {}
-    for i in range(1, n + 1):
-        for name in ("m", "Jm", "Fv", "Fc"):
-            out[f"{name}[{i}]"] = start[f"{name}[{i}]"] * rng.uniform(1 - spread, 1 + spread)
-        f = rng.uniform(1 - spread, 1 + spread)
-        out.update({f"I[{i},{k}]": start[f"I[{i},{k}]"] * f for k in range(1, 7)})
-        out.update({f"com[{i},{k}]": start[f"com[{i},{k}]"] * rng.uniform(1 - spread, 1 + spread) for k in (1, 2, 3)})
-    return out
+    """The plant ±spread off (m, com, I, Jm, Fv, Fc), as `arm.chain_error` draws it."""
+    return chain_error(plant, spread, seed)
 
 
 def chain_joints(fmu: str) -> int:
