@@ -5,7 +5,8 @@
 //!
 //! `instructions CONFIG SAMPLES`: warm the diagnoser of CONFIG up to 2 s, then step it through
 //! SAMPLES more 1 ms samples of the same recording as benches/fd.rs (`fd3/…`: N = 3, the FMU's
-//! defaults, the recorded coupled run) or benches/chain.rs (`n7/…`: the generated 7-joint chain).
+//! defaults, the recorded coupled run) or benches/chain.rs (`n2/…` to `n7/…`: the generated
+//! N-joint chain).
 //! `instructions` alone lists the configurations.
 
 use manipulator_fd::fd::{ActuatorObserver, Diagnoser};
@@ -45,14 +46,34 @@ where
     Ok(())
 }
 
-const CONFIGS: [&str; 6] = [
-    "fd3/super_twisting/h=1ms",
-    "fd3/suboptimal/h=1ms",
-    "fd3/super_twisting/h=0.25ms",
-    "fd3/suboptimal/h=0.25ms",
-    "n7/super_twisting/h=1ms",
-    "n7/suboptimal/h=1ms",
-];
+/// The configurations, in the order `instructions` lists them.
+fn configs() -> Vec<String> {
+    let mut out: Vec<String> = [
+        "fd3/super_twisting/h=1ms",
+        "fd3/suboptimal/h=1ms",
+        "fd3/super_twisting/h=0.25ms",
+        "fd3/suboptimal/h=0.25ms",
+    ]
+    .map(String::from)
+    .into();
+    for n in 2..=7 {
+        for (_, law) in common::LAWS {
+            out.push(format!("n{n}/{law}/h=1ms"));
+        }
+    }
+    out
+}
+
+/// The generated N-joint chain with the FMU's defaults extended to it, on its recording.
+fn chain_run<const N: usize>(
+    law: manipulator_fd::fd::Law,
+    samples: usize,
+) -> Result<(), String> {
+    let arm = chain::<N>();
+    let rec = record(&arm, 6.0);
+    let d = Diagnoser::new(arm, params::<N>(law), &rec[0].1, 0.0).map_err(|e| e.to_string())?;
+    run(d, &rec, 1, samples)
+}
 
 fn main() -> Result<(), String> {
     let args: Vec<String> = std::env::args()
@@ -60,7 +81,7 @@ fn main() -> Result<(), String> {
         .filter(|a| a != "--bench")
         .collect();
     let [config, samples] = args.as_slice() else {
-        println!("{}", CONFIGS.join("\n"));
+        println!("{}", configs().join("\n"));
         return Ok(());
     };
     let samples: usize = samples
@@ -71,7 +92,7 @@ fn main() -> Result<(), String> {
     let Some(&(law, _)) = common::LAWS.iter().find(|(_, name)| law == Some(*name)) else {
         return Err(format!(
             "CONFIG {config:?}: not one of\n{}",
-            CONFIGS.join("\n")
+            configs().join("\n")
         ));
     };
     let m = match h {
@@ -86,16 +107,15 @@ fn main() -> Result<(), String> {
             let rec: Vec<_> = recorded.iter().map(|s| (s.tau, s.q_meas)).collect();
             run(d, &rec, m, samples)
         }
-        Some("n7") if m == 1 => {
-            let arm = chain::<7>();
-            let rec = record(&arm, 6.0);
-            let d =
-                Diagnoser::new(arm, params::<7>(law), &rec[0].1, 0.0).map_err(|e| e.to_string())?;
-            run(d, &rec, m, samples)
-        }
+        Some("n2") if m == 1 => chain_run::<2>(law, samples),
+        Some("n3") if m == 1 => chain_run::<3>(law, samples),
+        Some("n4") if m == 1 => chain_run::<4>(law, samples),
+        Some("n5") if m == 1 => chain_run::<5>(law, samples),
+        Some("n6") if m == 1 => chain_run::<6>(law, samples),
+        Some("n7") if m == 1 => chain_run::<7>(law, samples),
         _ => Err(format!(
             "CONFIG {config:?}: not one of\n{}",
-            CONFIGS.join("\n")
+            configs().join("\n")
         )),
     }
 }
