@@ -65,10 +65,7 @@ fn configs() -> Vec<String> {
 }
 
 /// The generated N-joint chain with the FMU's defaults extended to it, on its recording.
-fn chain_run<const N: usize>(
-    law: manipulator_fd::fd::Law,
-    samples: usize,
-) -> Result<(), String> {
+fn chain_run<const N: usize>(law: manipulator_fd::fd::Law, samples: usize) -> Result<(), String> {
     let arm = chain::<N>();
     let rec = record(&arm, 6.0);
     let d = Diagnoser::new(arm, params::<N>(law), &rec[0].1, 0.0).map_err(|e| e.to_string())?;

@@ -28,6 +28,19 @@ impl<const N: usize> DoubleIntegrator<N> {
 }
 
 impl<const N: usize> Manipulator<N> for DoubleIntegrator<N> {
+    type Configuration = Vector<N>;
+    fn configuration(&self, q: &Vector<N>) -> Vector<N> {
+        *q
+    }
+    fn inertia_at(&self, q: &Vector<N>) -> Matrix<N> {
+        self.inertia(q)
+    }
+    fn n_at(&self, q: &Vector<N>, qd: &Vector<N>) -> Vector<N> {
+        self.n(q, qd)
+    }
+    fn gravity_at(&self, q: &Vector<N>) -> Vector<N> {
+        self.gravity(q)
+    }
     fn inertia(&self, _q: &Vector<N>) -> Matrix<N> {
         Matrix::from_diagonal(&self.m)
     }
@@ -64,6 +77,19 @@ impl Default for Coupled3 {
 }
 
 impl Manipulator<3> for Coupled3 {
+    type Configuration = Vector<3>;
+    fn configuration(&self, q: &Vector<3>) -> Vector<3> {
+        *q
+    }
+    fn inertia_at(&self, q: &Vector<3>) -> Matrix<3> {
+        self.inertia(q)
+    }
+    fn n_at(&self, q: &Vector<3>, qd: &Vector<3>) -> Vector<3> {
+        self.n(q, qd)
+    }
+    fn gravity_at(&self, q: &Vector<3>) -> Vector<3> {
+        self.gravity(q)
+    }
     fn inertia(&self, _q: &Vector<3>) -> Matrix<3> {
         self.b
     }

@@ -1,6 +1,8 @@
 """The Rust serial-chain model (robot::SerialChain, crates/robot/src/chain) against an independent
-implementation: Pinocchio's crba, rnea, computeGeneralizedGravity and computeCoriolisMatrix on the
-same URDF, for 1000 seeded random states per robot, to 1e-9 relative (norm-wise per quantity).
+implementation: Pinocchio's crba, rnea, aba, computeGeneralizedGravity and computeCoriolisMatrix on
+the same URDF, for 1000 seeded random states per robot, to 1e-9 relative (norm-wise per quantity);
+the forward dynamics by the articulated-body algorithm also with rotors (Pinocchio's armature), to
+1e-12 relative on UR5, Panda and xArm7.
 
 Robots: the project's 3-link arm (crates/robot/robots/smart3_planar.urdf), from example-robot-data
 the UR5 (6 joints) and the Franka Panda (7; its two finger joints made fixed, the fingers then part
@@ -11,7 +13,8 @@ axes and products of inertia. Pinocchio's model has no rotor inertia or friction
 rigid-body parts are compared (no side file).
 
 The Rust side is the example crates/robot/examples/chain_dump.rs (built here with cargo), which
-prints the states it drew and the chain's B, n = C q̇ + g, τ = rnea(q, q̇, q̈), g and Cᵀq̇.
+prints the states it drew and the chain's B, n = C q̇ + g, τ = rnea(q, q̇, q̈), g, Cᵀq̇ and
+aba(q, q̇, τ).
 """
 
 from __future__ import annotations
@@ -114,7 +117,7 @@ def test_chain_equals_pinocchio(chain_dump, tmp_path, robot, dof):
     assert model.nv == dof == len(dump["joints"])
     assert list(model.names)[1:] == dump["joints"]
     assert len(dump["states"]) == STATES
-    worst = dict.fromkeys(["B", "n", "tau", "g", "ctqd", "friction"], 0.0)
+    worst = dict.fromkeys(["B", "n", "tau", "g", "ctqd", "aba", "friction"], 0.0)
     for s in dump["states"]:
         q = pin_configuration(model, np.array(s["q"]))
         v, a = np.array(s["qd"]), np.array(s["qdd"])
@@ -127,6 +130,7 @@ def test_chain_equals_pinocchio(chain_dump, tmp_path, robot, dof):
             "g": pin.computeGeneralizedGravity(model, data, q),
             # Cᵀq̇ is the same for every C with Ḃ = C + Cᵀ, which Pinocchio's satisfies.
             "ctqd": pin.computeCoriolisMatrix(model, data, q, v).T @ v,
+            "aba": pin.aba(model, data, q, v, np.array(s["tau"])),
         }
         for key, w in want.items():
             worst[key] = max(worst[key], rel(np.array(s[key]), w))
@@ -138,6 +142,38 @@ def test_chain_equals_pinocchio(chain_dump, tmp_path, robot, dof):
                                 if friction.any() else np.abs(s["friction"]).max())
     bad = {k: e for k, e in worst.items() if not e <= TOL}
     assert not bad, f"{robot}: relative errors above {TOL}: {bad} (all: {worst})"
+
+
+ABA_TOL = 1e-12
+
+
+@pytest.mark.timeout(120)
+@pytest.mark.parametrize("robot", ["ur5", "panda", "xarm7"])
+def test_aba_with_rotors_equals_pinocchio(chain_dump, tmp_path, robot):
+    """q̈ = aba(q, q̇, τ) with rotor inertias kr² J_m on every joint (a side file), against
+    Pinocchio's aba with the same values as model.armature, at the chain_dump's random states."""
+    urdf = urdf_of(robot, tmp_path)
+    model = pin.buildModelFromUrdf(str(urdf))
+    names = list(model.names)[1:]
+    side = tmp_path / "rotors.toml"
+    # Rotors of 0.05–1.7 kg m² joint side (kr² J_m), about the links' own inertias.
+    side.write_text("".join(f"[joints.{name}]\nkr = {50 + 10 * k}\njm = {2e-5 * (k + 1)}\n"
+                            for k, name in enumerate(names)))
+    r = subprocess.run([chain_dump, str(urdf), str(side), "--states", str(STATES),
+                        "--seed", "33"], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0, r.stderr
+    dump = json.loads(r.stdout)
+    assert dump["joints"] == names
+    data = model.createData()
+    worst = 0.0
+    for s in dump["states"]:
+        model.armature = np.array(s["rotor"])
+        assert model.armature.min() > 0.0
+        q = pin_configuration(model, np.array(s["q"]))
+        want = pin.aba(model, data, q, np.array(s["qd"]), np.array(s["tau"]))
+        worst = max(worst, rel(np.array(s["aba"]), want))
+    print(f"{robot}: aba against Pinocchio with rotors, largest relative error {worst:.1e}")
+    assert worst <= ABA_TOL, f"{robot}: {worst:.2e}"
 
 
 def test_chain_dump_rejects_the_panda_with_its_mimic_finger(chain_dump):

@@ -7,7 +7,8 @@
 //!
 //! Per state: q, q̇, q̈ and `B` = crba(q), `n` = rnea(q, q̇, 0) = C q̇ + g, `tau` = rnea(q, q̇, q̈),
 //! `g`, `ctqd` = Cᵀ q̇ (all without rotors or friction, as Pinocchio's model has none), plus
-//! `rotor` (kr² J_m) and `friction` (at q̇) from the side file. Revolute q in [−π, π], prismatic
+//! `rotor` (kr² J_m) and `friction` (at q̇) from the side file, and `aba` = aba(q, q̇, `tau`),
+//! the forward dynamics by the articulated-body algorithm with the rotors as armature. Revolute q in [−π, π], prismatic
 //! q in [−0.5, 0.5] m, q̇ in [−3, 3], q̈ in [−5, 5] per unit. N is a const generic, so the
 //! URDF's number of moving joints (1 to 7) picks the instantiation.
 
@@ -107,7 +108,10 @@ fn dump<const N: usize>(d: &ChainDescription, args: &Args) -> Result<String, Str
             &(chain.coriolis_qd(&q, &qd) + chain.generalized_gravity(&q)),
         );
         out.push(',');
-        push_vector(&mut out, "tau", &chain.rnea(&q, &qd, &qdd));
+        let tau = chain.rnea(&q, &qd, &qdd);
+        push_vector(&mut out, "tau", &tau);
+        out.push(',');
+        push_vector(&mut out, "aba", &chain.aba(&q, &qd, &tau));
         out.push(',');
         push_vector(&mut out, "g", &chain.generalized_gravity(&q));
         out.push(',');

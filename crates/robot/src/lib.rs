@@ -3,7 +3,7 @@
 //! Model (1) of the paper: τ = B(q) q̈ + C(q, q̇) q̇ + g(q) + F_v q̇ (+ Coulomb friction in the plant),
 //! written n(q, q̇) = C q̇ + g + friction. [`Planar3`] is the 3-link planar arm in a vertical plane
 //! (COMAU SMART3-S2 constrained as in the paper, representative parameters); [`SerialChain`] any
-//! serial arm, by CRBA and RNEA, from data or (feature `urdf`) from a URDF.
+//! serial arm, by CRBA, RNEA and ABA, from data or (feature `urdf`) from a URDF.
 
 #![forbid(unsafe_code)]
 
@@ -17,11 +17,11 @@ pub mod serde_array;
 
 use nalgebra::{SMatrix, SVector};
 
+pub use chain::{ChainConfiguration, ChainError, ChainJoint, JointKind, SerialChain};
 #[cfg(feature = "urdf")]
 pub use chain::{ChainDescription, SideFile, SideJoint};
-pub use chain::{ChainError, ChainJoint, JointKind, SerialChain};
 pub use params::{ParamError, Planar3Params, Requirement};
-pub use planar3::Planar3;
+pub use planar3::{Planar3, Trig as Planar3Trig};
 
 /// Joint-space vector.
 pub type Vector<const N: usize> = SVector<f64, N>;
@@ -30,6 +30,46 @@ pub type Matrix<const N: usize> = SMatrix<f64, N, N>;
 
 /// Dynamics of an N-joint manipulator in the form (1) of the paper.
 pub trait Manipulator<const N: usize> {
+    /// What the model computes from q alone (sines and cosines, body poses), so that several
+    /// evaluations at one q share it: the observers evaluate the model at q̄ several times per
+    /// 1 ms sample (the UIO's steps, the kink test of the next sample).
+    type Configuration: Clone + std::fmt::Debug;
+
+    /// The configuration-dependent part of the model at q.
+    fn configuration(&self, q: &Vector<N>) -> Self::Configuration;
+
+    /// [`Manipulator::configuration`] at q, which may start from `near`, a configuration at a
+    /// q close to it (angle addition from its sines and cosines instead of new ones): a GOS
+    /// observer's χ̂1^(i) stays close to q̄. The same values to rounding; by default it ignores
+    /// `near`.
+    fn configuration_near(
+        &self,
+        q: &Vector<N>,
+        _near: &Self::Configuration,
+    ) -> Self::Configuration {
+        self.configuration(q)
+    }
+
+    /// B(q) at a configuration.
+    fn inertia_at(&self, c: &Self::Configuration) -> Matrix<N>;
+
+    /// n(q, q̇) at a configuration.
+    fn n_at(&self, c: &Self::Configuration, qd: &Vector<N>) -> Vector<N>;
+
+    /// g(q) at a configuration.
+    fn gravity_at(&self, c: &Self::Configuration) -> Vector<N>;
+
+    /// f̂ = B⁻¹(q) (τ − n(q, q̇)) at a configuration (by default Cholesky, as
+    /// [`Manipulator::forward_dynamics`]).
+    fn forward_dynamics_at(
+        &self,
+        c: &Self::Configuration,
+        qd: &Vector<N>,
+        tau: &Vector<N>,
+    ) -> Vector<N> {
+        solve_spd(&self.inertia_at(c), &(tau - self.n_at(c, qd)))
+    }
+
     /// Inertia matrix B(q), reflected rotor inertias kr² Jm included on the diagonal.
     fn inertia(&self, q: &Vector<N>) -> Matrix<N>;
     /// C(q, q̇) from the Christoffel symbols of B, so that Ḃ − 2C is skew-symmetric.

@@ -30,6 +30,27 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     libm::sincos(x)
 }
 
+/// Where [`sin_cos_near`] uses its series: |δ| ≤ 2⁻⁶, for which the series below are exact
+/// to far below rounding (the first term left out is δ⁹/9! ≈ 1e-22 δ for the sine).
+const NEAR: f64 = 0.015625;
+
+/// `(sin x, cos x)` from `(sin x0, cos x0)` of a nearby x0: by angle addition with sin δ and
+/// cos δ of δ = x − x0 from their Taylor series (a dozen flops instead of an argument reduction
+/// and two polynomials), or [`sin_cos`]`(x)` when |δ| > 2⁻⁶. Within 2 ulp of [`sin_cos`], not
+/// the same bits.
+#[inline]
+pub fn sin_cos_near(x: f64, x0: f64, (s0, c0): (f64, f64)) -> (f64, f64) {
+    let d = x - x0;
+    if d.abs() > NEAR {
+        return sin_cos(x);
+    }
+    let d2 = d * d;
+    let sd = d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0 * (1.0 - d2 / 42.0)));
+    // 1 − cos δ, so that a tiny δ adds to c0 without cancellation.
+    let omc = d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0 * (1.0 - d2 / 56.0)));
+    (s0 + (c0 * sd - s0 * omc), c0 - (s0 * sd + c0 * omc))
+}
+
 /// Tangent of `x` (radians).
 #[inline]
 pub fn tan(x: f64) -> f64 {
@@ -86,6 +107,23 @@ mod tests {
         }
         assert_eq!(sin_cos(1.0), (sin(1.0), cos(1.0)));
         assert_eq!(cbrt(-8.0), -2.0);
+    }
+
+    #[test]
+    fn sin_cos_near_is_sin_cos_to_rounding() {
+        let ulps = |a: f64, b: f64| (a - b).abs() / f64::EPSILON;
+        for i in -3000..3000 {
+            let x0 = i as f64 * 0.00317 + 0.4;
+            for d in [0.0, 1e-12, -3e-7, 2e-4, -0.01, 0.015, 0.02, -0.3] {
+                let x = x0 + d;
+                let (s, c) = sin_cos_near(x, x0, sin_cos(x0));
+                let (ws, wc) = sin_cos(x);
+                assert!(
+                    ulps(s, ws) <= 2.0 && ulps(c, wc) <= 2.0,
+                    "{x0} + {d}: {s} {c}"
+                );
+            }
+        }
     }
 
     /// Agrees with the platform's functions to within a few ulp (a wrong delegation would not).

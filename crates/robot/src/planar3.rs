@@ -80,10 +80,11 @@ impl Coeffs {
     }
 }
 
-/// Sines and cosines a call needs: of the relative angles q2, q3, q2 + q3 (B and C) and of the
-/// absolute link angles θ1, θ2, θ3 (g, U). Three `sin_cos`, the rest by angle addition.
-#[derive(Clone, Copy)]
-struct Trig {
+/// The configuration of a [`Planar3`] ([`Manipulator::configuration`]): the sines and cosines
+/// a call needs, of the relative angles q2, q3, q2 + q3 (B and C) and of the absolute link
+/// angles θ1, θ2, θ3 (g, U). Three `sin_cos`, the rest by angle addition.
+#[derive(Clone, Copy, Debug)]
+pub struct Trig {
     s2: f64,
     c2: f64,
     s3: f64,
@@ -266,6 +267,24 @@ impl Default for Planar3 {
 }
 
 impl Manipulator<3> for Planar3 {
+    type Configuration = Trig;
+
+    fn configuration(&self, q: &Vector<3>) -> Trig {
+        Trig::new(q)
+    }
+
+    fn inertia_at(&self, t: &Trig) -> Matrix<3> {
+        self.inertia_from(t)
+    }
+
+    fn n_at(&self, t: &Trig, qd: &Vector<3>) -> Vector<3> {
+        self.n_from(t, qd)
+    }
+
+    fn gravity_at(&self, t: &Trig) -> Vector<3> {
+        self.gravity_from(t)
+    }
+
     fn inertia(&self, q: &Vector<3>) -> Matrix<3> {
         self.inertia_from(&Trig::new(q))
     }

@@ -267,6 +267,36 @@ fn rnea_crba_and_the_coriolis_forms_agree() {
     }
 }
 
+#[test]
+fn aba_solves_the_inverse_dynamics_with_the_rotors() {
+    // The 4-joint arm (a prismatic joint, skewed axes, rotors on two joints): q̈ by the
+    // articulated-body algorithm against B⁻¹(τ − n) by CRBA, RNEA and Cholesky, and the RNEA of
+    // its q̈ back to τ; at a configuration computed near another, the same to rounding.
+    let chain = arm4(true);
+    let mut rng = SplitMix64(33);
+    let mut worst: f64 = 0.0;
+    for _ in 0..300 {
+        let q = rng.vector::<4>(-PI, PI);
+        let qd = rng.vector::<4>(-3.0, 3.0);
+        let tau = rng.vector::<4>(-50.0, 50.0);
+        let qdd = chain.aba(&q, &qd, &tau);
+        let rotors = chain.inertia(&q) - chain.crba(&q);
+        let back = chain.rnea(&q, &qd, &qdd) + rotors * qdd;
+        worst = worst.max(rel(&back, &tau));
+        let (b, n) = chain.inertia_and_n(&q, &qd);
+        let f = chain.forward_dynamics(&q, &qd, &tau);
+        let by_cholesky = robot::solve_spd(&b, &(tau - n));
+        worst = worst.max(rel(&f, &by_cholesky));
+        let q_near = q + rng.vector::<4>(-0.01, 0.01);
+        let near = chain.configuration_near(&q, &chain.configuration(&q_near));
+        let at = chain.forward_dynamics_at(&near, &qd, &tau);
+        worst = worst.max(rel(&at, &f));
+        assert!(rel(&chain.n_at(&near, &qd), &n) < 1e-13);
+    }
+    println!("ABA against CRBA + Cholesky: largest relative difference {worst:.2e}");
+    assert!(worst < 1e-12, "{worst:e}");
+}
+
 /// g = ∂U/∂q with U = Σ m g z_c: central differences of the potential computed from the bodies'
 /// centres of mass (forward kinematics written here, independently of the spatial algebra).
 #[test]

@@ -4,10 +4,12 @@
 //! Pinocchio's split: the chain is a constant model; every algorithm fills a small workspace on
 //! the stack (fixed-size arrays of [`spatial`] vectors, no allocation) and is named after
 //! Featherstone's: [`SerialChain::crba`] (composite-rigid-body algorithm) for B(q),
-//! [`SerialChain::rnea`] (recursive Newton-Euler) for inverse dynamics, n(q, q̇) and g(q).
+//! [`SerialChain::rnea`] (recursive Newton-Euler) for inverse dynamics, n(q, q̇) and g(q),
+//! [`SerialChain::aba`] (articulated-body algorithm, aba.rs) for the forward dynamics q̈.
 //! All spatial quantities are expressed in the root frame (the URDF's root link), so the
 //! recursions need no frame changes between bodies: body poses come from one forward pass.
 
+mod aba;
 mod error;
 mod spatial;
 #[cfg(feature = "urdf")]
@@ -71,7 +73,12 @@ struct Body {
     kind: JointKind,
     rotation: Matrix3<f64>,
     translation: Vector3<f64>,
-    axis: Vector3<f64>,
+    /// The axis in the previous body's frame, `rotation` · axis.
+    axis_before: Vector3<f64>,
+    /// `rotation` [a]× and `rotation` [a]×², so that the joint frame after a rotation by q is
+    /// `rotation` + sin q `rot_k` + (1 − cos q) `rot_k2` (Rodrigues) without a matrix product.
+    rot_k: Matrix3<f64>,
+    rot_k2: Matrix3<f64>,
     /// Inertia about the joint-frame origin, joint-frame axes.
     inertia: Inertia,
 }
@@ -131,19 +138,20 @@ impl<const N: usize> TryFrom<ChainData> for SerialChain<N> {
     }
 }
 
-/// What one forward pass over q gives every algorithm: joint motion subspaces S_i and body
-/// inertias, in the root frame.
-struct Frames<const N: usize> {
+/// The configuration of a [`SerialChain`] ([`Manipulator::configuration`]), what one forward
+/// pass over q gives every algorithm: joint motion subspaces S_i and body inertias in the root
+/// frame, and the sines and cosines of the revolute joints' q_i (for
+/// [`Manipulator::configuration_near`]).
+#[derive(Clone, Debug)]
+pub struct ChainConfiguration<const N: usize> {
+    q: Vector<N>,
+    /// (sin q_i, cos q_i) of a revolute joint, (0, 1) of a prismatic one.
+    trig: [(f64, f64); N],
     s: [Motion; N],
     body: [Inertia; N],
 }
 
-/// R = 1 + sin θ [a]× + (1 − cos θ) [a]×² for a unit axis a (Rodrigues).
-fn axis_rotation(axis: &Vector3<f64>, angle: f64) -> Matrix3<f64> {
-    let (s, c) = math::sin_cos(angle);
-    let k = axis.cross_matrix();
-    Matrix3::identity() + k * s + k * k * (1.0 - c)
-}
+type Frames<const N: usize> = ChainConfiguration<N>;
 
 impl<const N: usize> SerialChain<N> {
     /// [`Self::new`] from a list of joints, which must be N long ([`ChainError::JointCount`]
@@ -247,11 +255,14 @@ impl<const N: usize> SerialChain<N> {
         }
         let bodies = std::array::from_fn(|i| {
             let j = &joints[i];
+            let k = j.axis.cross_matrix();
             Body {
                 kind: j.kind,
                 rotation: j.rotation,
                 translation: j.translation,
-                axis: j.axis,
+                axis_before: j.rotation * j.axis,
+                rot_k: j.rotation * k,
+                rot_k2: j.rotation * (k * k),
                 inertia: Inertia::from_com(j.mass, &j.com, &j.inertia),
             }
         });
@@ -297,22 +308,34 @@ impl<const N: usize> SerialChain<N> {
     /// p_i, (0, a_i) for a prismatic one; body inertias moved to the root frame.
     #[inline]
     fn frames(&self, q: &Vector<N>) -> Frames<N> {
+        let trig = std::array::from_fn(|i| match self.bodies[i].kind {
+            JointKind::Revolute => math::sin_cos(q[i]),
+            JointKind::Prismatic => (0.0, 1.0),
+        });
+        self.frames_from_trig(q, trig)
+    }
+
+    /// [`Self::frames`] with the sines and cosines of q given.
+    #[inline]
+    fn frames_from_trig(&self, q: &Vector<N>, trig: [(f64, f64); N]) -> Frames<N> {
         let mut s = [Motion::ZERO; N];
         let mut body = [Inertia::ZERO; N];
         let mut r = Matrix3::identity();
         let mut p = Vector3::zeros();
         for i in 0..N {
             let b = &self.bodies[i];
-            let rj = r * b.rotation;
             let pj = p + r * b.translation;
-            let a = rj * b.axis;
+            let a = r * b.axis_before;
             match b.kind {
                 JointKind::Revolute => {
                     s[i] = Motion {
                         w: a,
                         v: pj.cross(&a),
                     };
-                    r = rj * axis_rotation(&b.axis, q[i]);
+                    let (sn, cs) = trig[i];
+                    // The joint frame rotated by q_i about a_i (Rodrigues, its products with
+                    // the constant part precomputed).
+                    r *= b.rotation + b.rot_k * sn + b.rot_k2 * (1.0 - cs);
                     p = pj;
                 }
                 JointKind::Prismatic => {
@@ -320,13 +343,18 @@ impl<const N: usize> SerialChain<N> {
                         w: Vector3::zeros(),
                         v: a,
                     };
-                    r = rj;
+                    r *= b.rotation;
                     p = pj + a * q[i];
                 }
             }
             body[i] = b.inertia.transformed(&r, &p);
         }
-        Frames { s, body }
+        Frames {
+            q: *q,
+            trig,
+            s,
+            body,
+        }
     }
 
     /// CRBA: composite inertias I^c_j = Σ_{k ≥ j} I_k from the tip, B_ij = S_iᵀ I^c_j S_j for
@@ -530,6 +558,52 @@ pub(crate) fn positive_definite(i: &Matrix3<f64>) -> bool {
 }
 
 impl<const N: usize> Manipulator<N> for SerialChain<N> {
+    type Configuration = ChainConfiguration<N>;
+
+    fn configuration(&self, q: &Vector<N>) -> ChainConfiguration<N> {
+        self.frames(q)
+    }
+
+    /// The sines and cosines of q from `near`'s by angle addition ([`math::sin_cos_near`]).
+    fn configuration_near(
+        &self,
+        q: &Vector<N>,
+        near: &ChainConfiguration<N>,
+    ) -> ChainConfiguration<N> {
+        let trig = std::array::from_fn(|i| match self.bodies[i].kind {
+            JointKind::Revolute => math::sin_cos_near(q[i], near.q[i], near.trig[i]),
+            JointKind::Prismatic => (0.0, 1.0),
+        });
+        self.frames_from_trig(q, trig)
+    }
+
+    fn inertia_at(&self, c: &ChainConfiguration<N>) -> Matrix<N> {
+        Self::crba_from(c) + Matrix::from_diagonal(&self.rotor)
+    }
+
+    fn n_at(&self, c: &ChainConfiguration<N>, qd: &Vector<N>) -> Vector<N> {
+        Self::rnea_from(c, qd, None, self.g) + self.friction_of(qd)
+    }
+
+    fn gravity_at(&self, c: &ChainConfiguration<N>) -> Vector<N> {
+        self.gravity_from(c)
+    }
+
+    /// By the articulated-body algorithm ([`SerialChain::aba`]), friction subtracted from τ.
+    fn forward_dynamics_at(
+        &self,
+        c: &ChainConfiguration<N>,
+        qd: &Vector<N>,
+        tau: &Vector<N>,
+    ) -> Vector<N> {
+        self.aba_from(c, qd, &(tau - self.friction_of(qd)))
+    }
+
+    /// [`Manipulator::forward_dynamics_at`]: O(N) by the articulated-body algorithm.
+    fn forward_dynamics(&self, q: &Vector<N>, qd: &Vector<N>, tau: &Vector<N>) -> Vector<N> {
+        self.forward_dynamics_at(&self.frames(q), qd, tau)
+    }
+
     /// CRBA plus kr² J_m on the diagonal.
     fn inertia(&self, q: &Vector<N>) -> Matrix<N> {
         self.crba(q) + Matrix::from_diagonal(&self.rotor)

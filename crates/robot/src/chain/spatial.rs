@@ -120,16 +120,29 @@ impl Inertia {
     /// This inertia, given in a frame whose axes are `r` and whose origin is `p` in the target
     /// frame, expressed in the target frame. With h' = r h:
     /// I_O' = r I_O rᵀ − [h']×[p]× − [p]×[h']× − m [p]×², h'' = h' + m p (no division by m,
-    /// so massless bodies pass through).
+    /// so massless bodies pass through). By [a]×[b]× = b aᵀ − (a·b) 1 the last three terms are
+    /// 2 (u·p) 1 − (p uᵀ + u pᵀ) with u = h' + ½ m p: no matrix product.
     #[inline]
     pub fn transformed(&self, r: &Matrix3<f64>, p: &Vector3<f64>) -> Self {
         let hr = r * self.h;
-        let ph = p.cross_matrix();
-        let hx = hr.cross_matrix();
+        let u = hr + p * (0.5 * self.m);
+        let up = 2.0 * u.dot(p);
+        let ri = r * self.i;
+        // r I_O rᵀ is symmetric: its upper triangle, mirrored.
+        let mut i = Matrix3::zeros();
+        for col in 0..3 {
+            for row in 0..=col {
+                let rot = ri.row(row).dot(&r.row(col));
+                let v =
+                    rot - (p[row] * u[col] + u[row] * p[col]) + if row == col { up } else { 0.0 };
+                i[(row, col)] = v;
+                i[(col, row)] = v;
+            }
+        }
         Self {
             m: self.m,
             h: hr + p * self.m,
-            i: r * self.i * r.transpose() - hx * ph - ph * hx - ph * ph * self.m,
+            i,
         }
     }
 
@@ -152,6 +165,57 @@ impl Inertia {
                 - (Matrix3::identity() * self.h.norm_squared() - self.h * self.h.transpose())
                     / self.m
         })
+    }
+}
+
+/// Articulated-body inertia I^A, a symmetric 6×6 operator from motions to forces in blocks:
+/// n = A ω + B v_O, f = Bᵀ ω + C v_O (A, C symmetric). A rigid body's is A = I_O, B = [h]×,
+/// C = m 1; the articulated-body algorithm subtracts rank-one terms from it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct ArticulatedInertia {
+    pub a: Matrix3<f64>,
+    pub b: Matrix3<f64>,
+    pub c: Matrix3<f64>,
+}
+
+impl ArticulatedInertia {
+    /// The rigid body's.
+    #[inline]
+    pub fn rigid(i: &Inertia) -> Self {
+        Self {
+            a: i.i,
+            b: i.h.cross_matrix(),
+            c: Matrix3::from_diagonal_element(i.m),
+        }
+    }
+
+    /// I^A m.
+    #[inline]
+    pub fn apply(&self, m: &Motion) -> Force {
+        Force {
+            n: self.a * m.w + self.b * m.v,
+            f: self.b.tr_mul(&m.w) + self.c * m.v,
+        }
+    }
+
+    /// I^A − U Uᵀ / d for the force U = I^A S (U Uᵀ as a 6×6 operator, U · motion = power).
+    #[inline]
+    pub fn minus_outer(&self, u: &Force, d: f64) -> Self {
+        let (n, f) = (u.n / d, u.f / d);
+        Self {
+            a: self.a - n * u.n.transpose(),
+            b: self.b - n * u.f.transpose(),
+            c: self.c - f * u.f.transpose(),
+        }
+    }
+
+    #[inline]
+    pub fn add(&self, o: &Self) -> Self {
+        Self {
+            a: self.a + o.a,
+            b: self.b + o.b,
+            c: self.c + o.c,
+        }
     }
 }
 
