@@ -8,9 +8,10 @@
 //! (DESIGN reading 2, so the filter keeps its meaning whatever h is), then residuals, isolation
 //! and the latch are updated (see [`super::latch`]).
 //!
-//! Per step: the model is evaluated N + 1 times (B and n̂ once at q̄ for the UIO, with B(q̄)
-//! factorised once and shared with (14); B and n̂ once at each GOS observer's own estimate), and
-//! nothing allocates.
+//! Per step: the model is evaluated N + 1 times (n̂ at q̄ for the UIO; f̂ at each GOS observer's
+//! own estimate), and nothing allocates. What depends on q̄ alone (its configuration, B(q̄) and
+//! its factorisation, shared with (14)) is computed once per sample ([`AtQBar`]): the UIO's
+//! steps of the sample, the kink test of the next one and the GOS observers share it.
 
 #![forbid(unsafe_code)]
 
@@ -20,7 +21,7 @@ use serde::{Deserialize, Serialize};
 
 use super::ObserverInputs;
 use super::differentiator::Differentiator;
-use super::dynamics::InertiaFactor;
+use super::dynamics::AtQBar;
 use super::filter::{ChatterFilter, MatrixFilter, TS, VectorFilter};
 use super::gos::GosBank;
 use super::isolation::{Isolation, isolate};
@@ -161,8 +162,12 @@ impl<const N: usize> ActuatorEstimator<N> {
 ///
 /// All state is `Clone + Serialize + Deserialize`: a snapshot continues bit-identically.
 #[derive(Clone, Debug, Serialize, Deserialize)]
-pub struct Diagnoser<const N: usize, R> {
+pub struct Diagnoser<const N: usize, R: Manipulator<N>> {
     model: R,
+    /// The model at q̄ of the last step: derived from q̄ alone, so not part of the state (a
+    /// snapshot recomputes it, to the same bits).
+    #[serde(skip)]
+    at_q_bar: Option<AtQBar<N, R::Configuration>>,
     params: FdParams<N>,
     /// Ts / h.
     substeps: u32,
@@ -274,6 +279,7 @@ where
             latch_samples: latch_samples(&params),
             z1_gain: low_pass_gain(params.velocity_cutoff(), params.h),
             model,
+            at_q_bar: None,
             params,
         }
     }
@@ -381,6 +387,9 @@ where
             let model = &self.model;
             let v_stick = self.params.v_stick;
             let v_hat = self.v_hat;
+            // f̂ at q̄ of the sample before: the model at q̄ of the last step, unless q̄ changed
+            // within that sample.
+            let at = self.at_q_bar.as_ref();
             self.kink_slope = self.kinks.push(
                 q_meas,
                 tau,
@@ -390,15 +399,21 @@ where
                         // difference, whose noise flips tanh(q̇/v_c) in the stick band
                         // (FdParams::v_stick).
                         let coulomb = model.coulomb(qd) - model.coulomb(&v_hat);
-                        model.forward_dynamics(q, qd, &(tau + coulomb))
+                        AtQBar::forward_dynamics(at, model, q, qd, &(tau + coulomb))
                     } else {
-                        model.forward_dynamics(q, qd, tau)
+                        AtQBar::forward_dynamics(at, model, q, qd, tau)
                     }
                 },
                 &self.params.t_kink,
                 v_stick,
             );
         }
+        if self.at_q_bar.as_ref().is_none_or(|at| at.q != *q_meas) {
+            self.at_q_bar = Some(AtQBar::new(&self.model, q_meas));
+        }
+        let Some(at) = &self.at_q_bar else {
+            unreachable!("set above")
+        };
         let h = self.params.h;
         let gains = self.params.law_gains();
         self.v_hat = self.differentiator.step(q_meas, h);
@@ -410,8 +425,8 @@ where
         };
         let b = match &mut self.actuator {
             ActuatorEstimator::Uio(uio) => {
-                // B(q̄) and n̂(q̄, χ̂2) from one evaluation (one trigonometry of q̄).
-                let (b, n_hat) = self.model.inertia_and_n(q_meas, &uio.velocity());
+                // n̂(q̄, χ̂2) at the sample's configuration of q̄.
+                let n_hat = self.model.n_at(&at.configuration, &uio.velocity());
                 // st_extrapolate_q: q̄ between samples along χ̂2 of the sample's start, so e1
                 // carries no sawtooth of q̇ Ts (FdParams::st_extrapolate_q).
                 let q_between;
@@ -431,16 +446,9 @@ where
                 } else {
                     0.0
                 };
-                uio.step(
-                    &InertiaFactor::new(&b),
-                    &n_hat,
-                    uio_inputs,
-                    &gains,
-                    z1_gain,
-                    h,
-                );
-                self.raw_dtau = b * uio.z2();
-                b
+                uio.step(&at.factor, &n_hat, uio_inputs, &gains, z1_gain, h);
+                self.raw_dtau = at.b * uio.z2();
+                at.b
             }
             ActuatorEstimator::Momentum { observer, decay } => {
                 let (b, beta) = self.model.inertia_and_beta(q_meas, &self.v_hat);
@@ -450,7 +458,8 @@ where
             }
         };
         let local = self.params.local_feedback();
-        self.gos.step(&self.model, inputs, &gains, &local, h);
+        self.gos
+            .step(&self.model, &at.configuration, inputs, &gains, &local, h);
         self.acc.raw_dtau += self.raw_dtau;
         self.acc.rho += self.gos.rho();
         if self.params.threshold_mode == ThresholdMode::Configuration {
@@ -530,7 +539,7 @@ where
     }
 }
 
-impl<const N: usize, R> Diagnoser<N, R> {
+impl<const N: usize, R: Manipulator<N>> Diagnoser<N, R> {
     /// Clear the latched fault (code 0, t_fault −1) and the pending confirmation; the observers,
     /// filters and residuals keep running. A fault still present is latched again after
     /// t_confirm.
@@ -765,7 +774,7 @@ mod tests {
 
     /// Plant (RK4, τ + Δτ held over each 1 ms communication step) and diagnoser (Ts / h
     /// internal steps per communication step, τ and q̄ = q + Δq held) in co-simulation.
-    struct Sim<R> {
+    struct Sim<R: Manipulator<3>> {
         plant: R,
         faults: FaultFn,
         q: Vector3<f64>,
@@ -842,7 +851,7 @@ mod tests {
         sim
     }
 
-    fn activity_of<R>(fd: &Diagnoser<3, R>, i: usize) -> Activity {
+    fn activity_of<R: Manipulator<3>>(fd: &Diagnoser<3, R>, i: usize) -> Activity {
         observer_activity(
             i,
             &fd.rho_filtered().column(i).into_owned(),
@@ -1329,7 +1338,7 @@ mod tests {
 
     /// The whole state as text: Debug prints every f64 so that it reads back to the same bits,
     /// so equal texts are an equal state.
-    fn state_bytes<R: std::fmt::Debug>(fd: &Diagnoser<3, R>) -> String {
+    fn state_bytes<R: Manipulator<3> + std::fmt::Debug>(fd: &Diagnoser<3, R>) -> String {
         format!("{fd:?}")
     }
 

@@ -80,11 +80,12 @@ impl<const N: usize> GosObserver<N> {
         }
     }
 
-    /// One explicit Euler step of length `h` (one B and one n̂ evaluation of the model, at the
-    /// observer's own estimate).
+    /// One explicit Euler step of length `h` (one evaluation of f̂ at the observer's own
+    /// estimate, its configuration started from `near`, the model's at q̄).
     pub fn step<R: Manipulator<N>>(
         &mut self,
         model: &R,
+        near: &R::Configuration,
         inputs: ObserverInputs<'_, N>,
         gains: &LawGains<N>,
         local: &LocalFeedback,
@@ -112,7 +113,8 @@ impl<const N: usize> GosObserver<N> {
                 self.rho[j] = rho;
             }
         }
-        let f_hat = model.forward_dynamics(&self.chi1, &self.chi2, tau);
+        let at = model.configuration_near(&self.chi1, near);
+        let f_hat = model.forward_dynamics_at(&at, &self.chi2, tau);
         self.chi1 += (self.chi2 + self.z1) * h;
         self.chi2 += (f_hat + self.rho) * h;
     }
@@ -133,17 +135,18 @@ impl<const N: usize> GosBank<N> {
         }
     }
 
-    /// One step of every observer.
+    /// One step of every observer; `near` is the model's configuration at q̄.
     pub fn step<R: Manipulator<N>>(
         &mut self,
         model: &R,
+        near: &R::Configuration,
         inputs: ObserverInputs<'_, N>,
         gains: &LawGains<N>,
         local: &LocalFeedback,
         h: f64,
     ) {
         for obs in &mut self.observers {
-            obs.step(model, inputs, gains, local, h);
+            obs.step(model, near, inputs, gains, local, h);
         }
     }
 

@@ -33,7 +33,7 @@ pub trait Manipulator<const N: usize> {
     /// What the model computes from q alone (sines and cosines, body poses), so that several
     /// evaluations at one q share it: the observers evaluate the model at q̄ several times per
     /// 1 ms sample (the UIO's steps, the kink test of the next sample).
-    type Configuration: Clone + std::fmt::Debug;
+    type Configuration: Clone + std::fmt::Debug + Send + Sync;
 
     /// The configuration-dependent part of the model at q.
     fn configuration(&self, q: &Vector<N>) -> Self::Configuration;

@@ -57,16 +57,63 @@ pub fn tan(x: f64) -> f64 {
     libm::tan(x)
 }
 
-/// Hyperbolic tangent of `x`.
+/// Above this |x|, tanh x rounds to ±1: 1 − tanh x < 2 e^(−2x) < 2⁻⁵⁴, half the spacing of
+/// the doubles below 1 (libm evaluates expm1 up to |x| = 20 all the same; the test
+/// `tanh_saturates_to_the_same_bits` checks its results there).
+const TANH_ONE: f64 = 19.1;
+
+/// Hyperbolic tangent of `x`. The smoothed Coulomb terms tanh(q̇ / v_c) are mostly saturated
+/// (v_c = 0.01 rad/s), where ±1 is libm's result without its expm1.
 #[inline]
 pub fn tanh(x: f64) -> f64 {
-    libm::tanh(x)
+    if x.abs() > TANH_ONE {
+        1.0f64.copysign(x)
+    } else {
+        libm::tanh(x)
+    }
 }
 
-/// Cube root of `x` (negative for negative `x`).
+/// Cube root of `x` (negative for negative `x`): FreeBSD's and musl's algorithm (a cube root
+/// of the exponent, a polynomial to 23 bits, one Newton step in double; error < 0.667 ulp),
+/// about a fifth of the instructions of libm's correctly rounded one, which the Levant
+/// differentiator would spend once per joint and step. Pure IEEE-754 arithmetic, so the same
+/// bits on every platform.
 #[inline]
 pub fn cbrt(x: f64) -> f64 {
-    libm::cbrt(x)
+    const B1: u64 = 715_094_163; // (1023 − 1023 / 3 − 0.03306235651) · 2²⁰
+    const B2: u64 = 696_219_795; // (1023 − 1023 / 3 − 54 / 3 − 0.03306235651) · 2²⁰
+    const P0: f64 = 1.875_951_824_271_770_1;
+    const P1: f64 = -1.884_979_795_433_771_7;
+    const P2: f64 = 1.621_429_720_105_354_5;
+    const P3: f64 = -0.758_397_934_778_766_0;
+    const P4: f64 = 0.145_996_192_886_612_45;
+    let bits = x.to_bits();
+    let mut hx = (bits >> 32) & 0x7fff_ffff;
+    if hx >= 0x7ff0_0000 {
+        return x + x; // NaN, ±∞
+    }
+    if hx < 0x0010_0000 {
+        // Zero or subnormal: scaled by 2⁵⁴ for the exponent estimate.
+        hx = ((x * f64::from_bits(0x4350_0000_0000_0000)).to_bits() >> 32) & 0x7fff_ffff;
+        if hx == 0 {
+            return x;
+        }
+        hx = hx / 3 + B2;
+    } else {
+        hx = hx / 3 + B1;
+    }
+    let mut t = f64::from_bits((bits & (1 << 63)) | (hx << 32));
+    // |t| ≈ |x|^⅓ to 5 bits; a polynomial in r = t³/x takes it to 23 bits.
+    let r = (t * t) * (t / x);
+    t *= (P0 + r * (P1 + r * P2)) + ((r * r) * r) * (P3 + r * P4);
+    // Rounded to 21 bits away from zero, so that t·t is exact and |t| ≥ |cbrt x|.
+    t = f64::from_bits((t.to_bits() + 0x8000_0000) & 0xffff_ffff_c000_0000);
+    // One Newton step to 53 bits.
+    let s = t * t;
+    let r = x / s;
+    let w = t + t;
+    let r = (r - t) / (w + r);
+    t + t * r
 }
 
 /// e to the power `x`.
@@ -107,6 +154,38 @@ mod tests {
         }
         assert_eq!(sin_cos(1.0), (sin(1.0), cos(1.0)));
         assert_eq!(cbrt(-8.0), -2.0);
+    }
+
+    #[test]
+    fn tanh_saturates_to_the_same_bits() {
+        let mut x = TANH_ONE;
+        while x < 21.0 {
+            assert_eq!(libm::tanh(x), 1.0, "{x}");
+            assert_eq!(tanh(-x), libm::tanh(-x), "{x}");
+            x = f64::from_bits(x.to_bits() + 977_777_777);
+        }
+        assert_eq!(tanh(0.3), libm::tanh(0.3));
+        assert!(tanh(f64::NAN).is_nan());
+    }
+
+    #[test]
+    fn cbrt_within_one_ulp_of_the_correctly_rounded() {
+        let ulps = |a: f64, b: f64| (a.to_bits() as i64 - b.to_bits() as i64).unsigned_abs();
+        let mut worst = 0;
+        for i in 0..200_000u64 {
+            // Normal arguments over 600 binades, and subnormal ones.
+            let x = f64::from_bits(0x0cd0_0000_0000_0000 + i * 0x0000_0c46_0000_1235);
+            for x in [x, -x, x * 1e-300 * 1e-10] {
+                worst = worst.max(ulps(cbrt(x), libm::cbrt(x)));
+            }
+        }
+        assert!(worst <= 1, "{worst} ulp");
+        assert_eq!(
+            (cbrt(0.0), cbrt(-0.0).to_bits()),
+            (0.0, (-0.0f64).to_bits())
+        );
+        assert!(cbrt(f64::NAN).is_nan() && cbrt(f64::INFINITY) == f64::INFINITY);
+        assert_eq!(cbrt(27.0), 3.0);
     }
 
     #[test]

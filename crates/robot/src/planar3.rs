@@ -85,6 +85,9 @@ impl Coeffs {
 /// angles θ1, θ2, θ3 (g, U). Three `sin_cos`, the rest by angle addition.
 #[derive(Clone, Copy, Debug)]
 pub struct Trig {
+    /// The (q1, q2, q3) these are of, and their own sines and cosines.
+    q: Vector<3>,
+    sc: [(f64, f64); 3],
     s2: f64,
     c2: f64,
     s3: f64,
@@ -98,12 +101,26 @@ pub struct Trig {
 impl Trig {
     #[inline]
     fn new(q: &Vector<3>) -> Self {
-        let (s1, c1) = math::sin_cos(q[0]);
-        let (s2, c2) = math::sin_cos(q[1]);
-        let (s3, c3) = math::sin_cos(q[2]);
+        Self::from_sc(q, [0, 1, 2].map(|i| math::sin_cos(q[i])))
+    }
+
+    /// At q, from the sines and cosines of `near` by angle addition ([`math::sin_cos_near`]).
+    #[inline]
+    fn near(q: &Vector<3>, near: &Self) -> Self {
+        Self::from_sc(
+            q,
+            [0, 1, 2].map(|i| math::sin_cos_near(q[i], near.q[i], near.sc[i])),
+        )
+    }
+
+    #[inline]
+    fn from_sc(q: &Vector<3>, sc: [(f64, f64); 3]) -> Self {
+        let [(s1, c1), (s2, c2), (s3, c3)] = sc;
         let s12 = s1 * c2 + c1 * s2;
         let c12 = c1 * c2 - s1 * s2;
         Self {
+            q: *q,
+            sc,
             s2,
             c2,
             s3,
@@ -271,6 +288,11 @@ impl Manipulator<3> for Planar3 {
 
     fn configuration(&self, q: &Vector<3>) -> Trig {
         Trig::new(q)
+    }
+
+    /// The sines and cosines of q from `near`'s by angle addition ([`math::sin_cos_near`]).
+    fn configuration_near(&self, q: &Vector<3>, near: &Trig) -> Trig {
+        Trig::near(q, near)
     }
 
     fn inertia_at(&self, t: &Trig) -> Matrix<3> {

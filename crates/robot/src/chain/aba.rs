@@ -12,14 +12,12 @@ use super::{Frames, SerialChain};
 use crate::Vector;
 use nalgebra::Vector3;
 
-/// The per-body quantities of one call, filled by the passes in turn.
+/// The per-body quantities of one call that a later pass needs.
 struct Workspace<const N: usize> {
+    /// v_i, the velocity of body i.
+    v: [Motion; N],
     /// c_i = v_i × S_i q̇_i, the velocity-product acceleration of joint i.
     c: [Motion; N],
-    /// I^A_i, then (backward pass) the articulated inertia of bodies i..N.
-    ia: [ArticulatedInertia; N],
-    /// p^A_i = v_i ×* I_i v_i, then the bias force of bodies i..N.
-    pa: [Force; N],
     /// U_i = I^A_i S_i.
     u: [Force; N],
     /// D_i = S_iᵀ U_i + kr_i² J_m,i.
@@ -41,37 +39,40 @@ impl<const N: usize> SerialChain<N> {
     #[inline]
     pub(super) fn aba_from(&self, fr: &Frames<N>, qd: &Vector<N>, tau: &Vector<N>) -> Vector<N> {
         let mut w = Workspace {
+            v: [Motion::ZERO; N],
             c: [Motion::ZERO; N],
-            ia: [ArticulatedInertia::rigid(&fr.body[0]); N],
-            pa: [Force::ZERO; N],
             u: [Force::ZERO; N],
             d: [0.0; N],
             tau_bias: [0.0; N],
         };
-        // Velocities, c_i, and the bodies' own inertias and bias forces.
         let mut v = Motion::ZERO;
         for i in 0..N {
             let vj = fr.s[i].scaled(qd[i]);
             v = v.add(&vj);
+            w.v[i] = v;
             w.c[i] = v.cross(&vj);
-            w.ia[i] = ArticulatedInertia::rigid(&fr.body[i]);
-            w.pa[i] = v.cross_force(&fr.body[i].apply(&v));
         }
-        // From the tip: each body's articulated inertia and bias force, joint i's motion
-        // eliminated, added to its parent's (the same frame: no transform).
+        // From the tip: body i's articulated inertia I^A_i and bias force p^A_i (its own,
+        // v_i ×* I_i v_i, plus what its child passes on), joint i's motion eliminated and the
+        // rest passed to the parent (the same frame: no transform). A serial chain has one
+        // child per body, so they are carried, not stored.
+        let mut ia_child = ArticulatedInertia::ZERO;
+        let mut pa_child = Force::ZERO;
         for i in (0..N).rev() {
-            let u = w.ia[i].apply(&fr.s[i]);
+            let body = &fr.body[i];
+            let ia = ia_child.add_rigid(body);
+            let pa = w.v[i].cross_force(&body.apply(&w.v[i])).add(&pa_child);
+            let u = ia.apply(&fr.s[i]);
             let d = fr.s[i].dot(&u) + self.rotor[i];
-            let tau_bias = tau[i] - fr.s[i].dot(&w.pa[i]);
+            let tau_bias = tau[i] - fr.s[i].dot(&pa);
             if i > 0 {
-                let ia = w.ia[i].minus_outer(&u, d);
-                let f = ia.apply(&w.c[i]);
-                let pa = Force {
-                    n: w.pa[i].n + f.n + u.n * (tau_bias / d),
-                    f: w.pa[i].f + f.f + u.f * (tau_bias / d),
+                ia_child = ia.minus_outer(&u, d);
+                let f = ia_child.apply(&w.c[i]);
+                let k = tau_bias / d;
+                pa_child = Force {
+                    n: pa.n + f.n + u.n * k,
+                    f: pa.f + f.f + u.f * k,
                 };
-                w.ia[i - 1] = w.ia[i - 1].add(&ia);
-                w.pa[i - 1] = w.pa[i - 1].add(&pa);
             }
             w.u[i] = u;
             w.d[i] = d;

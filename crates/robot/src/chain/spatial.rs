@@ -179,14 +179,22 @@ pub(crate) struct ArticulatedInertia {
 }
 
 impl ArticulatedInertia {
-    /// The rigid body's.
+    pub const ZERO: Self = Self {
+        a: Matrix3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
+        b: Matrix3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
+        c: Matrix3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
+    };
+
+    /// This plus a rigid body's inertia (A += I_O, B += [h]×, C += m 1).
     #[inline]
-    pub fn rigid(i: &Inertia) -> Self {
-        Self {
-            a: i.i,
-            b: i.h.cross_matrix(),
-            c: Matrix3::from_diagonal_element(i.m),
+    pub fn add_rigid(&self, i: &Inertia) -> Self {
+        let mut out = *self;
+        out.a += i.i;
+        out.b += i.h.cross_matrix();
+        for k in 0..3 {
+            out.c[(k, k)] += i.m;
         }
+        out
     }
 
     /// I^A m.
@@ -206,15 +214,6 @@ impl ArticulatedInertia {
             a: self.a - n * u.n.transpose(),
             b: self.b - n * u.f.transpose(),
             c: self.c - f * u.f.transpose(),
-        }
-    }
-
-    #[inline]
-    pub fn add(&self, o: &Self) -> Self {
-        Self {
-            a: self.a + o.a,
-            b: self.b + o.b,
-            c: self.c + o.c,
         }
     }
 }
