@@ -127,18 +127,24 @@ impl Inertia {
         let hr = r * self.h;
         let u = hr + p * (0.5 * self.m);
         let up = 2.0 * u.dot(p);
+        // r I_O rᵀ is symmetric: entry (j, k) is row j of r I_O dotted with row k of r.
         let ri = r * self.i;
-        // r I_O rᵀ is symmetric: its upper triangle, mirrored.
-        let mut i = Matrix3::zeros();
-        for col in 0..3 {
-            for row in 0..=col {
-                let rot = ri.row(row).dot(&r.row(col));
-                let v =
-                    rot - (p[row] * u[col] + u[row] * p[col]) + if row == col { up } else { 0.0 };
-                i[(row, col)] = v;
-                i[(col, row)] = v;
-            }
-        }
+        let e = |j: usize, k: usize| {
+            ri[(j, 0)] * r[(k, 0)] + ri[(j, 1)] * r[(k, 1)] + ri[(j, 2)] * r[(k, 2)]
+                - (p[j] * u[k] + u[j] * p[k])
+        };
+        let (xy, xz, yz) = (e(0, 1), e(0, 2), e(1, 2));
+        let i = Matrix3::new(
+            e(0, 0) + up,
+            xy,
+            xz,
+            xy,
+            e(1, 1) + up,
+            yz,
+            xz,
+            yz,
+            e(2, 2) + up,
+        );
         Self {
             m: self.m,
             h: hr + p * self.m,
