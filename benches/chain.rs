@@ -1,10 +1,11 @@
 //! Cost against the number of joints N (issue 15, deliverable 5): one 1 ms FD sample
 //! (`Diagnoser<N, SerialChain<N>>`: differentiator, UIO, N GOS observers, filters, residuals,
 //! isolation, latch) and one 1 ms plant integrator step (RK4 on the chain's forward dynamics, the
-//! plant's integrator) for N = 2, 3, 6, 7, next to N = 3 in closed form (`Planar3`).
+//! plant's integrator) for N = 2 to 7, next to N = 3 in closed form (`Planar3`).
 //!
-//! The N = 3 chain is the project's SMART3-S2-like arm from its URDF (equal to `Planar3` to
-//! 1e-12); N = 2, 6, 7 are generated serial arms with alternating axes and offsets (the cost does
+//! `N=3 chain (SMART3 URDF)` is the project's SMART3-S2-like arm from its URDF (equal to `Planar3`
+//! to 1e-12); `N=2 chain` to `N=7 chain` are generated serial arms with alternating axes and
+//! offsets, the arms of benches/instructions.rs (the cost does
 //! not depend on the inertial values). The FD runs with the FMU's default parameters extended to
 //! N joints (joint j takes the defaults of joint ((j − 1) mod 3) + 1: gains are not tuned for
 //! these arms, so this measures cost, not diagnosis) on inputs recorded from the chain under a
@@ -81,8 +82,11 @@ fn cost_against_n(c: &mut Criterion) {
         Some(include_str!("../crates/robot/robots/smart3_planar.toml")),
     )
     .expect("the project's arm");
+    bench_arm::<3, _>(c, "N=3 chain", chain::<3>());
     bench_arm::<3, _>(c, "N=3 chain (SMART3 URDF)", smart3);
     bench_arm::<3, _>(c, "N=3 closed form (Planar3)", Planar3::default());
+    bench_arm::<4, _>(c, "N=4 chain", chain::<4>());
+    bench_arm::<5, _>(c, "N=5 chain", chain::<5>());
     bench_arm::<6, _>(c, "N=6 chain", chain::<6>());
     bench_arm::<7, _>(c, "N=7 chain", chain::<7>());
 }

@@ -82,11 +82,12 @@ pub fn tanh(x: f64) -> f64 {
 pub fn cbrt(x: f64) -> f64 {
     const B1: u64 = 715_094_163; // (1023 − 1023 / 3 − 0.03306235651) · 2²⁰
     const B2: u64 = 696_219_795; // (1023 − 1023 / 3 − 54 / 3 − 0.03306235651) · 2²⁰
-    const P0: f64 = 1.875_951_824_271_770_1;
-    const P1: f64 = -1.884_979_795_433_771_7;
-    const P2: f64 = 1.621_429_720_105_354_5;
-    const P3: f64 = -0.758_397_934_778_766_0;
-    const P4: f64 = 0.145_996_192_886_612_45;
+    // The polynomial's coefficients, as musl's s_cbrt.c gives them.
+    const P0: f64 = 1.87595182427177;
+    const P1: f64 = -1.8849797954337717;
+    const P2: f64 = 1.6214297201053545;
+    const P3: f64 = -0.758397934778766;
+    const P4: f64 = 0.14599619288661245;
     let bits = x.to_bits();
     let mut hx = (bits >> 32) & 0x7fff_ffff;
     if hx >= 0x7ff0_0000 {
