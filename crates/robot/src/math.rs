@@ -73,48 +73,10 @@ pub fn tanh(x: f64) -> f64 {
     }
 }
 
-/// Cube root of `x` (negative for negative `x`): FreeBSD's and musl's algorithm (a cube root
-/// of the exponent, a polynomial to 23 bits, one Newton step in double; error < 0.667 ulp),
-/// about a fifth of the instructions of libm's correctly rounded one, which the Levant
-/// differentiator would spend once per joint and step. Pure IEEE-754 arithmetic, so the same
-/// bits on every platform.
+/// Cube root of `x` (negative for negative `x`).
 #[inline]
 pub fn cbrt(x: f64) -> f64 {
-    const B1: u64 = 715_094_163; // (1023 − 1023 / 3 − 0.03306235651) · 2²⁰
-    const B2: u64 = 696_219_795; // (1023 − 1023 / 3 − 54 / 3 − 0.03306235651) · 2²⁰
-    // The polynomial's coefficients, as musl's s_cbrt.c gives them.
-    const P0: f64 = 1.87595182427177;
-    const P1: f64 = -1.8849797954337717;
-    const P2: f64 = 1.6214297201053545;
-    const P3: f64 = -0.758397934778766;
-    const P4: f64 = 0.14599619288661245;
-    let bits = x.to_bits();
-    let mut hx = (bits >> 32) & 0x7fff_ffff;
-    if hx >= 0x7ff0_0000 {
-        return x + x; // NaN, ±∞
-    }
-    if hx < 0x0010_0000 {
-        // Zero or subnormal: scaled by 2⁵⁴ for the exponent estimate.
-        hx = ((x * f64::from_bits(0x4350_0000_0000_0000)).to_bits() >> 32) & 0x7fff_ffff;
-        if hx == 0 {
-            return x;
-        }
-        hx = hx / 3 + B2;
-    } else {
-        hx = hx / 3 + B1;
-    }
-    let mut t = f64::from_bits((bits & (1 << 63)) | (hx << 32));
-    // |t| ≈ |x|^⅓ to 5 bits; a polynomial in r = t³/x takes it to 23 bits.
-    let r = (t * t) * (t / x);
-    t *= (P0 + r * (P1 + r * P2)) + ((r * r) * r) * (P3 + r * P4);
-    // Rounded to 21 bits away from zero, so that t·t is exact and |t| ≥ |cbrt x|.
-    t = f64::from_bits((t.to_bits() + 0x8000_0000) & 0xffff_ffff_c000_0000);
-    // One Newton step to 53 bits.
-    let s = t * t;
-    let r = x / s;
-    let w = t + t;
-    let r = (r - t) / (w + r);
-    t + t * r
+    libm::cbrt(x)
 }
 
 /// e to the power `x`.
@@ -167,26 +129,6 @@ mod tests {
         }
         assert_eq!(tanh(0.3), libm::tanh(0.3));
         assert!(tanh(f64::NAN).is_nan());
-    }
-
-    #[test]
-    fn cbrt_within_one_ulp_of_the_correctly_rounded() {
-        let ulps = |a: f64, b: f64| (a.to_bits() as i64 - b.to_bits() as i64).unsigned_abs();
-        let mut worst = 0;
-        for i in 0..200_000u64 {
-            // Normal arguments over 600 binades, and subnormal ones.
-            let x = f64::from_bits(0x0cd0_0000_0000_0000 + i * 0x0000_0c46_0000_1235);
-            for x in [x, -x, x * 1e-300 * 1e-10] {
-                worst = worst.max(ulps(cbrt(x), libm::cbrt(x)));
-            }
-        }
-        assert!(worst <= 1, "{worst} ulp");
-        assert_eq!(
-            (cbrt(0.0), cbrt(-0.0).to_bits()),
-            (0.0, (-0.0f64).to_bits())
-        );
-        assert!(cbrt(f64::NAN).is_nan() && cbrt(f64::INFINITY) == f64::INFINITY);
-        assert_eq!(cbrt(27.0), 3.0);
     }
 
     #[test]
