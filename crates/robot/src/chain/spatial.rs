@@ -120,16 +120,35 @@ impl Inertia {
     /// This inertia, given in a frame whose axes are `r` and whose origin is `p` in the target
     /// frame, expressed in the target frame. With h' = r h:
     /// I_O' = r I_O rᵀ − [h']×[p]× − [p]×[h']× − m [p]×², h'' = h' + m p (no division by m,
-    /// so massless bodies pass through).
+    /// so massless bodies pass through). By [a]×[b]× = b aᵀ − (a·b) 1 the last three terms are
+    /// 2 (u·p) 1 − (p uᵀ + u pᵀ) with u = h' + ½ m p: no matrix product.
     #[inline]
     pub fn transformed(&self, r: &Matrix3<f64>, p: &Vector3<f64>) -> Self {
         let hr = r * self.h;
-        let ph = p.cross_matrix();
-        let hx = hr.cross_matrix();
+        let u = hr + p * (0.5 * self.m);
+        let up = 2.0 * u.dot(p);
+        // r I_O rᵀ is symmetric: entry (j, k) is row j of r I_O dotted with row k of r.
+        let ri = r * self.i;
+        let e = |j: usize, k: usize| {
+            ri[(j, 0)] * r[(k, 0)] + ri[(j, 1)] * r[(k, 1)] + ri[(j, 2)] * r[(k, 2)]
+                - (p[j] * u[k] + u[j] * p[k])
+        };
+        let (xy, xz, yz) = (e(0, 1), e(0, 2), e(1, 2));
+        let i = Matrix3::new(
+            e(0, 0) + up,
+            xy,
+            xz,
+            xy,
+            e(1, 1) + up,
+            yz,
+            xz,
+            yz,
+            e(2, 2) + up,
+        );
         Self {
             m: self.m,
             h: hr + p * self.m,
-            i: r * self.i * r.transpose() - hx * ph - ph * hx - ph * ph * self.m,
+            i,
         }
     }
 
@@ -152,6 +171,56 @@ impl Inertia {
                 - (Matrix3::identity() * self.h.norm_squared() - self.h * self.h.transpose())
                     / self.m
         })
+    }
+}
+
+/// Articulated-body inertia I^A, a symmetric 6×6 operator from motions to forces in blocks:
+/// n = A ω + B v_O, f = Bᵀ ω + C v_O (A, C symmetric). A rigid body's is A = I_O, B = [h]×,
+/// C = m 1; the articulated-body algorithm subtracts rank-one terms from it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct ArticulatedInertia {
+    pub a: Matrix3<f64>,
+    pub b: Matrix3<f64>,
+    pub c: Matrix3<f64>,
+}
+
+impl ArticulatedInertia {
+    pub const ZERO: Self = Self {
+        a: Matrix3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
+        b: Matrix3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
+        c: Matrix3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
+    };
+
+    /// This plus a rigid body's inertia (A += I_O, B += [h]×, C += m 1).
+    #[inline]
+    pub fn add_rigid(&self, i: &Inertia) -> Self {
+        let mut out = *self;
+        out.a += i.i;
+        out.b += i.h.cross_matrix();
+        for k in 0..3 {
+            out.c[(k, k)] += i.m;
+        }
+        out
+    }
+
+    /// I^A m.
+    #[inline]
+    pub fn apply(&self, m: &Motion) -> Force {
+        Force {
+            n: self.a * m.w + self.b * m.v,
+            f: self.b.tr_mul(&m.w) + self.c * m.v,
+        }
+    }
+
+    /// I^A − U Uᵀ / d for the force U = I^A S (U Uᵀ as a 6×6 operator, U · motion = power).
+    #[inline]
+    pub fn minus_outer(&self, u: &Force, d: f64) -> Self {
+        let (n, f) = (u.n / d, u.f / d);
+        Self {
+            a: self.a - n * u.n.transpose(),
+            b: self.b - n * u.f.transpose(),
+            c: self.c - f * u.f.transpose(),
+        }
     }
 }
 
