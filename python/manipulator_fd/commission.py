@@ -279,14 +279,26 @@ def configuration_fit(dtau: np.ndarray, features: np.ndarray, margin: float = MA
     return out
 
 
+#: A joint slides where its allowance is at most this share of its largest on the log.
+SLIDING_SHARE = 0.05
+
+
 def fixed_part(run, t_settle: float, t_tau) -> np.ndarray:
-    """max over the samples after t_settle of |Δτ̂_j| less what T_τ_eff,j adds there to the run's
-    fixed T_τ,j (threshold mode 2's allowances: a slow joint's dry friction T_rev, the
-    configuration terms), per joint, at least 0: the share of Δτ̂ the fixed threshold must cover.
-    Without allowances (threshold mode 1, or mode 2 with T_rev = c_g = c_b = 0) it is max |Δτ̂_j|."""
+    """The share of |Δτ̂_j| the fixed threshold T_τ,j must cover, per joint, over the samples after
+    t_settle: the larger of max (|Δτ̂_j| less what T_τ_eff,j adds there to the run's fixed T_τ,j,
+    threshold mode 2's allowances: a slow joint's dry friction T_rev, the configuration terms)
+    and max |Δτ̂_j| where the joint slides (its allowance at most SLIDING_SHARE of its largest):
+    the allowance covers the stick band, not the model error of a sliding joint, which another
+    trajectory meets at other velocities. Without allowances (threshold mode 1, or mode 2 with
+    T_rev = c_g = c_b = 0) it is max |Δτ̂_j|."""
     after = run.t > t_settle
+    dtau = np.abs(run.stack("dtau_hat")[after])
     allowance = run.stack("T_tau_eff")[after] - np.asarray(t_tau)
-    return np.maximum(np.abs(run.stack("dtau_hat")[after]) - allowance, 0.0).max(axis=0)
+    beyond = np.maximum(dtau - allowance, 0.0).max(axis=0)
+    sliding = allowance <= SLIDING_SHARE * allowance.max(axis=0)
+    floor = np.array([dtau[sliding[:, j], j].max() if sliding[:, j].any() else dtau[:, j].max()
+                      for j in range(dtau.shape[1])])
+    return np.maximum(beyond, floor)
 
 
 def thresholds(fd_fmu: str, log: ident.Log, fd_params: dict, laws, margin: float = MARGIN, mode: int = 1,

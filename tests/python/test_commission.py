@@ -310,17 +310,21 @@ def test_the_momentum_observer_is_commissioned_with_its_own_t_tau(commissioned, 
     assert [values[f"T_q[{i}]"] for i in (1, 2, 3)] == pytest.approx(com.MARGIN * uio_rho, rel=1e-9)
 
 
-def test_the_fixed_threshold_covers_what_the_allowances_leave_of_dtau_hat():
-    """T_tau from a replay: |dtau_hat| less T_tau_eff - T_tau (a slow joint's T_rev in threshold
-    mode 2), after t_settle, at least 0; without allowances it is max |dtau_hat|."""
+def test_the_fixed_threshold_covers_what_the_allowances_leave_and_the_sliding_floor():
+    """T_tau from a replay, after t_settle: the larger of |dtau_hat| less T_tau_eff - T_tau (a slow
+    joint's T_rev in threshold mode 2) and |dtau_hat| where the allowance is at most 5 % of its
+    largest (the joint slides); without allowances it is max |dtau_hat|."""
     from manipulator_fd.master import Run
 
     t = np.arange(6) * 0.5
-    dtau = {"dtau_hat[1]": [9.0, 0.2, -0.9, 0.3, 0.1, 0.0], "dtau_hat[2]": [0.0, 0.1, -0.4, 0.2, 0.0, 0.0]}
-    # Joint 1 reverses at t = 1 s (allowance 0.8), joint 2 has none.
-    eff = {"T_tau_eff[1]": [1.0, 1.0, 1.8, 1.0, 1.0, 1.0], "T_tau_eff[2]": [0.5] * 6}
+    dtau = {"dtau_hat[1]": [9.0, 0.2, -0.9, 0.3, 0.1, 0.0], "dtau_hat[2]": [0.0, 0.1, -0.4, 0.2, 0.0, 0.0],
+            "dtau_hat[3]": [0.0, 0.09, -0.6, 0.02, 0.01, 0.0]}
+    # Joint 1 reverses at t = 1 s (allowance 0.8), joint 2 has none, joint 3's covers its Δτ̂ but
+    # where it slides (t >= 1.5 s).
+    eff = {"T_tau_eff[1]": [1.0, 1.0, 1.8, 1.0, 1.0, 1.0], "T_tau_eff[2]": [0.5] * 6,
+           "T_tau_eff[3]": [0.1, 0.2, 1.1, 0.102, 0.1, 0.1]}
     run = Run(t=t, signals={k: np.array(v) for k, v in {**dtau, **eff}.items()})
-    assert com.fixed_part(run, 0.25, [1.0, 0.5]) == pytest.approx([0.3, 0.4])
+    assert com.fixed_part(run, 0.25, [1.0, 0.5, 0.1]) == pytest.approx([0.3, 0.4, 0.02])
 
 
 def test_an_fd_that_is_not_there_or_no_fmu_is_refused_naming_it(excitation_log, tmp_path, capsys):
