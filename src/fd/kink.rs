@@ -46,7 +46,7 @@ pub const CENTRE_LAG: usize = 6;
 const W: usize = WB + 1 + WA;
 /// The acceleration step is tried at the centre and up to D samples on either side.
 const D: usize = 3;
-/// The velocity of q̄_j at the centre, for the stick gate, is its slope over ±G samples.
+/// The velocity of q̄_j, for the stick gate, is its slope over ±G samples.
 const G: usize = 5;
 /// Share of the slope change's fit that no acceleration step may reach for a kink.
 pub const RHO_MIN: f64 = 0.8;
@@ -163,7 +163,7 @@ fn weighted_joint<const N: usize>(
 pub struct KinkDetector<const N: usize> {
     #[serde(with = "serde_array")]
     r: [Vector<N>; W],
-    /// q̄ over the same samples, for the velocity at the centre (the stick gate).
+    /// q̄ over the same samples, for the velocities of the stick gate.
     #[serde(with = "serde_array")]
     q_ring: [Vector<N>; W],
     /// Index of the newest r.
@@ -205,7 +205,7 @@ impl<const N: usize> KinkDetector<N> {
     /// figures makes it the statistic a threshold is calibrated from.
     ///
     /// `v_stick` > 0 (beyond the paper, for joints with dry friction): no kink of q̄_j where its
-    /// velocity at the centre (its slope over ±G samples) is below `v_stick`. A joint that
+    /// velocity (its slope over ±G samples) is below `v_stick` anywhere in the window. A joint that
     /// sticks at a reversal and breaks away kinks there, a change of q's slope that no model of
     /// the friction as a function of q̇ predicts; a sensor ramp that starts while its joint
     /// sticks is then missed until the joint moves.
@@ -248,17 +248,12 @@ impl<const N: usize> KinkDetector<N> {
             return kink;
         }
         // A slope change above T_kink: do acceleration steps explain it as well?
-        let centre = (oldest + WB) % W;
-        let (after, before) = ((centre + G) % W, (centre + W - G) % W);
         for (j, kj) in kink.iter_mut().enumerate() {
             if c[j].abs() <= t_kink[j] {
                 continue;
             }
-            if v_stick > 0.0 {
-                let v = (self.q_ring[after][j] - self.q_ring[before][j]) / (2.0 * G as f64 * TS);
-                if v.abs() < v_stick {
-                    continue;
-                }
+            if v_stick > 0.0 && self.slowest(oldest, j) < v_stick {
+                continue;
             }
             let s = c[j] * c[j] * self.basis.hinge_norm2;
             let a = self
@@ -272,6 +267,20 @@ impl<const N: usize> KinkDetector<N> {
             }
         }
         kink
+    }
+
+    /// The smallest |slope of q̄_j over ±G samples| at every G-th sample of the window: a joint
+    /// that starts from rest or reverses anywhere in the window has its friction change in the
+    /// fit, not only at the centre.
+    fn slowest(&self, oldest: usize, j: usize) -> f64 {
+        let slope = |i: usize| {
+            let (a, b) = ((oldest + i + G) % W, (oldest + i - G) % W);
+            ((self.q_ring[a][j] - self.q_ring[b][j]) / (2.0 * G as f64 * TS)).abs()
+        };
+        (G..W - G)
+            .step_by(G)
+            .map(slope)
+            .fold(f64::INFINITY, f64::min)
     }
 
     /// Move the anchor of x to the newest sample: x − (x_k + v_k Ts (i − k)) for every sample i,
@@ -296,7 +305,7 @@ impl<const N: usize> Default for KinkDetector<N> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use nalgebra::Vector2;
+    use nalgebra::{Vector1, Vector2};
 
     /// A double integrator q̈ = τ + `unseen` (unit inertia: `unseen` is a torque the model does
     /// not know, an actuator fault), τ = `swing` + `commanded`, with q̄_0 = q_0 + `sensor`(t).
@@ -414,6 +423,45 @@ mod tests {
         let on = kinks(0.05);
         assert_eq!(on[0], 0, "the break-away from rest");
         assert_eq!(on[1], off[1], "the ramp of the moving joint");
+    }
+
+    #[test]
+    fn with_v_stick_a_start_from_rest_seen_off_the_windows_centre_is_no_kink() {
+        // q̄ at rest until sample 200, then its acceleration falls from 12 to 2 rad/s² over 10 ms
+        // (the friction takes hold once it moves), which the model (no torque) does not see. The
+        // kinks are centred where it already moves faster than v_stick: a gate on the centre's
+        // velocity alone keeps them, one on the window's slowest drops them.
+        let run = |v_stick: f64| {
+            let mut d = KinkDetector::<1>::new();
+            let f_hat = |_: &Vector1<f64>, _: &Vector1<f64>, u: &Vector1<f64>| *u;
+            let (mut q, mut v, mut qd, mut centres) = (0.0, 0.0, Vec::new(), Vec::new());
+            for k in 0..400 {
+                let s = (k as f64 - 200.0) * TS;
+                let a = if k < 200 {
+                    0.0
+                } else {
+                    12.0 - 10.0 * (s / 0.01).min(1.0)
+                };
+                v += a * TS;
+                q += v * TS;
+                qd.push(v);
+                let c = d.push(
+                    &Vector1::new(q),
+                    &Vector1::zeros(),
+                    f_hat,
+                    &Vector1::new(1e-7),
+                    v_stick,
+                );
+                if c[0] != 0.0 {
+                    centres.push(k - WA);
+                }
+            }
+            (centres, qd)
+        };
+        let (centres, qd) = run(0.0);
+        assert!(!centres.is_empty());
+        assert!(centres.iter().all(|&c| qd[c] > 0.06), "{centres:?}");
+        assert_eq!(run(0.05).0, Vec::<usize>::new());
     }
 
     /// ρ of a noise-free window r.

@@ -147,7 +147,7 @@ pub struct FdParams<const N: usize> {
     /// episode ([`super::latch`]).
     pub t_kink: Vector<N>,
     /// Beyond the paper, for joints with dry friction: no kink of q̄_j is reported where q̄_j's
-    /// velocity at the window's centre is below v_stick, and the kink test's model takes its
+    /// velocity is below v_stick anywhere in the kink test's window, and the kink test's model takes its
     /// Coulomb term at the differentiator's velocity v̂ instead of q̄'s central difference (a
     /// joint that sticks and breaks away kinks; tanh(q̄̇/v_c) of a noisy q̄̇ flips within the
     /// stick band) \[rad/s\]; 0: off, the test as the FD has it.
