@@ -38,7 +38,6 @@ import os
 import subprocess
 import sys
 import time
-import xml.etree.ElementTree as ET
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -51,7 +50,7 @@ sys.path.insert(0, str(REPO / "python"))
 from manipulator_fd import master  # noqa: E402
 from manipulator_fd import mujoco_plant as mp  # noqa: E402
 from manipulator_fd.arm import chain_error, noise_scaled, start_values  # noqa: E402
-from manipulator_fd.robots import ERD, write_urdf  # noqa: E402
+from manipulator_fd.robots import ERD, fix_joints, write_urdf  # noqa: E402
 
 PYTHON = sys.executable
 #: The model error of every plant, and the commissioning log's length [s].
@@ -77,20 +76,6 @@ class ArmFiles:
     plant: str
 
 
-def z1_urdf(out: Path) -> Path:
-    """The Z1's URDF with its gripper joint fixed (a serial chain has one tip)."""
-    tree = ET.parse(ERD / "z1_description/urdf/z1.urdf")
-    for joint in tree.getroot().iter("joint"):
-        if joint.get("name") == "jointGripper":
-            joint.set("type", "fixed")
-            for tag in ("axis", "limit", "dynamics", "mimic"):
-                for child in joint.findall(tag):
-                    joint.remove(child)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tree.write(out, encoding="utf-8", xml_declaration=True)
-    return out
-
-
 def arm_files(name: str, dist: Path, work: Path) -> ArmFiles:
     """The URDF, side file and FMUs of `name`; the Z1's FMUs built into WORK/dist when missing."""
     if name in ("ur5", "panda"):
@@ -99,7 +84,8 @@ def arm_files(name: str, dist: Path, work: Path) -> ArmFiles:
                         str(dist / f"ManipulatorFD_{name}.fmu"), str(dist / f"ManipulatorPlant_{name}.fmu"))
     if name != "z1":
         raise SystemExit(f"heldout_targets: unknown arm {name!r}: ur5, panda or z1")
-    urdf = z1_urdf(work / "z1" / "z1.urdf")
+    (work / "z1").mkdir(parents=True, exist_ok=True)
+    urdf = fix_joints(ERD / "z1_description/urdf/z1.urdf", work / "z1" / "z1.urdf", "jointGripper")
     side = REPO / "scripts" / "heldout" / "z1.toml"
     out = work / "dist"
     fd, plant = out / "ManipulatorFD_z1_description.fmu", out / "ManipulatorPlant_z1_description.fmu"
@@ -247,7 +233,8 @@ def _run_job(job: Job, t0: float) -> Outcome:
 
 def jobs_of(arm: str, plant: str, files: ArmFiles, seed: int, fd_params: dict, fault_free: float) -> list[Job]:
     n = master.joints(files.fd)
-    tau_max = np.array([start_values(files.plant)[f"tau_max[{j}]"] for j in range(1, n + 1)])
+    start = start_values(files.plant)
+    tau_max = np.array([start[f"tau_max[{j}]"] for j in range(1, n + 1)])
     rng = np.random.default_rng(seed + 50)
     jobs = []
     for law in LAWS:

@@ -43,11 +43,12 @@ def _check(name: str) -> None:
         raise ValueError(f"unknown robot {name!r}: one of {', '.join(ROBOTS)}")
 
 
-def fix_fingers(src: Path, out: Path) -> Path:
-    """Write the Panda URDF ``src`` to ``out`` with its finger joints fixed (and so no mimic)."""
+def fix_joints(src: Path, out: Path, prefix: str) -> Path:
+    """Write the URDF ``src`` to ``out`` with the joints whose names start with ``prefix`` fixed
+    (and so no mimic): a serial chain has one tip, a gripper becomes a rigid part of the hand."""
     tree = ET.parse(src)
     for joint in tree.getroot().iter("joint"):
-        if joint.get("name", "").startswith("panda_finger_joint"):
+        if joint.get("name", "").startswith(prefix):
             joint.set("type", "fixed")
             for tag in ("mimic", "axis", "limit", "dynamics"):
                 for child in joint.findall(tag):
@@ -63,7 +64,7 @@ def write_urdf(name: str, out_dir: Path | str) -> Path:
     out_dir.mkdir(parents=True, exist_ok=True)
     src, out = ERD / _SHIPPED[name], out_dir / f"{name}.urdf"
     if name == "panda":
-        return fix_fingers(src, out)
+        return fix_joints(src, out, "panda_finger_joint")
     shutil.copyfile(src, out)
     return out
 
