@@ -3,12 +3,12 @@ project's chain plant, each commissioned through the CLI from its own 60 s fault
 diagnosed on runs none of it was tuned on. Never part of ./test (about 40 min on two cores).
 
     PYTHONPATH=python .venv/bin/python scripts/heldout_targets.py [--arms ur5,panda,z1]
-           [--plants mujoco,chain] [--fault-free 600] [--workers 2] [--dist dist]
+           [--plants mujoco,chain] [--fault-free 600] [--workers 2]
            [--work target/heldout] [--report reports] [--quick]
 
 The arms: the UR5 and the Panda (robots/), and the Unitree Z1 of example-robot-data
 (scripts/heldout/z1.toml; its gripper joint made fixed), which is in none of the project's tests:
-its FMUs are built here into WORK/dist with `cargo build-fmu --robot` when missing.
+Every arm's FMUs are built here into WORK/dist with `cargo build-fmu --robot`, from this checkout.
 
 Per arm and plant (`mujoco`: manipulator_fd.mujoco_plant, frictionloss = the side file's F_c
 (a constraint that sticks), every body's mass and inertia and every joint's armature, damping and
@@ -38,6 +38,7 @@ import os
 import subprocess
 import sys
 import time
+import xml.etree.ElementTree as ET
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -76,23 +77,25 @@ class ArmFiles:
     plant: str
 
 
-def arm_files(name: str, dist: Path, work: Path) -> ArmFiles:
-    """The URDF, side file and FMUs of `name`; the Z1's FMUs built into WORK/dist when missing."""
+def arm_files(name: str, work: Path) -> ArmFiles:
+    """The URDF, side file and FMUs of `name`, the FMUs built into WORK/dist from this checkout
+    (cargo's own cache makes a rebuild of unchanged sources cheap), so the report's commit is the
+    code that ran."""
     if name in ("ur5", "panda"):
         urdf = write_urdf(name, work / name)
-        return ArmFiles(name, str(urdf), str(REPO / "robots" / f"{name}.toml"),
-                        str(dist / f"ManipulatorFD_{name}.fmu"), str(dist / f"ManipulatorPlant_{name}.fmu"))
-    if name != "z1":
+        side = REPO / "robots" / f"{name}.toml"
+    elif name == "z1":
+        (work / "z1").mkdir(parents=True, exist_ok=True)
+        urdf = fix_joints(ERD / "z1_description/urdf/z1.urdf", work / "z1" / "z1.urdf", "jointGripper")
+        side = REPO / "scripts" / "heldout" / "z1.toml"
+    else:
         raise SystemExit(f"heldout_targets: unknown arm {name!r}: ur5, panda or z1")
-    (work / "z1").mkdir(parents=True, exist_ok=True)
-    urdf = fix_joints(ERD / "z1_description/urdf/z1.urdf", work / "z1" / "z1.urdf", "jointGripper")
-    side = REPO / "scripts" / "heldout" / "z1.toml"
     out = work / "dist"
-    fd, plant = out / "ManipulatorFD_z1_description.fmu", out / "ManipulatorPlant_z1_description.fmu"
-    if not (fd.exists() and plant.exists()):
-        subprocess.run(["cargo", "build-fmu", "--out", str(out), "--robot", str(urdf), "--robot-config", str(side)],
-                       cwd=REPO, check=True, timeout=1800)
-    return ArmFiles(name, str(urdf), str(side), str(fd), str(plant))
+    subprocess.run(["cargo", "build-fmu", "--out", str(out), "--robot", str(urdf), "--robot-config", str(side)],
+                   cwd=REPO, check=True, timeout=1800, stdout=subprocess.DEVNULL)
+    stem = ET.parse(urdf).getroot().get("name")  # build-fmu names the FMUs by the URDF's robot
+    return ArmFiles(name, str(urdf), str(side), str(out / f"ManipulatorFD_{stem}.fmu"),
+                    str(out / f"ManipulatorPlant_{stem}.fmu"))
 
 
 def run_cli(args: list[str], log_path: Path) -> None:
@@ -311,7 +314,6 @@ def main(argv=None) -> int:
     ap.add_argument("--plants", default="mujoco,chain")
     ap.add_argument("--fault-free", type=float, default=600.0, help="length of each fault-free run [s]")
     ap.add_argument("--workers", type=int, default=2)
-    ap.add_argument("--dist", default=str(REPO / "dist"))
     ap.add_argument("--work", default=str(REPO / "target" / "heldout"))
     ap.add_argument("--report", default=str(REPO / "reports"))
     ap.add_argument("--quick", action="store_true", help="fault-free runs of 20 s, no report (a smoke run)")
@@ -322,11 +324,11 @@ def main(argv=None) -> int:
     # The code measured is the code at the start ("-dirty": with changes not committed).
     commit = subprocess.run(["git", "describe", "--always", "--dirty", "--abbrev=7"], cwd=REPO, capture_output=True,
                             text=True, timeout=60).stdout.strip()
-    work, dist = Path(args.work), Path(args.dist)
+    work = Path(args.work)
     fault_free = 20.0 if args.quick else args.fault_free
     jobs = []
     for a, arm in enumerate(args.arms.split(",")):
-        files = arm_files(arm, dist, work)
+        files = arm_files(arm, work)
         for p, plant in enumerate(args.plants.split(",")):
             seed = args.seed + 100 * a + 1000 * p
             fd_params = commission(files, plant, seed, work, args.reuse)
