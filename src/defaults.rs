@@ -111,7 +111,7 @@ pub const BETA: f64 = 10.0;
 pub const DIFF_L: f64 = 100.0;
 
 /// Internal step h of the observers \[s\]: 0.25 ms, four steps per 1 ms sample of the filter
-/// (12) (DESIGN reading 2: the filter runs on the per-sample mean of the injections, so its
+/// (12) (reading 2: the filter runs on the per-sample mean of the injections, so its
 /// meaning does not change).
 ///
 /// Why not the paper's 1 ms: the super-twisting injections z2 = α sign e1 switch once per

@@ -5,7 +5,7 @@
 //! | module | paper |
 //! |---|---|
 //! | [`filter`] | low-pass filter (12), discrete at Ts = 1 ms |
-//! | [`differentiator`] | robust exact (Levant) differentiator of q̄, for e2 = q̇ − χ̂2 (DESIGN reading 3) |
+//! | [`differentiator`] | robust exact (Levant) differentiator of q̄, for e2 = q̇ − χ̂2 (reading 3) |
 //! | [`laws`] | super-twisting (7), suboptimal (10)-(11), its peak detector of σ''_M |
 //! | [`uio`] | actuator unknown-input observer (4) |
 //! | [`gos`] | generalized observer scheme (15)-(18) |
@@ -21,7 +21,7 @@
 //!
 //! # Readings of the paper
 //!
-//! The DESIGN readings 1-7 (filter (12) discrete with b = 1 − 5a; filter on the per-sample mean
+//! The readings 1-7 (filter (12) discrete with b = 1 − 5a; filter on the per-sample mean
 //! of the injections; the velocity in σ'' from a Levant differentiator of q̄ and σ''_M from the
 //! Δσ_k·Δσ_{k−1} < 0 peak detector, read once per 1 ms sample;
 //! position error as the super-twisting sliding variable; (18) as a PD on the position and

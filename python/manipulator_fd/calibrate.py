@@ -1,4 +1,4 @@
-"""Threshold calibration (DESIGN reading 6): threshold = margin x largest fault-free residual
+"""Threshold calibration (reading 6): threshold = margin x largest fault-free residual
 after the settling time, over fault-free runs of the default plant with noise and model error.
 
     python -m manipulator_fd.calibrate [--dist dist] [--margin 1.25] [--write thresholds.json]

@@ -5,7 +5,7 @@
 //! Timing: [`Diagnoser::step`] advances the observers one internal step h with the inputs τ and
 //! q̄ held over it. Every Ts / h steps (Ts = 1 ms, the paper's controller sample) a *sample*
 //! completes: the means of B(q̄) z2 and of ρ^(i) over the sample's steps go through the filters
-//! (DESIGN reading 2, so the filter keeps its meaning whatever h is), then residuals, isolation
+//! (reading 2, so the filter keeps its meaning whatever h is), then residuals, isolation
 //! and the latch are updated (see [`super::latch`]).
 //!
 //! Per step: the model is evaluated N + 1 times (n̂ at q̄ for the UIO; f̂ at each GOS observer's

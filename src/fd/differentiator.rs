@@ -4,7 +4,7 @@
 //! e2 = q̇ − χ̂2, and the local feedback (18) needs the velocity error too. The paper writes e2
 //! with the true velocity; its robust differentiator (the "second option" of Section IV-D) finds
 //! σ''_M, not q̇. Here a differentiator of q̄ gives the velocity and a peak detector σ''_M
-//! ([`PeakDetector`](super::laws::PeakDetector), DESIGN reading 3). Two orders of Levant's
+//! ([`PeakDetector`](super::laws::PeakDetector), reading 3). Two orders of Levant's
 //! differentiator are available ([`DiffOrder`]), discretised with explicit Euler on the
 //! observers' internal step h, started at z0 = q̄(0) and all derivatives 0:
 //!

@@ -2,7 +2,7 @@
 //! injections z2, ρ^(i) into residuals and into the fault estimate Δτ̂ of (14).
 //!
 //! The paper writes (12) with the Laplace operator but the coefficients only make sense for a
-//! discrete filter at the controller sample Ts = 1 ms (DESIGN reading 1):
+//! discrete filter at the controller sample Ts = 1 ms (reading 1):
 //!
 //! ```text
 //! y[k] = b x[k] + a (y[k−1] + y[k−2] + y[k−3] + y[k−4] + y[k−5])
@@ -73,7 +73,7 @@ impl FilterCoefficients {
 }
 
 impl Default for FilterCoefficients {
-    /// a = 0.1961 (the paper's), b = 1 − 5a = 0.0195 (unity DC gain, DESIGN reading 1).
+    /// a = 0.1961 (the paper's), b = 1 − 5a = 0.0195 (unity DC gain, reading 1).
     fn default() -> Self {
         Self::unity_gain(Self::PAPER_A)
     }

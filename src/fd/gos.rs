@@ -10,15 +10,15 @@
 //! estimate, not at q̄: that is what lets observer i run component i on the model alone.
 //!
 //! Components j ≠ i are driven by the chosen law on component j:
-//! - super-twisting (17), with the position error e_j^(i) as sliding variable as in (7) (DESIGN
-//!   reading 4): z1_j = λ_j √|e_j| sign e_j, ρ_j = α_j sign e_j;
+//! - super-twisting (17), with the position error e_j^(i) as sliding variable as in (7) (reading
+//!   4): z1_j = λ_j √|e_j| sign e_j, ρ_j = α_j sign e_j;
 //! - suboptimal (16), read like (10): ρ̇_j = δ_j W_j sign(σ_j − ½ σ_jM), σ_j = ė_j + β e_j,
 //!   z1 = 0. The printed (16) assigns ρ_j (not ρ̇_j) = δ W sign(·); we integrate it as in (10)
 //!   because the paper says the laws are "analogous to that defined for the actuators" and a
 //!   suboptimal law is by construction a law on the derivative of the injection (ρ continuous).
 //!
 //! Component i of observer i: z1_i = 0 and the small local feedback (18),
-//! ρ_i^(i) = Kp e_i^(i) + Kd ė_i^(i) (DESIGN reading 5: the printed −Kd χ̂̇2 is read as damping of
+//! ρ_i^(i) = Kp e_i^(i) + Kd ė_i^(i) (reading 5: the printed −Kd χ̂̇2 is read as damping of
 //! the velocity error).
 //!
 //! Why isolation needs coupling through f̂: after a sensor fault Δq_s, every observer i ≠ s makes

@@ -109,7 +109,7 @@ pub fn super_twisting(sigma: f64, lambda: f64, alpha: f64) -> (f64, f64) {
 /// Peak detector of the suboptimal law: σ''_M, the last extremal value of the sampled σ''.
 ///
 /// Starts at σ''(0) (the first sample) and sets σ''_M := σ_{k−1} when the sampled signal
-/// changes direction, Δσ_k · Δσ_{k−1} < 0 (DESIGN reading 3); a plateau (Δσ = 0) neither turns
+/// changes direction, Δσ_k · Δσ_{k−1} < 0 (reading 3); a plateau (Δσ = 0) neither turns
 /// nor hides a turn (Δσ_{k−1} is the last non-zero increment).
 ///
 /// It takes every wiggle of the sampled σ'' for an extremum, so the law is only as good as σ''
@@ -274,7 +274,7 @@ impl<const N: usize> LawState<N> {
         h: f64,
     ) -> (f64, f64) {
         match self {
-            // (7) / (17), σ' = e1 (DESIGN reading 4).
+            // (7) / (17), σ' = e1 (reading 4).
             LawState::SuperTwisting => super_twisting(e1, gains.lambda[j], gains.alpha[j]),
             // (10) / (16), σ'' = e2 + β e1.
             LawState::Suboptimal(c) => {

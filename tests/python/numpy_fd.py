@@ -1,7 +1,7 @@
 """An independent NumPy implementation of the FD block of Fig. 1 of the paper (ManipulatorFD).
 
-Written from the paper (Sections III-V), DESIGN.md's "Reading of the paper" and the FD FMU's
-documentation (src/fmu_doc.md: readings and discretisation), not from the Rust code. It serves as the oracle of
+Written from the paper (Sections III-V) and the FD FMU's documentation (src/fmu_doc.md: the
+readings of the paper and the discretisation), not from the Rust code. It serves as the oracle of
 tests/python/test_oracle.py and as the baseline of scripts/bench.
 
 The model (3): f(tau, q, qd) = B(q)^-1 (tau - n(q, qd)), n = C(q, qd) qd + g(q) + F_v qd
@@ -11,7 +11,7 @@ B = sum_i m_i J_P,i^T J_P,i + I_i J_O,i^T J_O,i + diag(kr^2 Jm); C q_dot from th
 symbols of the first kind of B, with dB/dq_k from the second derivatives of the link positions;
 g = dU/dq. Nothing here shares a formula with crates/robot (which expands B in cosines).
 
-Discrete-time choices (src/fmu_doc.md's / DESIGN's documented discretisation):
+Discrete-time choices (src/fmu_doc.md's documented discretisation):
 
 * every observer, the differentiator and the suboptimal integrators use explicit Euler on the
   internal step h, with tau and q_bar held over the 1 ms sample, Ts / h steps per sample;
@@ -37,10 +37,10 @@ Discrete-time choices (src/fmu_doc.md's / DESIGN's documented discretisation):
 The GOS observers use the model at their own estimate (15), their own component i with the
 local PD (18), rho_i^(i) = Kp e_i + Kd e_dot_i, and the chosen law on the others (16)/(17):
 super-twisting on the position error e_j, suboptimal on sigma = e_dot_j + beta e_j integrating
-rho_dot (DESIGN readings 4, 5). e_dot = v_hat - chi2 with v_hat from the differentiator.
+rho_dot (readings 4, 5). e_dot = v_hat - chi2 with v_hat from the differentiator.
 
-With actuator_observer = 2 the generalized-momentum observer of De Luca and Mattone (DESIGN's
-"Beyond the paper", the contract of issue 14) takes the UIO's place, written from the contract,
+With actuator_observer = 2 the generalized-momentum observer of De Luca and Mattone (beyond the
+paper, the contract of issue 14) takes the UIO's place, written from the contract,
 not from the Rust code: p = B(q) qd, r = K_O [p - p(0) - int (tau + C^T qd - g - F(qd) + r) ds],
 r' = K_O (dtau - r) for the exact model. C^T(q, qd) qd is built from the same dB/dq as C qd:
 (C^T qd)_j = 1/2 qd^T (dB/dq_j) qd. On each internal step, with v_hat the differentiator's

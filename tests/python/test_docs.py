@@ -4,6 +4,7 @@ to files and headings that exist."""
 import contextlib
 import io
 import re
+import subprocess
 from pathlib import Path
 
 import pytest
@@ -28,8 +29,28 @@ def _anchors(page):
     return {_anchor(m) for m in re.findall(r"^#+ (.+)$", _prose(page.read_text()), re.M)}
 
 
-def test_the_readme_is_at_most_10_kb():
-    assert (ROOT / "README.md").stat().st_size <= 10240
+def test_the_readme_is_a_front_door_of_at_most_8_kb():
+    assert (ROOT / "README.md").stat().st_size <= 8192
+
+
+#: What a clone of the repository does not have: the files the project was specified in.
+OUTSIDE = re.compile(r"\.\./shared\b|\bshared/(?:paper|DESIGN)\.md|\bDESIGN(?:\.md)?\b|\bpaper\.md\b")
+
+
+def test_no_file_cites_a_path_outside_the_repository():
+    files = subprocess.run(["git", "ls-files", "-z"], cwd=ROOT, capture_output=True, check=True,
+                           timeout=60).stdout.decode().split("\0")
+    cited = []
+    for name in filter(None, files):
+        path = ROOT / name
+        if name == "tests/python/test_docs.py" or not path.is_file():
+            continue
+        try:
+            text = path.read_text()
+        except UnicodeDecodeError:
+            continue  # a binary file
+        cited += [f"{name}:{text.count(chr(10), 0, m.start()) + 1}: {m.group()}" for m in OUTSIDE.finditer(text)]
+    assert not cited, "cite the paper by title and the readings by src/fmu_doc.md: " + "; ".join(cited)
 
 
 @pytest.mark.parametrize("page", PAGES, ids=lambda p: str(p.relative_to(ROOT)))
@@ -40,7 +61,9 @@ def test_every_relative_link_points_to_an_existing_file_and_heading(page):
             continue  # an absolute URL: not this repository's to check
         path, _, anchor = target.partition("#")
         file = (page.parent / path).resolve() if path else page
-        if not file.exists():
+        if not file.is_relative_to(ROOT):
+            broken.append(f"{target}: outside the repository")
+        elif not file.exists():
             broken.append(f"{target}: no file {file}")
         elif anchor and file.suffix == ".md" and anchor not in _anchors(file):
             broken.append(f"{target}: no heading #{anchor} in {file.name}")
