@@ -53,7 +53,7 @@ def main(argv=None):
             plant = idf.drawn_plant(seed)
             path = idf.record_excitation(plant_fmu, os.path.join(tmp, f"draw{seed}.csv"), plant,
                                          noise_scale=args.noise_scale)
-            # Fixed thresholds: the figures of docs/calibration.md's commissioning table.
+            # Fixed thresholds: the figures of reports/commission-draws-7623e09.md.
             out, result, _ = com.commission(idf.read_log(path), fd_fmu, mode=1, headroom=1.0)
             truth = idf.base_parameters({**idf.DATA_SHEET, **plant})
             err = np.abs(result.base - truth) / np.abs(truth)

@@ -1,4 +1,4 @@
-"""Kink tests of q̄ compared offline on plant logs (docs/campaigns.md#commissioning, "Sensor ramps").
+"""Kink tests of q̄ compared offline on plant logs (reports/campaign-commissioned-514a721.md, "Sensor ramps").
 
 Two statistics, each with T_kink = its margin x its largest value over a 60 s log on trajectory = 2
 after 1 s (as `commission` sets it), on drawn plants (identify.drawn_plant) at noise x 1 and x 2:

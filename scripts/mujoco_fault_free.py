@@ -1,6 +1,6 @@
 """Fault-free runs of the UR5 and the Panda in MuJoCo (manipulator_fd.mujoco_plant) coupled with
 their FD FMUs as built, and the same FD on the project's own plant FMU for comparison
-(docs/mujoco.md, "Fault-free, the FD as built").
+(docs/mujoco.md, "The FD as built, fault-free"; measured: reports/mujoco-fault-free-49fad58.md).
 
 Per robot and law, 10 s on the side file's sines, default sensor (2e-5 rad, 20 bits):
 - `mujoco, friction off`: frictionloss 0, the FD's default start values (its model keeps the

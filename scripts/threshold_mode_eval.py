@@ -23,7 +23,7 @@ code at the end of a 6.5 s run), per joint, law and mode. With --fixed-headroom 
 T_tau is H x on every joint instead (what `commission` does with FIXED_HEADROOM); --cache keeps
 the commissionings and fault-free ratios for another run; --modes picks the ladders to run.
 
-Figures: docs/calibration.md#fixed-thresholds-again.
+Figures: reports/threshold-mode-f43b779.md.
 """
 
 from __future__ import annotations

@@ -253,11 +253,11 @@ pub const T_Q: [f64; N] = [0.792, 1.650, 5.032];
 
 /// Gains K_O of the generalized-momentum observer (`actuator_observer = 2`) \[1/s\]: its r is
 /// Δτ − η through 1/(1 + s/K_O). 20 1/s (time constant 50 ms, a third of the filter (12)'s) is
-/// measured in docs/calibration.md against the fault-free |r| it lets through.
+/// measured in reports/momentum-observer-gain-68bdd30.md against the fault-free |r| it lets through.
 pub const K_O: [f64; N] = [20.0; N];
 
 /// Velocity width v_rev of the reversal allowance of threshold mode 2 \[rad/s\]: the fault-free
-/// |Δτ̂| peaks of the commissioned FD sit at |q̇_j| ≈ 0.02–0.1 rad/s (docs/calibration.md).
+/// |Δτ̂| peaks of the commissioned FD sit at |q̇_j| ≈ 0.02–0.1 rad/s (reports/threshold-sources-c28c04b.md).
 pub const V_REV: f64 = 0.05;
 
 /// Jump thresholds T_jump,j of q̄ over one sample \[rad\] (0.17°). Measured on the default arm

@@ -24,7 +24,7 @@
 //!   actuator thresholds get the allowance T_rev,j = F_c,j of `threshold_mode` 2
 //!   (T_τ,j + F * T_rev,j exp(−|v̂_j| / v_rev), v_rev = 0.05 rad/s, c_g = c_b = 0), and the kink
 //!   test reports nothing where the joint sticks (`v_stick` = 0.05 rad/s). Measured on MuJoCo's
-//!   dry friction (docs/mujoco.md): fault-free |Δτ̂_j| of a stuck joint up to 0.26 F_c,j and
+//!   dry friction (reports/dry-friction-6b071b0.md): fault-free |Δτ̂_j| of a stuck joint up to 0.26 F_c,j and
 //!   0.39 F_c,j within 50 ms of its break-away; the thresholds above are measured with both on.
 
 use fmi2::log::LogSink;

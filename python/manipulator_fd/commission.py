@@ -21,7 +21,7 @@ serial arm").
 2. Replay of the log's τ and q̄ into ManipulatorFD.fmu (``--fd``) with the identified model: the FD
    needs no plant; with ``--noise-margin k`` > 1 (default 2), also a replay with white noise added
    to q̄ so that its sensor noise is k × the log's (thresholds that still hold when the noise grows,
-   at a price in small faults: docs/calibration.md). The
+   at a price in small faults: reports/commissioned-targets-ef6c2b8.md). The
    thresholds are ``margin`` × the largest fault-free residual after t_settle over both replays
    (``calibrate.residual_maxima``: |Δτ̂_j| for T_tau, |ρ_k^(i)|, k ≠ i, for T_q), as the defaults
    are calibrated (docs/calibration.md), T_tau also × FIXED_HEADROOM (10 minutes of use reach
@@ -175,7 +175,7 @@ def kink_thresholds(log: ident.Log, t_settle: float, fd_params: dict, margin: fl
 #: default is 2. Between the super-twisting refinements (ST_SAMPLING) and SO_SAMPLING the one
 #: threshold set was the suboptimal law's, whose floor grew with the noise (joint 1: 2.9 to
 #: 3.5-4.5 N.m over 600 s at noise x 2); with k = 1 it raised r_tau in 12 of 20 runs of 600 s (2 at
-#: the log's own noise) on drawn plants 1-10 (docs/calibration.md).
+#: the log's own noise) on drawn plants 1-10 (reports/commissioned-targets-6851a10.md).
 NOISE_MARGIN = 2.0
 #: Seed of the added noise (the thresholds are a deterministic function of the log).
 NOISE_SEED = 20261218
@@ -184,12 +184,12 @@ NOISE_SEED = 20261218
 #: and a 30 Hz Butterworth on B z2 before the filter (12). On drawn +-20 % plants 6-8 they took the
 #: super-twisting Delta tau_hat error on 0.2 x steps of joints 1, 2 from 3.7-15 % to 0.3-1.2 %; its
 #: fault-free floor on joint 1 is 1.2-2.0 N.m over 600 s on plants 11-20, against 6-9 N.m before
-#: (docs/calibration.md); ``--paper-sampling`` leaves them off. And n_hat at qd_hat plus z1 low-passed at
+#: (reports/st-refinements-c684ed4.md); ``--paper-sampling`` leaves them off. And n_hat at qd_hat plus z1 low-passed at
 #: 0.5 Hz (st_velocity_cutoff): with q_meas held, a large fault biases qd_hat by the mean of z1, and n_hat's
 #: Coulomb term at that velocity took 5 % off Delta tau_hat of a joint-3 step at rest; on tuning plants 1-5
 #: the super-twisting error on the actuator steps went from at most 4.8 % to 0.5 % (at 0.2 Hz). The bias
 #: follows the motion: on a MuJoCo Z1 (scripts/heldout_targets.py --seed 7000) 0.2 Hz lagged its 0.2-0.45 Hz
-#: sines and left up to 6.5 % on 5 % steps, 0.5 Hz 2.1 % (docs/calibration.md#the-super-twisting-bias).
+#: sines and left up to 6.5 % on 5 % steps, 0.5 Hz 2.1 % (reports/st-bias-6b071b0.md).
 ST_SAMPLING = {"st_extrapolate_q": True, "st_chatter_cutoff": 30.0, "st_velocity_cutoff": 0.5}
 #: The suboptimal UIO's refinement that `commission` turns on (law 2 only): a 15 Hz Butterworth on
 #: B z2 before the filter (12). With q_meas held over the sample, the suboptimal z2 wanders on the
@@ -197,7 +197,7 @@ ST_SAMPLING = {"st_extrapolate_q": True, "st_chatter_cutoff": 30.0, "st_velocity
 #: On drawn plants 1-5 (the tuning draws) it took the law's fault-free max |dtau_hat_1| over 120 s
 #: from 3.4-4.0 to 1.7-2.1 N.m at noise x 2, and from 2.5-2.9 to 1.6-2.1 N.m at noise x 1
 #: (30 Hz: 2.8-3.4 and 2.1-2.3); it adds a group delay of 15 ms to the 156 ms of (12)
-#: (docs/calibration.md#suboptimal-floor).
+#: (reports/so-prefilter-3814250.md).
 SO_SAMPLING = {"so_chatter_cutoff": 15.0}
 #: Both laws' refinements: what the replays run with and the output holds.
 SAMPLING = {**ST_SAMPLING, **SO_SAMPLING}
@@ -235,14 +235,14 @@ def fd_start(fd_fmu: str, name: str) -> float:
 #: super-twisting UIO's rare loss of sliding at a high joint speed (drawn plant 15, joint 3 at
 #: -1.8 rad/s, once in 600 s at noise x 2: max |dtau_hat_3| / T_tau_eff 1.17 with 2.0, code 3
 #: latched). The fit scales linearly with this factor: 3.0 leaves that event 22 % of room and the
-#: suboptimal law on plants 1-5 47 % (docs/calibration.md).
+#: suboptimal law on plants 1-5 47 % (reports/so-prefilter-3814250.md).
 CONFIGURATION_HEADROOM = 3.0
 #: Extra factor on the fixed thresholds of mode 1, which `commission` writes by default: the 60 s
 #: log holds fewer and lower peaks than 10 minutes of the default trajectory at noise x 2 (there
 #: max |dtau_hat_j| / (margin x the log's max) reached 1.03, 1.31, 0.71 on drawn plants 1-5). 2.0
 #: leaves the worst joint the room mode 2's CONFIGURATION_HEADROOM leaves it (0.65 against 0.67);
 #: at that room fixed thresholds isolate smaller actuator steps on joints 1 and 2 than mode 2 (4.0
-#: and 1.2 against 6.0 and 2.4 N.m, medians over held-out plants 31-35: docs/calibration.md).
+#: and 1.2 against 6.0 and 2.4 N.m, medians over held-out plants 31-35: reports/threshold-mode-f43b779.md).
 FIXED_HEADROOM = 2.0
 #: The coefficients of threshold mode 2 besides T_tau, in the order of `configuration_fit`.
 LOAD_COEFFICIENTS = ("c_g", "c_b", "T_rev")

@@ -84,7 +84,7 @@ pub struct FdParams<const N: usize> {
     /// \[Hz\]; 0 = none. In [0, 500). The suboptimal z2 is continuous, but with q̄ held over
     /// the sample its ż2 = ±W switches on the sampled noise, and near a velocity reversal (no
     /// sawtooth of q̇ Ts to dither the switching) B z2 wanders by tens of N·m at 20–50 Hz, which
-    /// (12) passes at a few per cent (docs/calibration.md#suboptimal-floor).
+    /// (12) passes at a few per cent (docs/calibration.md#the-suboptimal-pre-filter).
     pub so_chatter_cutoff: f64,
     /// Internal integration step h of the observers and the differentiator \[s\]. Must divide the
     /// filter sample Ts = 1 ms into an integer number of steps.

@@ -58,7 +58,7 @@ pub struct LoadCoefficients<'a, const N: usize> {
 /// |F * η| ≤ F * |η|: a bound of |η| sample by sample, filtered like Δτ̂, bounds the fault-free
 /// |Δτ̂|. The gravity and inertia errors of a mis-modelled arm scale with ĝ and B̂ v̇; at a
 /// velocity reversal the Coulomb term of n̂(q̄, χ̂2) switches on the observer's velocity, not the
-/// arm's (measured in docs/calibration.md).
+/// arm's (measured in reports/threshold-sources-c28c04b.md).
 pub fn configuration_load<const N: usize>(
     gravity: &Vector<N>,
     inertial: &Vector<N>,

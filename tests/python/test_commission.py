@@ -24,7 +24,7 @@ T_SETTLE = 1.0
 #: The diagnosis runs start their residuals at 1.5 s, past the default trajectory's fade-in over
 #: t_ramp = 1 s. The plant's cosine fade-in before commit 1f420c3 stepped the reference's
 #: acceleration at 1 s, a transient the excitation log has not got (with fixed thresholds set by
-#: the suboptimal law's floor it raised r_tau2 for 5 samples at 1.044 s; docs/calibration.md,
+#: the suboptimal law's floor it raised r_tau2 for 5 samples at 1.044 s; reports/threshold-mode-momentum-68bdd30.md,
 #: "t_settle = 1 s"); the quintic fade-in has no step, and the tests keep the margin.
 T_DIAGNOSE = 1.5
 THRESHOLDS = [f"T_{x}[{i}]" for x in ("tau", "q", "kink") for i in (1, 2, 3)]

@@ -73,10 +73,10 @@ def both_modes(excitation_log, fd_fmu):
     replay (margin x the maxima of both laws, what mode 1 writes). On the log's own noise, with
     mode 2's fit at 1.25 x margin: the room the fixed thresholds have on the default trajectory
     (commission's defaults, noise margin 2 and headroom 3.0, buy both laws 10 minutes at twice
-    the noise: docs/calibration.md). Without the suboptimal pre-filter (so_sampling False): its
+    the noise: reports/threshold-mode-f43b779.md). Without the suboptimal pre-filter (so_sampling False): its
     floor at the velocity reversals is what mode 2's T_rev carries and fixed thresholds cannot
     (with the pre-filter that floor is flat, and on this plant the fixed thresholds then isolate
-    as small a step as mode 2: docs/calibration.md#the-suboptimal-pre-filter)."""
+    as small a step as mode 2: reports/so-prefilter-3814250.md)."""
     out, _, maxima = com.commission(idf.read_log(excitation_log), fd_fmu, mode=2, noise_margin=1.0, headroom=1.25,
                                     so_sampling=False)
     tau = np.max([m[0] for m in maxima.values()], axis=0)
