@@ -159,8 +159,8 @@ def kink_thresholds(log: ident.Log, t_settle: float, fd_params: dict, margin: fl
     """{"T_kink[j]": margin x the largest kink statistic of q_meas_j after t_settle with the FD's
     model `fd_params` (the FD raises no q_kink before), at least KINK_FLOOR}, over the log and,
     with `noise_margin` > 1, `noisier(log, noise_margin)`: since the first kink of a run opens an
-    episode (src/fd/latch.rs), a kink of the noise alone is a false alarm, and T_kink must hold
-    at the noise the residual thresholds hold at (NOISE_MARGIN). Set on the log alone, T_kink let
+    episode (src/fd/latch/evidence.rs), a kink of the noise alone is a false alarm, and T_kink
+    must hold at the noise the residual thresholds hold at (NOISE_MARGIN). Set on the log alone, T_kink let
     one of 20 runs of 600 s at noise x 2 on drawn plant 36 latch sensor 3 (super-twisting, 263.5 s,
     no residual raised)."""
     logs = [log] + ([noisier(log, noise_margin)] if noise_margin > 1.0 else [])
