@@ -1,9 +1,13 @@
 """Calibration and diagnosis of any arm's FMUs (`cargo build-fmu --robot`, N joints).
 
-    python -m manipulator_fd.arm calibrate --fd FD.fmu --plant PLANT.fmu [--gains GAINS.json]
-                                           [--error 0.02] [--draws 4] [--write fd_params.json]
-    python -m manipulator_fd.arm diagnose  --fd FD.fmu --plant PLANT.fmu --fd-params fd_params.json
-                                           [--actuator 0.1] [--sensor 2] [--ramp 2]
+    manipulator-fd arm calibrate --fd FD.fmu --plant PLANT.fmu [--gains GAINS.json]
+                                 [--error SHARE] [--draws N] [--write fd_params.json]
+    manipulator-fd arm diagnose  --fd FD.fmu --plant PLANT.fmu --fd-params fd_params.json
+                                 [--actuator SHARE] [--sensor DEG] [--ramp DEG]
+
+(``calibrate``, ``held_out_cases`` and ``diagnose``; ``manipulator-fd arm calibrate --help`` and
+``manipulator-fd arm diagnose --help`` list the options; ``python -m manipulator_fd.arm`` is the
+same.)
 
 The gains are the FD FMU's own (`cargo build-fmu --robot` designs them: the bounds of the unknown
 input of the observers measured on that arm's plant with the design faults and the model error,
@@ -25,7 +29,6 @@ and fault-free runs. It prints one line per run and the share correctly isolated
 
 from __future__ import annotations
 
-import argparse
 import sys
 import json
 import math
@@ -36,14 +39,21 @@ from dataclasses import dataclass
 import numpy as np
 
 from .calibrate import T_SETTLE, residual_maxima
-from .fmu import FmuError
-from .commission import KINK_FLOOR, KINK_MARGIN, NOISE_MARGIN
+from .commission import KINK_FLOOR, KINK_MARGIN, MARGIN, NOISE_MARGIN
 from .master import joints, simulate
 from .scenarios import LAWS
 
 #: Plant parameters a model error scales per body: one factor per body and name (the six
 #: entries of a body's inertia I[i,1..6] share it, so the inertia stays positive definite).
 ERROR_PARAMS = ("m", "I", "Jm", "Fv")
+#: Default model error of the tuning and held-out plants: +- this share per body parameter.
+LEVEL = 0.02
+#: Default number of model-error plants of the tuning set (`fault_free_set`).
+DRAWS = 4
+#: Default held-out faults (`held_out_cases`): actuator steps of this share of tau_max[j], sensor
+#: steps of this many degrees.
+ACTUATOR = 0.1
+SENSOR_DEG = 2.0
 
 
 def start_values(fmu_path: str) -> dict[str, float]:
@@ -144,8 +154,8 @@ def read_json(path: str) -> dict:
         return json.load(f)
 
 
-def calibrate(plant: str, fd: str, gains: dict, level: float = 0.02, draws: int = 4, seed: int = 100,
-              margin: float = 1.25, t_end: float = 10.0, verbose: bool = True, workers: int = 1,
+def calibrate(plant: str, fd: str, gains: dict, level: float = LEVEL, draws: int = DRAWS, seed: int = 100,
+              margin: float = MARGIN, t_end: float = 10.0, verbose: bool = True, workers: int = 1,
               noise_margin: float = NOISE_MARGIN) -> dict:
     """FD start values: `gains` and T_tau[j], T_q[k] = margin x the larger of the two laws'
     fault-free maxima over `fault_free_set(plant, seed, draws, level)`, run at the plant's sensor
@@ -188,7 +198,7 @@ class Case:
     t_fault: float
 
 
-def held_out_cases(plant: str, actuator: float = 0.1, sensor_deg: float = 2.0, level: float = 0.02,
+def held_out_cases(plant: str, actuator: float = ACTUATOR, sensor_deg: float = SENSOR_DEG, level: float = LEVEL,
                    seed: int = 200, ramp_deg: float = 0.0) -> list[Case]:
     """For every joint j: an actuator step of `actuator` x tau_max[j] and a sensor step of
     `sensor_deg` degrees, signs alternating with j, each on its own model-error draw (numpy
@@ -274,55 +284,6 @@ def diagnose(plant: str, fd: str, fd_params: dict, cases: list[Case], t_end: flo
     return out
 
 
-def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    sub = ap.add_subparsers(dest="command", required=True)
-    for name in ("calibrate", "diagnose"):
-        p = sub.add_parser(name)
-        p.add_argument("--fd", required=True)
-        p.add_argument("--plant", required=True)
-        p.add_argument("--error", type=float, default=0.02, help="model error: +- this share per body parameter")
-        p.add_argument("--workers", type=int, default=1, help="processes running the coupled runs")
-    cal = sub.choices["calibrate"]
-    cal.add_argument("--gains", help="FD gains as JSON (cargo build-fmu design --json); default the FD FMU's own")
-    cal.add_argument("--draws", type=int, default=4)
-    cal.add_argument("--margin", type=float, default=1.25)
-    cal.add_argument("--noise-margin", type=float, default=NOISE_MARGIN,
-                     help="the thresholds also hold at this factor on the sensor noise (1: the plant's noise only)")
-    cal.add_argument("--write", metavar="FILE")
-    dia = sub.choices["diagnose"]
-    dia.add_argument("--fd-params", required=True)
-    dia.add_argument("--actuator", type=float, default=0.1, help="actuator steps: this share of tau_max")
-    dia.add_argument("--sensor", type=float, default=2.0, help="sensor steps [deg]")
-    dia.add_argument("--ramp", type=float, default=0.0, help="also sensor ramps of this size over 1 s [deg]")
-    args = ap.parse_args(argv)
-    try:
-        return _command(args)
-    except (OSError, ValueError, KeyError, FmuError) as e:
-        # A file that cannot be read, an FMU that refuses its parameters or its resources
-        # (with the reason the FMU logged).
-        print(f"arm {args.command}: error: {e}", file=sys.stderr)
-        return 2
-
-
-def _command(args) -> int:
-    if args.command == "calibrate":
-        out = calibrate(args.plant, args.fd, read_json(args.gains) if args.gains else {}, args.error, args.draws, margin=args.margin,
-                        workers=args.workers, noise_margin=args.noise_margin)
-        text = json.dumps(out, indent=2)
-        if args.write:
-            with open(args.write, "w") as f:
-                f.write(text + "\n")
-            print(f"written to {args.write}")
-        else:
-            print(text)
-        return 0
-    cases = held_out_cases(args.plant, args.actuator, args.sensor, args.error, ramp_deg=args.ramp)
-    verdicts = diagnose(args.plant, args.fd, read_json(args.fd_params), cases, workers=args.workers)
-    good = sum(v.correct for v in verdicts)
-    print(f"correct: {good} of {len(verdicts)}")
-    return 0 if good == len(verdicts) else 1
-
-
 if __name__ == "__main__":
-    raise SystemExit(main())
+    from manipulator_fd.cli import main
+    raise SystemExit(main(["arm", *sys.argv[1:]]))

@@ -1,8 +1,10 @@
 """Threshold calibration (reading 6): threshold = margin x largest fault-free residual
 after the settling time, over fault-free runs of the default plant with noise and model error.
 
-    python -m manipulator_fd.calibrate [--dist dist] [--margin 1.25] [--write thresholds.json]
-                                       [--actuator-observer 1|2]
+    manipulator-fd calibrate [--dist DIR] [--margin M] [--write FILE] [--actuator-observer 1|2]
+
+(``thresholds``; ``manipulator-fd calibrate --help`` lists the options; ``python -m
+manipulator_fd.calibrate`` is the same.)
 
 The fault-free set (`fault_free_set`, also the acceptance set of tests/python/test_fd.py): the
 nominal plant with noise seeds 1..3, and five plants whose masses m, inertias I, rotor inertias
@@ -30,10 +32,6 @@ identification are not all of one sign) give 18-34 N.m.
 
 from __future__ import annotations
 
-import argparse
-import json
-import os
-
 import numpy as np
 
 from .master import simulate
@@ -47,6 +45,8 @@ DEFAULT_ROBOT = {"m": [30.0, 20.0, 5.0], "I": [30 * 0.65**2 / 12, 20 * 0.66**2 /
 N_DRAWS = 5
 #: Residuals are held at 0 this long after the start (the FMU's default t_settle) [s].
 T_SETTLE = 1.0
+#: Default margin: threshold = MARGIN x the largest fault-free residual.
+MARGIN = 1.25
 
 
 def model_error(factors: dict[str, list[float]]) -> dict:
@@ -98,7 +98,7 @@ def calibrate(plant: str, fd: str, law: str, t_end: float = 10.0, t_settle: floa
     return tau_max, rho_max
 
 
-def thresholds(plant: str, fd: str, margin: float = 1.25, verbose: bool = False, actuator_observer: int = 1) -> dict:
+def thresholds(plant: str, fd: str, margin: float = MARGIN, verbose: bool = False, actuator_observer: int = 1) -> dict:
     """The thresholds the FD FMU's defaults must hold: margin x the larger of the two laws'
     fault-free maxima, per law and for both (``{"T_tau": [...], "T_q": [...], "per_law": {...}}``);
     with `actuator_observer` 2 those of the momentum observer (and ``"actuator_observer": 2``)."""
@@ -116,34 +116,8 @@ def thresholds(plant: str, fd: str, margin: float = 1.25, verbose: bool = False,
     }
 
 
-def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--dist", default="dist")
-    ap.add_argument("--margin", type=float, default=1.25)
-    ap.add_argument("--write", metavar="FILE", help="also write the thresholds and maxima as JSON")
-    ap.add_argument("--actuator-observer", type=int, choices=(1, 2), default=1,
-                    help="1 the paper's UIO (default), 2 the generalized-momentum observer: T_tau of that observer")
-    args = ap.parse_args(argv)
-    plant = os.path.join(args.dist, "ManipulatorPlant.fmu")
-    fd = os.path.join(args.dist, "ManipulatorFD.fmu")
-    if args.actuator_observer != 1:
-        print(f"actuator observer {args.actuator_observer} (generalized momentum): T_tau of its Δτ̂; T_q of the GOS")
-    out = thresholds(plant, fd, args.margin, verbose=True, actuator_observer=args.actuator_observer)
-    results = {law: (np.array(v["max_dtau_hat"]), np.array(v["max_rho"])) for law, v in out["per_law"].items()}
-    print()
-    fmt = lambda v, p: np.array2string(v, precision=p, floatmode="fixed")  # noqa: E731
-    for law, (tau, rho) in results.items():
-        print(f"{law:<15} fault-free max |dtau_hat| = {fmt(tau, 2)} N.m   max |rho| = {fmt(rho, 3)} rad/s2")
-        print(f"{'':<15} x {args.margin}: T_tau = {fmt(args.margin * tau, 2)} N.m   T_q = {fmt(args.margin * rho, 3)} rad/s2")
-    tau = np.maximum(*[r[0] for r in results.values()])
-    rho = np.maximum(*[r[1] for r in results.values()])
-    print(f"{'both laws':<15} T_tau = {fmt(args.margin * tau, 2)} N.m   T_q = {fmt(args.margin * rho, 3)} rad/s2")
-    if args.write:
-        with open(args.write, "w") as f:
-            json.dump(out, f, indent=2)
-        print(f"written to {args.write}")
-    return 0
-
-
 if __name__ == "__main__":
-    raise SystemExit(main())
+    import sys
+
+    from manipulator_fd.cli import main
+    raise SystemExit(main(["calibrate", *sys.argv[1:]]))

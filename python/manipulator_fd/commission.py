@@ -1,11 +1,14 @@
 """Commissioning: identify the arm from a fault-free log, then calibrate the FD's thresholds on it.
 
-    python -m manipulator_fd.commission LOG.csv --out fd_params.json [--law 1|2] [--margin 1.25]
+    manipulator-fd commission LOG.csv --out fd_params.json [--law 1|2] [--margin M]
            [--actuator-observer 1|2]
-    python -m manipulator_fd.commission LOG.csv --out fd_params.json --plant dist/ManipulatorPlant.fmu
-           [--plant-params P.json] [--duration 60] [--noise-scale k]
-    python -m manipulator_fd.commission LOG.csv --fd dist/ManipulatorFD_<robot>.fmu --out fd_params.json
+    manipulator-fd commission LOG.csv --out fd_params.json --plant dist/ManipulatorPlant.fmu
+           [--plant-params P.json] [--duration S] [--noise-scale k]
+    manipulator-fd commission LOG.csv --fd dist/ManipulatorFD_<robot>.fmu --out fd_params.json
            [--gains GAINS.json]
+
+(``read_fd_log``, ``commission``, ``commission_chain``; ``manipulator-fd commission --help`` lists
+the options; ``python -m manipulator_fd.commission`` is the same.)
 
 LOG.csv must have exactly the columns time, tau[1..N], q_meas[1..N] (any order), N the FD FMU's
 number of tau[j] inputs, every value finite (`read_fd_log`: refused naming the FMU's N and the
@@ -60,8 +63,6 @@ object of plant start values: the robot to commission) and its sensor noise × `
 
 from __future__ import annotations
 
-import argparse
-import json
 import math
 import os
 import sys
@@ -71,7 +72,6 @@ from fmpy import read_model_description
 
 from . import identify as ident
 from .calibrate import residual_maxima
-from .chain_regressor import ChainError, is_chain_fmu
 from .master import joints, replay
 from .scenarios import LAWS
 
@@ -535,71 +535,6 @@ def unreadable_fmu(path: str) -> str | None:
     return None
 
 
-def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
-                                 epilog="See the module's docstring for the steps.")
-    ap.add_argument("log", help="fault-free CSV log: exactly the columns time, tau[1..N], q_meas[1..N] at 1 kHz, N the FD "
-                    "FMU's (3 for ManipulatorFD.fmu); written first with --plant")
-    ap.add_argument("--out", required=True, help="the FD start values (JSON): identified model and thresholds")
-    ap.add_argument("--law", type=int, choices=(1, 2), help="1 super-twisting, 2 suboptimal (default: thresholds for both)")
-    ap.add_argument("--actuator-observer", type=int, choices=(1, 2), default=1,
-                    help="1 the paper's UIO (default), 2 the generalized-momentum observer: T_tau of that observer")
-    ap.add_argument("--margin", type=float, default=MARGIN, help=f"threshold = margin x fault-free maximum (default {MARGIN})")
-    ap.add_argument("--threshold-mode", type=int, choices=(1, 2), default=1,
-                    help="1 fixed T_tau (default), 2 thresholds that follow the configuration, fitted")
-    ap.add_argument("--headroom", type=float,
-                    help=f"extra factor on T_tau (default {FIXED_HEADROOM:g} in mode 1, {CONFIGURATION_HEADROOM:g} in mode 2)")
-    ap.add_argument("--noise-margin", type=float, default=NOISE_MARGIN,
-                    help=f"thresholds hold up to this x the log's sensor noise (default {NOISE_MARGIN:g}; 1: the log alone)")
-    ap.add_argument("--paper-sampling", action="store_true",
-                    help="leave both laws' refinements off (st_extrapolate_q, st_chatter_cutoff, so_chatter_cutoff; SAMPLING)")
-    ap.add_argument("--fd", default=os.path.join("dist", "ManipulatorFD.fmu"),
-                    help="the FD FMU to calibrate: the 3-link's, or a chain FD of cargo build-fmu --robot (its URDF the prior)")
-    ap.add_argument("--gains", metavar="JSON", help="FD start values used in the replays and written out (a chain FD: "
-                    "the observer gains of cargo build-fmu design --json)")
-    ap.add_argument("--data-sheet", metavar="JSON", help="FD parameters known from the data sheet (see identify)")
-    ap.add_argument("--report", metavar="DIR", help="the identification's report (torque_fit.png, identification.txt)")
-    ap.add_argument("--plant", metavar="FMU", help="record LOG.csv first: this plant on trajectory = 2")
-    ap.add_argument("--plant-params", metavar="JSON", help="plant start values for the recording (the robot)")
-    ap.add_argument("--duration", type=float, default=DURATION, help=f"recording length [s] (default {DURATION:g})")
-    ap.add_argument("--noise-scale", type=float, default=1.0, help="x the plant's sensor noise for the recording")
-    args = ap.parse_args(argv)
-    for flag, path in (("--fd", args.fd), ("--plant", args.plant)):
-        problem = unreadable_fmu(path) if path else None
-        if problem:
-            print(f"commission: {flag} {path}: {problem}", file=sys.stderr)
-            return 2
-    try:
-        if args.plant:
-            ident.record_excitation(args.plant, args.log, ident.load_json(args.plant_params) if args.plant_params else None,
-                              args.duration, args.noise_scale)
-            print(f"recorded {args.duration:g} s of trajectory = 2 to {args.log}")
-        log = read_fd_log(args.log, args.fd)
-        sheet = ident.load_json(args.data_sheet) if args.data_sheet else None
-        gains = ident.load_json(args.gains) if args.gains else None
-        if is_chain_fmu(args.fd):
-            out, result, _ = commission_chain(log, args.fd, args.law, args.margin, sheet, verbose=True,
-                                              mode=args.threshold_mode, actuator_observer=args.actuator_observer,
-                                              noise_margin=args.noise_margin, st_sampling=not args.paper_sampling,
-                                              headroom=args.headroom, gains=gains)
-        else:
-            if gains:
-                ap.error("--gains is for a chain FD FMU (the 3-link FD's gains are its defaults)")
-            out, result, _ = commission(log, args.fd, args.law, args.margin, sheet, verbose=True,
-                                        mode=args.threshold_mode, actuator_observer=args.actuator_observer,
-                                        noise_margin=args.noise_margin, st_sampling=not args.paper_sampling,
-                                        headroom=args.headroom)
-    except (ident.IdentificationError, ChainError) as e:
-        print(f"commission: {e}", file=sys.stderr)
-        return 2
-    if args.report:
-        for p in ident.write_report(result, args.report):
-            print(f"written {p}")
-    with open(args.out, "w") as f:
-        json.dump(out, f, indent=2)
-    print(f"written {args.out}")
-    return 0
-
-
 if __name__ == "__main__":
-    raise SystemExit(main())
+    from manipulator_fd.cli import main
+    raise SystemExit(main(["commission", *sys.argv[1:]]))

@@ -2,12 +2,14 @@
 fmu-manipulation-toolbox (`fmucontainer`), the tool users reach for to ship a system of FMUs as
 one FMU:
 
-    python -m manipulator_fd.container [--dist dist] [--out out/container] [--sequential]
-        [--start plant.fault_kind=1 ...] [--stop-time 10]
+    manipulator-fd container [--dist DIR] [--out DIR] [--sequential] [--start plant.fault_kind=1 ...]
+        [--stop-time S]
 
-writes the container's description (`ManipulatorFDContainer.csv`: one LINK per coupled
-signal, the diagnoser's outputs and the plant's ground truth as OUTPUTs, START values for the
-scenario) next to copies of the two FMUs and runs `fmucontainer` on it; with `--stop-time` it
+(``manipulator-fd container --help`` lists the options; ``python -m manipulator_fd.container`` is
+the same)
+writes the container's description (`ManipulatorFDContainer.csv`: one LINK per coupled signal,
+the diagnoser's outputs and the plant's ground truth as OUTPUTs, START values for the scenario)
+next to copies of the two FMUs and runs `fmucontainer` on it (`build`); with `--stop-time` it
 then runs the container (`simulate`) and prints the latched fault (exit status 1 if the
 container logged any warning or error other than the runtime's preamble, see Log below).
 
@@ -47,7 +49,6 @@ its own status, so a normal run prints nothing and a real warning or error still
 
 from __future__ import annotations
 
-import argparse
 import os
 import shutil
 import subprocess
@@ -183,26 +184,6 @@ def _restore_fmpy_logger():
     addLoggerProxy(byref(callbacks))
 
 
-def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--dist", default="dist")
-    ap.add_argument("--out", default="out/container")
-    ap.add_argument("--sequential", action="store_true")
-    ap.add_argument("--start", action="append", default=[], metavar="NAME=VALUE",
-                    help="start value, e.g. plant.fault_kind=1 or fd.law=2 (repeatable)")
-    ap.add_argument("--stop-time", type=float, metavar="S",
-                    help="also run the container for S seconds with FMPy and print the latched fault")
-    a = ap.parse_args(argv)
-    start = dict(s.split("=", 1) for s in a.start)
-    fmu = build(a.dist, a.out, start, a.sequential)
-    print(fmu)
-    if a.stop_time is not None:
-        log = ContainerLog(schedule_line(fmu))
-        res = simulate(fmu, log, stop_time=a.stop_time, output=["fault", "t_fault"])
-        print(f"{schedule_line(fmu)} fault {res['fault'][-1]}, t_fault {res['t_fault'][-1]:g} s")
-        if log.problems():
-            sys.exit(1)
-
-
 if __name__ == "__main__":
-    main()
+    from manipulator_fd.cli import main
+    raise SystemExit(main(["container", *sys.argv[1:]]))

@@ -1,7 +1,9 @@
 """Identification of the arm's dynamic parameters from a fault-free log (commissioning, step 1).
 
-    python -m manipulator_fd.identify LOG.csv [--out fd_params.json] [--report DIR]
-                                      [--data-sheet P.json] [--cutoff 10]
+    manipulator-fd identify LOG.csv [--out fd_params.json] [--report DIR] [--data-sheet P.json]
+
+(``read_log``, ``identify``, ``write_report``; ``manipulator-fd identify --help`` lists the options;
+``python -m manipulator_fd.identify`` is the same.)
 
 LOG.csv: columns ``time``, ``tau[1]..tau[3]`` (the commanded torques) and ``q_meas[1]..q_meas[3]``
 (the measured positions) at 1 kHz, as ``fmpy simulate --output-file`` writes them for
@@ -54,7 +56,6 @@ object ``{FD parameter name: value}``, usable unchanged as FD start values.
 
 from __future__ import annotations
 
-import argparse
 import csv
 import json
 import math
@@ -457,7 +458,7 @@ def record_excitation(plant_fmu: str, path: str, plant_params: dict | None = Non
     return path
 
 
-# -- report and command line ----------------------------------------------------------------------
+# -- report ---------------------------------------------------------------------------------------
 
 
 def write_report(ident: Identification, directory: str) -> list[str]:
@@ -502,33 +503,6 @@ def load_json(path: str) -> dict:
         return json.load(f)
 
 
-def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
-                                 epilog="See the module's docstring for the model and the method.")
-    ap.add_argument("log", help="fault-free CSV log: time, tau[1..3], q_meas[1..3] at 1 kHz")
-    ap.add_argument("--out", help="write the FD parameters as JSON {name: value}")
-    ap.add_argument("--report", metavar="DIR", help="write torque_fit.png and identification.txt there")
-    ap.add_argument("--data-sheet", metavar="JSON", help="FD parameters known from the data sheet (l, kr, g, m, Jm[1], ...)"
-                    " replacing the FD's defaults")
-    ap.add_argument("--cutoff", type=float, default=CUTOFF, help=f"low-pass cut-off [Hz] (default {CUTOFF:g})")
-    args = ap.parse_args(argv)
-    try:
-        ident = identify(read_log(args.log), load_json(args.data_sheet) if args.data_sheet else None, cutoff=args.cutoff)
-    except IdentificationError as e:
-        print(f"identify: {e}", file=sys.stderr)
-        return 2
-    print(ident.summary())
-    if args.report:
-        for p in write_report(ident, args.report):
-            print(f"written {p}")
-    if args.out:
-        with open(args.out, "w") as f:
-            json.dump(ident.fd_params, f, indent=2)
-        print(f"written {args.out}")
-    else:
-        print(json.dumps(ident.fd_params, indent=2))
-    return 0
-
-
 if __name__ == "__main__":
-    raise SystemExit(main())
+    from manipulator_fd.cli import main
+    raise SystemExit(main(["identify", *sys.argv[1:]]))

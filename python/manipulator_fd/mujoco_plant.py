@@ -1,8 +1,11 @@
 """MuJoCo as an independent plant: the arm, its 1 kHz controller, sensors and faults simulated by
 another engine than the project's, driving a robot's FD FMU (``cargo build-fmu --robot``).
 
-    python -m manipulator_fd.mujoco_plant record --robot ur5 --out log.csv [--duration 60]
-    python -m manipulator_fd.mujoco_plant run --robot ur5 [--fault actuator:2:-15:4] [--fault sensor:3:2:4]
+    manipulator-fd mujoco record --robot ur5 --out log.csv [--duration S]
+    manipulator-fd mujoco run --robot ur5 [--fault actuator:2:-15:4] [--fault sensor:3:2:4]
+
+(``manipulator-fd mujoco record --help`` and ``manipulator-fd mujoco run --help`` list the options;
+``python -m manipulator_fd.mujoco_plant`` is the same.)
 
 The project's plant (ManipulatorPlant_<robot>.fmu) and FD share one rigid-body code and one
 friction law, so a diagnosis that holds on it may hold only for that reason. Here nothing of the
@@ -30,7 +33,6 @@ Library: ``load_robot``, ``load_urdf``, ``load_mjcf`` (an ``Arm``), ``sine_refer
 
 from __future__ import annotations
 
-import argparse
 import copy
 import csv
 import math
@@ -71,6 +73,15 @@ Q_AMP_MAX = 0.3
 Q_FREQ_SPREAD = (0.2, 0.5)
 #: FD residuals are held at 0 for this long after the start (the FD's default t_settle) [s].
 T_SETTLE = 1.0
+#: Default length of a recorded fault-free log (``manipulator-fd mujoco record``) [s].
+RECORD_DURATION = 60.0
+#: Default length of a coupled run (``manipulator-fd mujoco run``) [s].
+T_END = 8.0
+#: Default seeds: of the model error (`perturb`), of the sensor noise (`Sensor`) and of the
+#: excitation's phases (`excitation_reference`).
+ERROR_SEED = 0
+NOISE_SEED = 1
+TRAJECTORY_SEED = 1
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -331,7 +342,7 @@ def _with_nominal(arm: Arm, model: mujoco.MjModel, error: float, seed: int) -> A
 
 
 def load_urdf(urdf: str | Path, side: str | Path | None = None, *, friction_scale: float = 1.0,
-              error: float = 0.0, seed: int = 0) -> Arm:
+              error: float = 0.0, seed: int = ERROR_SEED) -> Arm:
     """The arm of `urdf` with the side file `side` (the pair ``cargo build-fmu --robot`` takes).
 
     Per joint: armature kr² jm, damping fv, frictionloss `friction_scale` × fc (0 removes the dry
@@ -376,7 +387,7 @@ def load_urdf(urdf: str | Path, side: str | Path | None = None, *, friction_scal
 
 
 def load_mjcf(path: str | Path, side: str | Path | None = None, *, friction_scale: float = 1.0,
-              error: float = 0.0, seed: int = 0) -> Arm:
+              error: float = 0.0, seed: int = ERROR_SEED) -> Arm:
     """An arm from an MJCF file: its joints (hinge or slide, a serial chain), in the model's order,
     with the file's armature, damping and frictionloss (scaled by `friction_scale`), torque
     limits from the joints' actuatorfrcrange; a side file, if given, overrides the drive data and
@@ -536,7 +547,7 @@ def _envelope(ref: Reference, t_end: float, dt: float = 0.01):
     return t, q, qd, qdd
 
 
-def excitation_reference(arm: Arm, seed: int = 1, base_freq: float = 0.1, harmonics: int = 5,
+def excitation_reference(arm: Arm, seed: int = TRAJECTORY_SEED, base_freq: float = 0.1, harmonics: int = 5,
                          margin: float = 0.1, velocity_fraction: float = 0.5, max_amplitude: float = 1.0,
                          effort_fraction: float = 0.8, t_ramp: float = T_RAMP) -> FourierReference:
     """An excitation trajectory for identification: per joint `harmonics` harmonics of
@@ -634,7 +645,7 @@ class Sensor:
     """q̄ = step · round((q + n) / step), n white with standard deviation `noise_std`, step = 2π /
     2^`bits` (an absolute encoder on the joint); seeded."""
 
-    def __init__(self, n: int, noise_std: float = NOISE_STD, bits: int | None = ENCODER_BITS, seed: int = 1):
+    def __init__(self, n: int, noise_std: float = NOISE_STD, bits: int | None = ENCODER_BITS, seed: int = NOISE_SEED):
         self.n, self.std = n, noise_std
         self.step = 2 * np.pi / 2 ** bits if bits else 0.0
         self.rng = np.random.default_rng(seed)
@@ -910,100 +921,6 @@ def read_log(path: str | Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
             data[:, idx([f"q_meas[{j}]" for j in range(1, n + 1)])])
 
 
-# -- command line ---------------------------------------------------------------------------------
-
-
-def _load(args) -> Arm:
-    kwargs = dict(friction_scale=0.0 if args.no_friction else args.friction_scale, error=args.error / 100,
-                  seed=args.error_seed)
-    if args.mjcf:
-        return load_mjcf(args.mjcf, args.side, **kwargs)
-    if args.urdf:
-        return load_urdf(args.urdf, args.side, **kwargs)
-    return load_robot(args.robot, **kwargs)
-
-
-def _reference(args, arm: Arm) -> Reference:
-    if args.trajectory == "excitation":
-        return excitation_reference(arm, seed=args.trajectory_seed)
-    return sine_reference(arm)
-
-
-def _report_torques(arm: Arm, ref: Reference, t_end: float) -> None:
-    share = torque_check(arm, ref, min(t_end, T_RAMP + getattr(ref, "period", 20.0)))
-    print(f"{arm.name}: {arm.n} joints {arm.joints}")
-    print("reference torque at perfect tracking / effort limit: " + " ".join(f"{s:.2f}" for s in share)
-          + ("" if share.max() <= 1 else "  EXCEEDS THE LIMITS"))
-
-
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m manipulator_fd.mujoco_plant", description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    sub = ap.add_subparsers(dest="command", required=True)
-    for name, help_ in (("record", "write a fault-free log (time, tau, q_meas at 1 kHz) for commissioning"),
-                        ("run", "couple the arm with its FD FMU: a fault-free run and the --fault runs, a table")):
-        p = sub.add_parser(name, help=help_)
-        src = p.add_mutually_exclusive_group()
-        src.add_argument("--robot", default="ur5", help="ur5 or panda (with robots/<name>.toml); default ur5")
-        src.add_argument("--urdf", help="a URDF (with --side)")
-        src.add_argument("--mjcf", help="an MJCF file")
-        p.add_argument("--side", help="the TOML side file of --urdf (or --mjcf)")
-        p.add_argument("--friction-scale", type=float, default=1.0, help="frictionloss = this x fc (default 1)")
-        p.add_argument("--no-friction", action="store_true", help="no dry friction (frictionloss 0)")
-        p.add_argument("--error", type=float, default=0.0, help="model error of the plant: +- this many %%")
-        p.add_argument("--error-seed", type=int, default=0)
-        p.add_argument("--noise", type=float, default=NOISE_STD, help="sensor noise std [rad]")
-        p.add_argument("--bits", type=int, default=ENCODER_BITS, help="encoder bits per turn (0: none)")
-        p.add_argument("--noise-seed", type=int, default=1)
-        p.add_argument("--trajectory", choices=("sines", "excitation"), default="sines" if name == "run" else "excitation")
-        p.add_argument("--trajectory-seed", type=int, default=1)
-    rec = sub.choices["record"]
-    rec.add_argument("--out", required=True, help="the CSV log")
-    rec.add_argument("--duration", type=float, default=60.0)
-    run = sub.choices["run"]
-    run.add_argument("--fd", help="the FD FMU (default dist/ManipulatorFD_<robot>.fmu)")
-    run.add_argument("--fd-params", help="JSON object of FD start values (e.g. from commissioning)")
-    run.add_argument("--law", type=int, choices=(1, 2), help="1 super-twisting, 2 suboptimal (default the FD's)")
-    run.add_argument("--fault", action="append", default=[], metavar="KIND:J:VALUE[:TIME[:RAMP]]",
-                     help="a faulty run: actuator:J:N.m or sensor:J:degrees, onset TIME (4 s), ramp RAMP s")
-    run.add_argument("--no-fault-free", action="store_true", help="leave out the fault-free run")
-    run.add_argument("--t-end", type=float, default=8.0)
-    run.add_argument("--log", help="also write the fault-free run's log here")
-    args = ap.parse_args(argv)
-    try:
-        arm = _load(args)
-        sensor = lambda: Sensor(arm.n, args.noise, args.bits or None, args.noise_seed)  # noqa: E731
-        if args.command == "record":
-            ref = _reference(args, arm)
-            _report_torques(arm, ref, args.duration)
-            r = simulate(arm, args.duration, ref, sensor=sensor())
-            write_log(r, args.out)
-            print(f"{args.out}: {len(r.t)} samples, max tracking error {np.array2string(r.tracking_error, precision=4)} rad, "
-                  f"torque clipped on {int(r.saturated.sum())} samples, {r.wall_time:.1f} s")
-            return 0
-        fd_fmu = args.fd or default_fd(arm.name)
-        fd_params = {}
-        if args.fd_params:
-            import json
-            with open(args.fd_params) as f:
-                fd_params = json.load(f)
-        if args.law:
-            fd_params["law"] = args.law
-        faults = ([] if args.no_fault_free else [None]) + [parse_fault(s) for s in args.fault]
-        ref = _reference(args, arm)
-        _report_torques(arm, ref, args.t_end)
-        results = []
-        for fault in faults:
-            r = simulate(arm, args.t_end, ref, fault, fd_fmu, fd_params, sensor=sensor())
-            results.append(r)
-            if fault is None and args.log:
-                write_log(r, args.log)
-        print(table(results))
-        return 0 if all(not verdict(r).false_alarm and verdict(r).code == verdict(r).injected for r in results) else 1
-    except PlantError as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
-
-
 if __name__ == "__main__":
-    raise SystemExit(main())
+    from manipulator_fd.cli import main
+    raise SystemExit(main(["mujoco", *sys.argv[1:]]))

@@ -2,9 +2,10 @@
 example-robot-data package in the venv) and their side file (robots/<name>.toml at the repository
 root: drive data URDF does not carry and the plant's reference configuration).
 
-    python -m manipulator_fd.robots NAME OUT_DIR     # prints the URDF's path, then the TOML's
+    manipulator-fd robots NAME OUT_DIR     # prints the URDF's path, then the TOML's
 
-which the FMU build takes as ``cargo build-fmu --robot URDF --robot-config TOML``.
+(``export``; ``manipulator-fd robots --help`` lists the options, ``python -m manipulator_fd.robots``
+is the same), which the FMU build takes as ``cargo build-fmu --robot URDF --robot-config TOML``.
 
 - ``ur5``: Universal Robots UR5, 6 revolute joints, the URDF as shipped.
 - ``panda``: Franka Emika Panda, 7 revolute joints; its two prismatic finger joints made fixed
@@ -14,7 +15,6 @@ which the FMU build takes as ``cargo build-fmu --robot URDF --robot-config TOML`
 
 from __future__ import annotations
 
-import argparse
 import shutil
 import tomllib
 import xml.etree.ElementTree as ET
@@ -84,15 +84,8 @@ def export(name: str, out_dir: Path | str) -> tuple[Path, Path]:
     return urdf, toml
 
 
-def main(argv=None) -> None:
-    ap = argparse.ArgumentParser(prog="python -m manipulator_fd.robots", description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("name", choices=ROBOTS)
-    ap.add_argument("out_dir", type=Path)
-    args = ap.parse_args(argv)
-    for path in export(args.name, args.out_dir):
-        print(path)
-
-
 if __name__ == "__main__":
-    main()
+    import sys
+
+    from manipulator_fd.cli import main
+    raise SystemExit(main(["robots", *sys.argv[1:]]))

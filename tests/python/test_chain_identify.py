@@ -28,6 +28,7 @@ import pinocchio as pin
 import pytest
 
 from manipulator_fd import chain_identify as ci
+from manipulator_fd import cli
 from manipulator_fd import chain_regressor as cr
 from manipulator_fd import commission as com
 from manipulator_fd import identify as idf
@@ -309,7 +310,8 @@ def test_commission_writes_the_chain_fds_model_and_thresholds(ur5, ur5_log, ur5_
     maxima of the log replayed through the FD with that model (for T_tau, of |dtau_hat| less the
     FD's allowances), T_kink 3 x its kink_slope."""
     out = tmp_path / "fd.json"
-    assert com.main([ur5_log, "--fd", ur5[0], "--out", str(out), "--law", "2", "--noise-margin", "1"]) == 0
+    assert cli.main(["commission", ur5_log, "--fd", ur5[0], "--out", str(out), "--law", "2",
+                     "--noise-margin", "1"]) == 0
     values = json.loads(out.read_text())
     n = 6
     thresholds = {f"T_{x}[{j}]" for x in ("tau", "q", "kink") for j in range(1, n + 1)}
@@ -346,7 +348,7 @@ def _write(path: Path, header, rows):
 
 
 def _refused(capsys, argv) -> str:
-    assert com.main(argv) == 2
+    assert cli.main(["commission", *argv]) == 2
     return capsys.readouterr().err
 
 

@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from manipulator_fd import cli
 from manipulator_fd import commission as com
 from manipulator_fd import identify as idf
 from manipulator_fd.calibrate import residual_maxima
@@ -297,8 +298,8 @@ def test_the_momentum_observer_is_commissioned_with_its_own_t_tau(commissioned, 
     making Δτ̂; T_tau is margin x its fault-free maxima (not the UIO's), T_q the GOS's as with the
     UIO (the GOS does not depend on the actuator observer), and the file says actuator_observer 2."""
     out = tmp_path / "momentum.json"
-    assert com.main([str(excitation_log), "--out", str(out), "--fd", fd_fmu, "--law", "2", "--threshold-mode", "1",
-                     "--actuator-observer", "2", "--noise-margin", "1"]) == 0
+    assert cli.main(["commission", str(excitation_log), "--out", str(out), "--fd", fd_fmu, "--law", "2",
+                     "--threshold-mode", "1", "--actuator-observer", "2", "--noise-margin", "1"]) == 0
     values = json.loads(out.read_text())
     assert values["actuator_observer"] == 2 and values["law"] == 2
     log = idf.read_log(excitation_log)
@@ -329,9 +330,9 @@ def test_the_fixed_threshold_covers_what_the_allowances_leave_and_the_sliding_fl
 
 def test_an_fd_that_is_not_there_or_no_fmu_is_refused_naming_it(excitation_log, tmp_path, capsys):
     out = tmp_path / "fd.json"
-    assert com.main([excitation_log, "--fd", str(tmp_path / "none.fmu"), "--out", str(out)]) == 2
+    assert cli.main(["commission", excitation_log, "--fd", str(tmp_path / "none.fmu"), "--out", str(out)]) == 2
     assert f"--fd {tmp_path / 'none.fmu'}: no such FMU" in capsys.readouterr().err
     (tmp_path / "text.fmu").write_text("not a zip")
-    assert com.main([excitation_log, "--fd", str(tmp_path / "text.fmu"), "--out", str(out)]) == 2
+    assert cli.main(["commission", excitation_log, "--fd", str(tmp_path / "text.fmu"), "--out", str(out)]) == 2
     assert "not an FMU FMPy can read (BadZipFile" in capsys.readouterr().err
     assert not out.exists()

@@ -18,7 +18,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from manipulator_fd import identify, mujoco_plant as mp
+from manipulator_fd import cli, identify, mujoco_plant as mp
 from manipulator_fd.robots import export
 
 pytestmark = pytest.mark.timeout(120)
@@ -346,7 +346,7 @@ def test_the_log_round_trips_through_the_commissioning_reader(fault_free_ur5, tm
 
 def test_record_cli_writes_a_log(tmp_path, capsys):
     out = tmp_path / "rec.csv"
-    assert mp.main(["record", "--robot", "panda", "--out", str(out), "--duration", "0.3", "--no-friction"]) == 0
+    assert cli.main(["mujoco", "record", "--robot", "panda", "--out", str(out), "--duration", "0.3", "--no-friction"]) == 0
     t, tau, q_meas = mp.read_log(out)
     assert tau.shape == q_meas.shape == (301, 7) and t[-1] == pytest.approx(0.3)
     assert "effort limit" in capsys.readouterr().out
@@ -390,7 +390,7 @@ def test_joint_names_that_are_not_the_fd_fmus_are_named(exported, ur5_fd, tmp_pa
 def test_an_unknown_robot_and_a_missing_fmu_are_named(tmp_path, capsys):
     with pytest.raises(mp.PlantError, match="unknown robot 'ur10': one of ur5, panda"):
         mp.load_robot("ur10")
-    assert mp.main(["run", "--robot", "ur10"]) == 2
+    assert cli.main(["mujoco", "run", "--robot", "ur10"]) == 2
     assert "unknown robot 'ur10'" in capsys.readouterr().err
     with pytest.raises(mp.PlantError, match=r"nothere\.fmu: no such FMU"):
         mp.fd_joints(tmp_path / "nothere.fmu")

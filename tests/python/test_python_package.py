@@ -1,5 +1,6 @@
-"""The Python package (pyproject.toml): `pip install .` gives the `manipulator-fd` command, whose
-commands are the modules' command lines."""
+"""The Python package (pyproject.toml): `pip install .` gives the `manipulator-fd` command, one
+package (manipulator_fd/cli/, one module per command) over library modules that parse no
+arguments; `python -m manipulator_fd.MODULE` is an alias of its command."""
 
 import os
 import subprocess
@@ -29,11 +30,35 @@ def test_pip_install_gives_the_manipulator_fd_command(tmp_path):
     assert bad.returncode == 2 and "--fd dist/ManipulatorFD.fmu: no such FMU" in bad.stderr
 
 
-def test_every_command_is_a_module_with_a_command_line():
+PACKAGE = ROOT / "python" / "manipulator_fd"
+
+
+def test_every_command_is_a_cli_module_whose_help_exits_with_0(capsys):
+    """Each command of COMMANDS has its module cli/<command>.py with `parser` and `run`, its
+    library module ends with the alias `python -m manipulator_fd.<module>`, and `manipulator-fd
+    <command> --help` (argparse's SystemExit turned into the return code) exits with 0."""
     import importlib
 
     for command, (module, _) in cli.COMMANDS.items():
-        assert callable(importlib.import_module(f"manipulator_fd.{module}").main), command
+        mod = importlib.import_module(f"manipulator_fd.cli.{command}")
+        assert callable(mod.parser) and callable(mod.run) and mod.__doc__, command
+        assert mod.parser().prog == f"manipulator-fd {command}", command
+        library = PACKAGE / (module.replace(".", "/") + ("/__main__.py" if (PACKAGE / module).is_dir() else ".py"))
+        assert f'main(["{command}", *sys.argv[1:]])' in library.read_text(), library
+        assert cli.main([command, "--help"]) == 0, command
+        assert capsys.readouterr().out.startswith(f"usage: manipulator-fd {command} "), command
+    assert sorted(p.stem for p in (PACKAGE / "cli").glob("*.py") if p.stem != "__init__") == sorted(cli.COMMANDS)
+
+
+def test_no_module_outside_cli_imports_argparse():
+    """The library modules parse no arguments: only manipulator_fd/cli/ imports argparse."""
+    import re
+
+    found = [str(p.relative_to(PACKAGE)) for p in PACKAGE.rglob("*.py")
+             if "cli" not in p.relative_to(PACKAGE).parts[:1]
+             and re.search(r"^\s*(import argparse|from argparse import)", p.read_text(), re.M)]
+    assert not found, found
+    assert all("import argparse" in (PACKAGE / "cli" / f"{c}.py").read_text() for c in cli.COMMANDS)
 
 
 def test_an_unknown_command_is_named_and_exits_with_2(capsys):

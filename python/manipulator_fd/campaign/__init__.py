@@ -1,9 +1,10 @@
 """Fault-injection campaigns: Monte-Carlo studies of detection, isolation, false alarms and delay
 of ManipulatorFD.fmu coupled with ManipulatorPlant.fmu.
 
-    python -m manipulator_fd.campaign CAMPAIGN.toml [--out DIR] [--workers N]
-                                      [--scheduler ADDRESS] [--resume] [--dist dist]
-                                      [--run-timeout SECONDS] [--no-worker-timeout SECONDS]
+    manipulator-fd campaign CAMPAIGN.toml [--out DIR] [--workers N] [--scheduler ADDRESS] [--resume]
+
+(``run``; ``manipulator-fd campaign --help`` lists the options; ``python -m manipulator_fd.campaign``
+is the same.)
 
 - ``spec``: the campaign file (TOML) -> a deterministic list of scenarios with stable run ids;
 - ``task``: one scenario through ``master.simulate`` and ``metrics.evaluate`` -> its row;

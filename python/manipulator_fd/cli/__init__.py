@@ -1,20 +1,23 @@
 """The project's one command line, ``manipulator-fd COMMAND [ARGS]`` (the console script of
-pyproject.toml; ``python -m manipulator_fd`` is the same). Each command is a module's own command
-line, also reachable as ``python -m manipulator_fd.MODULE``; ``manipulator-fd COMMAND --help``
-lists its options."""
+pyproject.toml; ``python -m manipulator_fd`` is the same). Each command is one module of this
+package, ``cli/<command>.py``: its ``parser()`` (the options) and ``run(args)`` (the output and
+the exit code) over the library module that does the work, which parses no arguments;
+``python -m manipulator_fd.MODULE`` stays an alias of its command. ``manipulator-fd COMMAND
+--help`` lists a command's options."""
 
 from __future__ import annotations
 
 import importlib
 import sys
 
-#: Command -> (module, what it does).
+#: Command -> (the library module it runs, also ``python -m manipulator_fd.<module>``; what it
+#: does). The command's own module is ``manipulator_fd.cli.<command>``.
 COMMANDS = {
     "demo": ("demo", "the paper's scenarios through the coupled FMUs, a table and the plots"),
     "identify": ("identify", "the 3-link's model from a fault-free log"),
     "commission": ("commission", "an FD's model and thresholds from a fault-free log (3-link or any chain)"),
     "calibrate": ("calibrate", "the 3-link FD's thresholds from fault-free runs of its plant"),
-    "campaign": ("campaign.__main__", "a fault-injection campaign (TOML) on local processes or Dask"),
+    "campaign": ("campaign", "a fault-injection campaign (TOML) on local processes or Dask"),
     "arm": ("arm", "a robot FD's thresholds from runs of its chain plant (calibrate), or its diagnosis (diagnose)"),
     "robots": ("robots", "write a shipped robot's URDF and side file (ur5, panda)"),
     "container": ("container", "the plant and FD FMUs in one container FMU"),
@@ -28,22 +31,24 @@ def usage() -> str:
     return f"usage: manipulator-fd COMMAND [ARGS]   (manipulator-fd COMMAND --help)\n\ncommands:\n{rows}\n"
 
 
+def command(name: str):
+    """The module of command `name` (its ``parser`` and ``run``), imported on first use."""
+    return importlib.import_module(f"{__name__}.{name}")
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     if not argv or argv[0] in ("-h", "--help"):
         print(usage(), end="")
         return 0 if argv else 2
-    command, rest = argv[0], argv[1:]
-    if command not in COMMANDS:
-        print(f"manipulator-fd: unknown command {command!r}\n{usage()}", end="", file=sys.stderr)
+    name, rest = argv[0], argv[1:]
+    if name not in COMMANDS:
+        print(f"manipulator-fd: unknown command {name!r}\n{usage()}", end="", file=sys.stderr)
         return 2
-    module = importlib.import_module(f"manipulator_fd.{COMMANDS[command][0]}")
+    cmd = command(name)
     try:
-        code = module.main(rest)
+        code = cmd.run(cmd.parser().parse_args(rest))
     except SystemExit as e:  # argparse's --help and usage errors
         code = e.code
     return code if isinstance(code, int) else (0 if code is None else 1)
 
-
-if __name__ == "__main__":
-    raise SystemExit(main())
