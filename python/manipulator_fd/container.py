@@ -99,7 +99,7 @@ def rules(start: dict[str, float | int]) -> str:
 
 def build(dist: str | os.PathLike, out: str | os.PathLike, start: dict, sequential: bool = False) -> Path:
     """Write the description and the container FMU into `out`; return the FMU's path."""
-    out = Path(out)
+    out = Path(out).resolve()  # fmucontainer runs in `out` and is given it: a relative path would not resolve there
     out.mkdir(parents=True, exist_ok=True)
     for f in (PLANT, FD):
         shutil.copyfile(Path(dist) / f, out / f)

@@ -5,6 +5,7 @@ mode the FD runs that one step ahead. Every run's log is checked: no warning or 
 the runtime's fixed preamble, neither through the FMI logger nor on the process's stdout/stderr."""
 
 import ctypes
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -70,6 +71,16 @@ def test_fmpy_s_default_logger_works_after_a_run(dist, tmp_path, capfd):
     simulate_fmu(str(fmu), stop_time=2e-3, step_size=1e-3)
     ctypes.CDLL(None).fflush(None)
     assert "[ERROR] Solver configure...." in capfd.readouterr().out.splitlines()
+
+
+def test_the_command_builds_into_a_relative_out(dist, tmp_path, monkeypatch, capsys):
+    """`manipulator-fd container` with its default, relative --out (fmucontainer runs inside it)."""
+    from manipulator_fd import cli
+
+    monkeypatch.chdir(tmp_path)
+    assert cli.main(["container", "--dist", str(Path(dist).resolve()), "--out", "out/container"]) == 0
+    fmu = Path(capsys.readouterr().out.strip())
+    assert fmu.is_file() and fmu.parent == tmp_path / "out" / "container", fmu
 
 
 @pytest.mark.parametrize("scenario,law", CASES, ids=[f"{s.name}-{l}" for s, l in CASES])

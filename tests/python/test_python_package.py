@@ -65,3 +65,17 @@ def test_an_unknown_command_is_named_and_exits_with_2(capsys):
     assert cli.main(["simulate"]) == 2
     assert "unknown command 'simulate'" in capsys.readouterr().err
     assert cli.main([]) == 2 and cli.main(["--help"]) == 0
+
+
+def test_a_file_or_value_the_user_got_wrong_is_one_line_and_exit_2(tmp_path, capsys):
+    """No traceback for a user's error: the command, the file or the value, exit code 2."""
+    bad_toml = tmp_path / "bad.toml"
+    bad_toml.write_text("[campaign\n")
+    cases = [(["campaign", str(tmp_path / "none.toml")], "none.toml: No such file or directory"),
+             (["campaign", str(bad_toml)], "manipulator-fd campaign: "),
+             (["container", "--start", "law"], "--start 'law': expected NAME=VALUE"),
+             (["demo", "--dist", str(tmp_path)], "ManipulatorFD.fmu: No such file or directory")]
+    for argv, message in cases:
+        assert cli.main(argv) == 2, argv
+        err = capsys.readouterr().err
+        assert message in err and "Traceback" not in err, (argv, err)

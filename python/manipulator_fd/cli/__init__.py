@@ -8,7 +8,13 @@ the exit code) over the library module that does the work, which parses no argum
 from __future__ import annotations
 
 import importlib
+import json
 import sys
+import tomllib
+
+#: What a user's input can make the library raise: bad JSON or TOML, a value the library
+#: refuses. Reported as one line and exit code 2, like an option argparse refuses.
+UserError = (json.JSONDecodeError, tomllib.TOMLDecodeError, ValueError)
 
 #: Command -> (the library module it runs, also ``python -m manipulator_fd.<module>``; what it
 #: does). The command's own module is ``manipulator_fd.cli.<command>``.
@@ -50,5 +56,11 @@ def main(argv: list[str] | None = None) -> int:
         code = cmd.run(cmd.parser().parse_args(rest))
     except SystemExit as e:  # argparse's --help and usage errors
         code = e.code
+    except OSError as e:  # a file the user named that cannot be read or written
+        print(f"manipulator-fd {name}: {e.filename or ''}: {e.strerror or e}", file=sys.stderr)
+        return 2
+    except UserError as e:
+        print(f"manipulator-fd {name}: {e}", file=sys.stderr)
+        return 2
     return code if isinstance(code, int) else (0 if code is None else 1)
 

@@ -21,6 +21,9 @@ def parser() -> argparse.ArgumentParser:
 
 
 def run(args) -> int:
+    bad = [s for s in args.start if "=" not in s]
+    if bad:
+        parser().error(f"--start {bad[0]!r}: expected NAME=VALUE")
     start = dict(s.split("=", 1) for s in args.start)
     fmu = container.build(args.dist, args.out, start, args.sequential)
     print(fmu)
