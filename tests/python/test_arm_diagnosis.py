@@ -24,7 +24,7 @@ import pytest
 
 from manipulator_fd import arm
 
-pytestmark = pytest.mark.timeout(1200)
+pytestmark = [pytest.mark.timeout(1200), pytest.mark.experiment]
 
 ROBOTS = ("ur5", "panda")
 
