@@ -25,7 +25,7 @@ use super::dynamics::AtQBar;
 use super::filter::{ChatterFilter, MatrixFilter, TS, VectorFilter};
 use super::gos::GosBank;
 use super::isolation::{Isolation, isolate};
-use super::kink::KinkDetector;
+use super::kink::{self, KinkDetector};
 use super::latch::{Change, Latch, LatchSamples, Latcher};
 use super::momentum::{self, MomentumObserver};
 use super::params::{ActuatorObserver, FdParamError, FdParams};
@@ -501,6 +501,11 @@ where
             ThresholdMode::Configuration => self.params.t_tau + self.load_filter.step(&load),
         };
         self.samples += 1;
+        if self.samples < self.settle_samples + kink::WA as u64 {
+            // A kink is decided WA samples after its centre: one whose centre lies before
+            // t_settle is not evaluated, like a residual there.
+            self.kink_slope = [0.0; N];
+        }
         if self.samples >= self.settle_samples {
             self.r_tau = actuator_residuals(dtau_hat, &self.t_tau_eff);
             self.r_q = sensor_residuals(&rho_filtered, &self.params.t_q);
@@ -1160,6 +1165,50 @@ mod tests {
             "{:?}",
             o.events
         );
+    }
+
+    /// A sensor-3 ramp of 0.5 rad/s from 10 ms before t_settle = 1 s: q̄_3's slope steps there.
+    fn ramp_before_settling(t: f64) -> (Vector3<f64>, Vector3<f64>) {
+        (
+            Vector3::zeros(),
+            Vector3::new(0.0, 0.0, 0.5 * (t - 0.99).max(0.0)),
+        )
+    }
+
+    #[test]
+    fn a_kink_whose_centre_lies_before_t_settle_is_not_evaluated() {
+        // Decided WA samples after its centre, the kink at 0.99 s would be raised at 1.015 s,
+        // after t_settle, from a window that straddles the settling.
+        let p = test_params(Law::SuperTwisting, 1e-3);
+        let mut sim = Sim::new(Coupled3::default(), p, ramp_before_settling);
+        let mut raised = Vec::new();
+        while sim.fd.time() < 1.2 - 0.5 * TS {
+            let t = sim.fd.time();
+            sim.advance(t + TS);
+            if sim.fd.q_kink()[2] {
+                raised.push(sim.fd.time());
+            }
+        }
+        assert!(raised.is_empty(), "kink of q̄_3 raised at {raised:?}");
+        // The same ramp from 1.1 s, its centre after t_settle, is a kink.
+        fn ramp_after_settling(t: f64) -> (Vector3<f64>, Vector3<f64>) {
+            (
+                Vector3::zeros(),
+                Vector3::new(0.0, 0.0, 0.5 * (t - 1.1).max(0.0)),
+            )
+        }
+        let p = test_params(Law::SuperTwisting, 1e-3);
+        let mut sim = Sim::new(Coupled3::default(), p, ramp_after_settling);
+        let mut first = None;
+        while first.is_none() && sim.fd.time() < 1.3 {
+            let t = sim.fd.time();
+            sim.advance(t + TS);
+            if sim.fd.q_kink()[2] {
+                first = Some(sim.fd.time());
+            }
+        }
+        let first = first.expect("the ramp from 1.1 s kinks q̄_3");
+        assert!((1.1..1.1 + 0.04).contains(&first), "kink raised at {first}");
     }
 
     #[test]
