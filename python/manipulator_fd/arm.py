@@ -7,7 +7,7 @@
 
 The gains are the FD FMU's own (`cargo build-fmu --robot` designs them: the bounds of the unknown
 input of the observers measured on that arm's plant with the design faults and the model error,
-turned into gains by the rules (8) and (11), build-fmu/src/design.rs), or those of `--gains
+turned into gains by the rules (8) and (11), tools/build-fmu/src/design.rs), or those of `--gains
 GAINS.json` (`cargo build-fmu design --robot URDF --json GAINS.json` writes them). The thresholds are calibrated here as for the 3-link
 arm (`calibrate.py`): margin x the largest fault-free residual after t_settle, over a tuning set
 of fault-free runs of plants whose per-body masses, inertias, rotor inertias and viscous

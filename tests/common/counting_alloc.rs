@@ -1,6 +1,6 @@
 //! A global allocator that counts the allocations of the current thread (the test harness runs
 //! other tests concurrently), for the no-allocation-per-step tests. Shared by
-//! `tests/no_alloc.rs` and `system/tests/no_alloc.rs` (through `#[path]`).
+//! `fmus/fd/tests/no_alloc.rs` and `fmus/system/tests/no_alloc.rs` (through `#[path]`).
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;

@@ -1,7 +1,7 @@
 //! A wall-clock bound on a test (the test harness has none): a watchdog thread that ends the test
 //! process, naming the test, when it is still running at its bound, so a hang fails fast instead
 //! of holding `cargo test` (and CI) for ever. Shared through `#[path]` by the tests that couple
-//! long runs (`tests/`, `system/tests/`, `conformance/tests/`).
+//! long runs (`fmus/fd/tests/`, `fmus/system/tests/`, `conformance/tests/`).
 
 use std::io::Write;
 use std::sync::mpsc::{self, RecvTimeoutError, Sender};

@@ -36,7 +36,7 @@ OUT = Path(os.environ.get("PLATFORMS_OUT", REPO / "target" / "platforms"))
 DIST = OUT / "dist"
 FMUS = sorted(p.stem for p in DIST.glob("*.fmu")) or ["ManipulatorFD", "ManipulatorFDSystem", "ManipulatorPlant"]
 PLATFORMS = ["linux64", "win64", "aarch64-linux"]
-#: Windows system DLLs (build-fmu/src/binary.rs has the same list; api-ms-win-* are API sets).
+#: Windows system DLLs (tools/build-fmu/src/binary.rs has the same list; api-ms-win-* are API sets).
 SYSTEM_DLLS = {"advapi32.dll", "bcrypt.dll", "bcryptprimitives.dll", "kernel32.dll", "msvcrt.dll", "ntdll.dll",
                "ole32.dll", "shell32.dll", "ucrtbase.dll", "user32.dll", "userenv.dll", "ws2_32.dll"}
 AARCH64_RUNTIME = {"libc.so.6", "libm.so.6", "libgcc_s.so.1", "ld-linux-aarch64.so.1"}

@@ -1,4 +1,4 @@
-"""The built libraries as `cargo build-fmu inspect` reads them (build-fmu/src/binary.rs, the
+"""The built libraries as `cargo build-fmu inspect` reads them (tools/build-fmu/src/binary.rs, the
 packager's own check, with the `object` crate): format, machine, exports, needed libraries and
 symbol versions of an ELF or PE file, on any host and without binutils. Used by
 test_packaging.py and tests/platforms."""

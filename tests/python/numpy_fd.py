@@ -1,6 +1,6 @@
 """An independent NumPy implementation of the FD block of Fig. 1 of the paper (ManipulatorFD).
 
-Written from the paper (Sections III-V) and the FD FMU's documentation (src/fmu_doc.md: the
+Written from the paper (Sections III-V) and the FD FMU's documentation (fmus/fd/src/fmu_doc.md: the
 readings of the paper and the discretisation), not from the Rust code. It serves as the oracle of
 tests/python/test_oracle.py and as the baseline of scripts/bench.
 
@@ -11,7 +11,7 @@ B = sum_i m_i J_P,i^T J_P,i + I_i J_O,i^T J_O,i + diag(kr^2 Jm); C q_dot from th
 symbols of the first kind of B, with dB/dq_k from the second derivatives of the link positions;
 g = dU/dq. Nothing here shares a formula with crates/robot (which expands B in cosines).
 
-Discrete-time choices (src/fmu_doc.md's documented discretisation):
+Discrete-time choices (fmus/fd/src/fmu_doc.md's documented discretisation):
 
 * every observer, the differentiator and the suboptimal integrators use explicit Euler on the
   internal step h, with tau and q_bar held over the 1 ms sample, Ts / h steps per sample;
@@ -52,7 +52,7 @@ mean of r (r after each step), through the filter (12) when momentum_filter is t
 threshold mode 2 as above (B(q_bar), g(q_bar)). The UIO does not run: q_hat = q_bar, qd_hat =
 v_hat of the last step. The GOS is unchanged.
 
-The super-twisting refinements (law 1, UIO only; beyond the paper, src/fmu_doc.md): with
+The super-twisting refinements (law 1, UIO only; beyond the paper, fmus/fd/src/fmu_doc.md): with
 st_extrapolate_q the UIO's position error at step s of a sample is q_bar + chi2_0 s h - chi1, where
 chi2_0 is the UIO's chi2 at the sample's first step (the model stays evaluated at q_bar); with
 st_chatter_cutoff = f_c > 0 the sample mean of B(q_bar) z2 goes through a second-order

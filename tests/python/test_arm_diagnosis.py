@@ -4,7 +4,7 @@
 For each robot, the workflow of docs/robots.md ("Your own arm"):
 1. gains: the FD FMU's own, designed by `cargo build-fmu --robot` from the bounds of the
    observers' unknown input with 10 %-of-rated-torque actuator steps on plants 2 % off, turned
-   into gains by the rules (8) and (11) (build-fmu/src/design.rs);
+   into gains by the rules (8) and (11) (tools/build-fmu/src/design.rs);
 2. thresholds: `python -m manipulator_fd.arm calibrate`, 1.25 x the largest fault-free residual
    over a tuning set (2 nominal plants and 8 plants with every body's m, I, Jm, Fv independently
    off by up to +-2 %, seed 100), both laws, at the plant's sensor noise and at twice it;

@@ -50,7 +50,7 @@ def test_no_file_cites_a_path_outside_the_repository():
         except UnicodeDecodeError:
             continue  # a binary file
         cited += [f"{name}:{text.count(chr(10), 0, m.start()) + 1}: {m.group()}" for m in OUTSIDE.finditer(text)]
-    assert not cited, "cite the paper by title and the readings by src/fmu_doc.md: " + "; ".join(cited)
+    assert not cited, "cite the paper by title and the readings by fmus/fd/src/fmu_doc.md: " + "; ".join(cited)
 
 
 @pytest.mark.parametrize("page", PAGES, ids=lambda p: str(p.relative_to(ROOT)))

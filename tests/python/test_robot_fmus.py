@@ -1,8 +1,8 @@
 """The FMUs of `cargo build-fmu --robot`: a robot's FD and plant read its URDF from their
 resources at fmi2Instantiate, validate with no message, refuse resources edited after packaging,
 and give one diagnosis in every importer's order. (That the chain FD and plant on the project's
-own 3-link URDF are the closed-form ones is checked in-process: tests/chain_fd.rs,
-plant/tests/chain.rs.)
+own 3-link URDF are the closed-form ones is checked in-process: fmus/fd/tests/chain_fd.rs,
+fmus/plant/tests/chain.rs.)
 
 Built by `scripts/robot-fmus` (./test runs it) into dist/: the UR5 and the Panda.
 """
@@ -60,7 +60,7 @@ def test_the_robot_fd_validates_and_carries_its_robot(ur5_fd):
 
 
 def test_the_robot_fd_carries_the_start_values_designed_for_its_arm(ur5_fd):
-    """resources/fd.toml (build-fmu/src/design.rs) is what the modelDescription says, bit for
+    """resources/fd.toml (tools/build-fmu/src/design.rs) is what the modelDescription says, bit for
     bit: gains and thresholds of the UR5, not the 3-link's cycled over the joints."""
     import tomllib
     with zipfile.ZipFile(ur5_fd) as z:

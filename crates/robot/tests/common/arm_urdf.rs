@@ -1,7 +1,7 @@
 //! A generated serial arm as URDF text, for the tests and benchmarks that need an N-joint chain
 //! whose inertial values do not matter (no allocation, cost against N): N revolute joints with
 //! alternating axes, 0.15 m apart, links lighter outwards, and a fixed tool link. Shared through
-//! `#[path]` by crates/robot/tests/chain_no_alloc.rs, tests/no_alloc.rs and benches/common/arms.rs.
+//! `#[path]` by crates/robot/tests/chain_no_alloc.rs, fmus/fd/tests/no_alloc.rs and fmus/fd/benches/common/arms.rs.
 
 /// The URDF of the generated N-joint arm (N ≤ 7 keeps every mass positive).
 pub fn arm_urdf(n: usize) -> String {
