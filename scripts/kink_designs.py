@@ -5,7 +5,7 @@ after 1 s (as `commission` sets it), on drawn plants (identify.drawn_plant) at n
 
 - `model-free`: the second difference of q̄ against the mean of the 5 samples after and before it
   (the FD's kink test before commit d84f05e; margin 1.5, as it was commissioned);
-- `model`: fmus/fd/src/fd/kink.rs, `commission.kink_statistic`: what the model (the drawn plant's own
+- `model`: crates/fd/src/kink.rs, `commission.kink_statistic`: what the model (the drawn plant's own
   parameters, as `commission` identifies them to 0.1 %) does not explain of q̄, a slope change
   against acceleration steps (margin `commission.KINK_MARGIN`).
 

@@ -11,7 +11,7 @@ Jm and viscous frictions Fv are each off by an independent uniform draw in [-10 
 and the law under test; the residual signals |dtau_hat_j| (13) and |rho_k^(i)|, k != i
 (19)-(20), are taken after t_settle = 1 s. They do not depend on the thresholds, so one
 calibration run per law gives the maxima; the thresholds printed last are margin x the larger
-of the two laws' maxima, the one set the FMU uses for both (fmus/fd/src/defaults.rs).
+of the two laws' maxima, the one set the FMU uses for both (crates/fd/src/defaults.rs).
 
 ``--actuator-observer 2`` runs the same set with the generalized-momentum observer making Δτ̂
 (``actuator_observer`` = 2): T_tau is then that observer's (the written JSON also holds
@@ -24,7 +24,7 @@ Why no coherent +-10 % plant: all masses, inertias, rotor inertias and viscous f
 error of the nominal model: as large as the paper's -50 N.m actuator-1 fault. A threshold above
 it (1.25 x 47 = 59 N.m) would never detect that fault, so no fixed threshold on |dtau_hat| (13)
 can serve both: a limit of fixed thresholds on (13) with a +-10 % model error, stated in
-fmus/fd/src/defaults.rs, not a case a calibration can cover. Independent draws (the errors of an
+crates/fd/src/defaults.rs, not a case a calibration can cover. Independent draws (the errors of an
 identification are not all of one sign) give 18-34 N.m.
 """
 

@@ -28,7 +28,7 @@ serial arm").
    higher than the log).
 3. ``--out``: one JSON object of FD start values, the identified model and T_tau[1..3], T_q[1..3],
    and T_kink[1..3] = 3 × the largest kink statistic of q̄ in the log with the identified model
-   (fmus/fd/src/fd/kink.rs: what the model and the sensor noise leave of q̄ sets how slow a ramp can be
+   (crates/fd/src/kink.rs: what the model and the sensor noise leave of q̄ sets how slow a ramp can be
    told from them).
    With ``--law``, the thresholds of that law and ``law`` itself; without, the larger of the two
    laws' thresholds, one file that serves both (as the FMU's defaults do).
@@ -82,7 +82,7 @@ MARGIN = 1.25
 #: actuator fault that sharpens the reversal reached 1.5 x it, all of a 1.5 x threshold
 #: (scripts/kink_designs.py, plants 3-5), so 3.
 KINK_MARGIN = 3.0
-#: The kink test's window (fmus/fd/src/fd/kink.rs): WB samples before the centre, WA after, acceleration
+#: The kink test's window (crates/fd/src/kink.rs): WB samples before the centre, WA after, acceleration
 #: steps within +-D samples of it, and the share RHO_MIN of the slope change's fit that no
 #: acceleration step may reach.
 KINK_WB, KINK_WA, KINK_D, KINK_RHO_MIN = 40, 25, 3, 0.8
@@ -96,7 +96,7 @@ KINK_PROBE = 1e-9
 
 def model_acceleration(tau: np.ndarray, q_meas: np.ndarray, fd_params: dict) -> np.ndarray:
     """f̂(q̄, q̄̇, τ) = B⁻¹(q̄)(τ − n(q̄, q̄̇)) of the FD's model at every sample, q̄̇ the central
-    difference (NaN at the first and last sample), as fmus/fd/src/fd/kink.rs evaluates it."""
+    difference (NaN at the first and last sample), as crates/fd/src/kink.rs evaluates it."""
     p = {**ident.DATA_SHEET, **fd_params}
     beta = ident.base_parameters(p)
     l, g, vc = ident.vec(p, "l"), p["g"], p["coulomb_velocity"]
@@ -125,7 +125,7 @@ def _kink_basis():
 
 
 def kink_statistic(tau: np.ndarray, q_meas: np.ndarray, fd_params: dict) -> np.ndarray:
-    """|ĉ_j| of fmus/fd/src/fd/kink.rs at every centre sample where ρ_j > KINK_RHO_MIN (0 elsewhere and
+    """|ĉ_j| of crates/fd/src/kink.rs at every centre sample where ρ_j > KINK_RHO_MIN (0 elsewhere and
     where the window does not fit), shape (n, 3): q̄ less the double sum of the model's f̂, a
     slope change at the centre against acceleration steps around it, with a quadratic nuisance."""
     from numpy.lib.stride_tricks import sliding_window_view
@@ -159,7 +159,7 @@ def kink_thresholds(log: ident.Log, t_settle: float, fd_params: dict, margin: fl
     """{"T_kink[j]": margin x the largest kink statistic of q_meas_j after t_settle with the FD's
     model `fd_params` (the FD raises no q_kink before), at least KINK_FLOOR}, over the log and,
     with `noise_margin` > 1, `noisier(log, noise_margin)`: since the first kink of a run opens an
-    episode (fmus/fd/src/fd/latch/evidence.rs), a kink of the noise alone is a false alarm, and T_kink
+    episode (crates/fd/src/latch/evidence.rs), a kink of the noise alone is a false alarm, and T_kink
     must hold at the noise the residual thresholds hold at (NOISE_MARGIN). Set on the log alone, T_kink let
     one of 20 runs of 600 s at noise x 2 on drawn plant 36 latch sensor 3 (super-twisting, 263.5 s,
     no residual raised)."""

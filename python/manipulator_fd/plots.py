@@ -62,7 +62,7 @@ FAULT_COLOR = {"none": "0.92", "actuator": "#9ecae1", "sensor": "#fdd0a2", "seve
 
 
 def fault_name(code: int, n: int = len(JOINTS)) -> str:
-    """The name of an FD fault code (fmus/fd/src/fd/isolation.rs): 0 none, i actuator i, n + i sensor i,
+    """The name of an FD fault code (crates/fd/src/isolation.rs): 0 none, i actuator i, n + i sensor i,
     2n + 1 several actuators, -1 unknown."""
     if code == 0:
         return "none"

@@ -1,4 +1,4 @@
-"""A Python port of the FD's kink test (fmus/fd/src/fd/kink.rs, `KinkDetector::push`), to try variants of
+"""A Python port of the FD's kink test (crates/fd/src/kink.rs, `KinkDetector::push`), to try variants of
 its model f̂ on recorded runs without a Rust change. f̂ is the FD's forward dynamics
 B⁻¹(τ − C q̇ − g − F_v q̇ − F_c tanh(q̇ / v_c)), evaluated here with MuJoCo on the arm's nominal
 model (the URDF's values; B, C q̇ + g agree with the FD's chain to 1e-15, docs/mujoco.md), so the

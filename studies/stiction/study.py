@@ -95,7 +95,7 @@ def since_breakaway(st: np.ndarray) -> np.ndarray:
 
 
 def r_q_offline(rho: np.ndarray, t_q: np.ndarray) -> np.ndarray:
-    """Table I's r_q from the filtered injections rho[k, i, j] = ρ_j^(i) (fmus/fd/src/fd/residuals.rs)."""
+    """Table I's r_q from the filtered injections rho[k, i, j] = ρ_j^(i) (crates/fd/src/residuals.rs)."""
     act = np.zeros((rho.shape[0], N), int)
     for i in range(N):
         o = [k for k in range(N) if k != i]

@@ -1,5 +1,5 @@
 """The FD FMU's default thresholds are the output of the calibration command on the default plant
-(`python -m manipulator_fd.calibrate`), to the digits written in fmus/fd/src/defaults.rs."""
+(`python -m manipulator_fd.calibrate`), to the digits written in crates/fd/src/defaults.rs."""
 
 import numpy as np
 from fmpy import read_model_description

@@ -87,7 +87,7 @@ def test_the_output_is_the_identified_model_and_margin_times_the_replayed_maxima
 
 @pytest.mark.timeout(120)
 def test_t_kink_holds_at_the_noise_margin(deployed, excitation_log):
-    """A run's first kink opens an episode (fmus/fd/src/fd/latch/evidence.rs), so a kink of the noise
+    """A run's first kink opens an episode (crates/fd/src/latch/evidence.rs), so a kink of the noise
     alone is a false alarm: T_kink covers the log replayed with its noise x NOISE_MARGIN, as T_tau
     and T_q do. Set on the log alone it let a run of 600 s at noise x 2 latch sensor 3 (drawn
     plant 36)."""

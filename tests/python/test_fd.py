@@ -72,7 +72,7 @@ def test_the_papers_experiments(paper_runs, law, scenario):
 
 #: Faults outside the paper's set: other sizes (down to 2-3 x the thresholds), onset times, ramp
 #: profiles and noise seeds. Minimum sizes that the defaults isolate: |dtau| > T_tau (42, 14.2,
-#: 1.1 N.m), sensor steps of about 4, 5, 8 deg (fmus/fd/src/defaults.rs, "What the defaults achieve").
+#: 1.1 N.m), sensor steps of about 4, 5, 8 deg (crates/fd/src/defaults.rs, "What the defaults achieve").
 OTHERS = [
     actuator(1, -80.0, 3.3, 6.3),
     actuator(1, +58.0, 2.654, 6.0, fault_profile=2, fault_ramp_time=0.56),

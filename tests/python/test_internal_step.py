@@ -1,5 +1,5 @@
 """The FD FMU warns at initialization when `internal_step` differs from the step its default
-thresholds T_tau, T_q were calibrated at (0.25 ms, fmus/fd/src/defaults.rs): fmi2ExitInitializationMode
+thresholds T_tau, T_q were calibrated at (0.25 ms, crates/fd/src/defaults.rs): fmi2ExitInitializationMode
 returns fmi2Warning with a message naming the parameter, its value and the calibrated step."""
 
 import pytest

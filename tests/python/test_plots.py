@@ -13,7 +13,7 @@ FLAGS = ["r_tau[1]", "r_tau[2]", "r_tau[3]", "r_q[1]", "r_q[2]", "r_q[3]"]
 
 
 def test_fault_codes_by_name():
-    # The codes of fmus/fd/src/fd/isolation.rs for 3 joints.
+    # The codes of crates/fd/src/isolation.rs for 3 joints.
     names = {0: "none", 1: "actuator 1", 3: "actuator 3", 4: "sensor 1", 6: "sensor 3",
              7: "several actuators", -1: "unknown"}
     assert {c: plots.fault_name(c) for c in names} == names

@@ -12,7 +12,7 @@
 //!   (f⁺ of (8)) and max |φ̇_j| (the rate part of the suboptimal law's (11)), fault-free (the
 //!   plant's noise; every body's m, I, J_m, F_v × (1 ± `error`)) and with an actuator step of
 //!   `fault` × τ_max,j on every joint (nominal, and both corners), no noise. The gains follow by
-//!   `Gains::from_bounds` (fmus/fd/src/defaults.rs); Kp of the GOS loops (18) is max(12, 1.2 × the
+//!   `Gains::from_bounds` (crates/fd/src/defaults.rs); Kp of the GOS loops (18) is max(12, 1.2 × the
 //!   largest gravity stiffness (B⁻¹ ∂g/∂q)_ii seen), Kd = 2√Kp.
 //! - **Thresholds**, as `arm calibrate` sets them: over fault-free runs of `t_end` of the
 //!   nominal plant and both corners, each at the plant's noise and at `noise_margin` × it, with

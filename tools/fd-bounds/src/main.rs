@@ -1,6 +1,6 @@
 //! Bounds of the unknown input of the observers on the default plant, for the gain rules (8)
 //! and (11): `cargo run --release -p fd-bounds` (the numbers are quoted in
-//! fmus/fd/src/defaults.rs).
+//! crates/fd/src/defaults.rs).
 //!
 //! With the true state (q, q̇) of the plant and the nominal model of the observers
 //! ([`nominal`], the plant's arm with its Coulomb friction), the unknown input seen by
@@ -13,9 +13,9 @@
 //! (−50, −20, −10 N·m on joints 1, 2, 3 at 5 s, no noise) on the nominal and on both ±10 % plants,
 //! since the observers must follow a fault on a plant with model error too.
 
+use fd::defaults::nominal;
 use fmi2::log::LogSink;
 use fmi2::{InstanceContext, Logger, Model};
-use manipulator_fd::defaults::nominal;
 use manipulator_plant::Plant;
 use manipulator_plant::fault::{FaultKind, FaultProfile};
 use robot::{Manipulator, Planar3, Vector};

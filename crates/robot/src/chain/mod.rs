@@ -536,7 +536,8 @@ fn check_body(j: &ChainJoint) -> Result<(), ChainError> {
 }
 
 /// Symmetric (to rounding) with no eigenvalue below −1e-12 of the largest entry: a link's own
-/// inertia (zero for a point mass).
+/// inertia (zero for a point mass). Used by the URDF reader only.
+#[cfg(feature = "urdf")]
 pub(crate) fn positive_semi_definite(i: &Matrix3<f64>) -> bool {
     let scale = i.amax();
     if !i.iter().all(|x| x.is_finite()) {

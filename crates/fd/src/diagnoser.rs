@@ -686,12 +686,12 @@ impl<const N: usize, R: Manipulator<N>> Diagnoser<N, R> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::fd::differentiator::DiffOrder;
-    use crate::fd::filter::FilterCoefficients;
-    use crate::fd::laws::Law;
-    use crate::fd::params::ActuatorObserver;
-    use crate::fd::residuals::{Activity, ThresholdMode, observer_activity};
-    use crate::fd::test_models::{Coupled3, DoubleIntegrator, rk4_step};
+    use crate::differentiator::DiffOrder;
+    use crate::filter::FilterCoefficients;
+    use crate::laws::Law;
+    use crate::params::ActuatorObserver;
+    use crate::residuals::{Activity, ThresholdMode, observer_activity};
+    use crate::test_models::{Coupled3, DoubleIntegrator, rk4_step};
     use nalgebra::Vector3;
     use robot::math;
 

@@ -96,7 +96,7 @@ pub fn decay<const N: usize>(k_o: &Vector<N>, h: f64) -> Vector<N> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::fd::test_models::rk4_step;
+    use crate::test_models::rk4_step;
     use nalgebra::Vector3;
     use robot::{Manipulator, Planar3, math};
 

@@ -28,7 +28,7 @@
 //!   `t_confirm` of evidence for sensor j at once: a sensor step too small to raise the GOS
 //!   residuals for long is still isolated.
 //! - **A kink** of q̄_j (the FD's `q_kink`, a slope change the torque does not explain,
-//!   [`crate::fd::kink`]: a sensor ramp's start, which makes no jump) marks the episode like a
+//!   [`crate::kink`]: a sensor ramp's start, which makes no jump) marks the episode like a
 //!   jump. Kinks each within `kink_memory` of the one before are one run, which marks the joint
 //!   that kinked first: a sensor ramp kinks its own joint first, and the model evaluated at the
 //!   faulty q̄_j may then kink another one (a friction switch at the wrong velocity). The first
@@ -44,7 +44,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::LatchSamples;
-use crate::fd::isolation::{Isolation, fitting_rows};
+use crate::isolation::{Isolation, fitting_rows};
 use robot::serde_array;
 
 /// What one sample is: its flag, its place in the episode, and the evidence it gives.

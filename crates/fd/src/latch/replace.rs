@@ -22,7 +22,7 @@
 //! A sensor fault's later patterns, once observer j has followed the faulty sensor or the arm
 //! has moved to where the gravity error of the wrong q̄_j exceeds T_τj, do not replace it:
 //! t_replace exceeds the net evidence for actuator j they gather (at most 431 samples over the
-//! coupled runs of `fmus/fd/src/defaults.rs`), while after an actuator fault it grows by 1 per sample.
+//! coupled runs of `crates/fd/src/defaults.rs`), while after an actuator fault it grows by 1 per sample.
 
 #![forbid(unsafe_code)]
 
@@ -30,8 +30,8 @@ use serde::{Deserialize, Serialize};
 
 use super::evidence::SampleEvidence;
 use super::{Latch, LatchSamples};
-use crate::fd::isolation::Isolation;
-use crate::fd::kink;
+use crate::isolation::Isolation;
+use crate::kink;
 
 /// May `new` replace the latched `old`?
 pub(super) fn refines(old: Isolation, new: Isolation) -> bool {

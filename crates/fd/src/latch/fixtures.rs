@@ -4,9 +4,9 @@
 #![forbid(unsafe_code)]
 
 pub(super) use super::{Change, LatchSamples, Latcher};
-pub(super) use crate::fd::isolation::Isolation;
-pub(super) use crate::fd::kink;
-pub(super) use crate::fd::test_models::{N, bits};
+pub(super) use crate::isolation::Isolation;
+pub(super) use crate::kink;
+pub(super) use crate::test_models::{N, bits};
 
 pub(super) fn samples() -> LatchSamples {
     LatchSamples {

@@ -27,7 +27,7 @@ use serde::{Deserialize, Serialize};
 
 use super::LatchSamples;
 use super::evidence::SampleEvidence;
-use crate::fd::isolation::Isolation;
+use crate::isolation::Isolation;
 use robot::serde_array;
 
 /// Evidence per row of Table II within a window.

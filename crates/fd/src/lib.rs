@@ -1,4 +1,7 @@
-//! The fault-diagnosis (FD) block of Fig. 1 of the paper, generic over the number of joints `N`.
+//! The fault-diagnosis (FD) block of Fig. 1 of the paper, generic over the number of joints `N`:
+//! plain Rust on the `robot` crate's dynamics, without the FMI layer (the FD FMU,
+//! `manipulator_fd`, re-exports it as `manipulator_fd::fd`), so a robot controller can run the
+//! [`Diagnoser`] in its own loop.
 //!
 //! One job per module:
 //!
@@ -15,6 +18,7 @@
 //! | [`latch`] | from the sample-wise Table II pattern to one latched fault |
 //! | [`params`] | the parameters of the whole block and their validation |
 //! | [`diagnoser`] | composition of all the above, one internal step at a time |
+//! | [`defaults`] | the paper's FD for the 3-link arm: nominal model, gains, thresholds, [`defaults::params`] |
 //!
 //! Every piece of state derives `Clone, Debug, Serialize, Deserialize`, so the whole diagnoser can
 //! be snapshotted bit-exactly; nothing allocates per step.
@@ -42,9 +46,32 @@
 //!   nothing is latched. Table II itself ([`isolate`]) is the paper's.
 //! - **Joint indices are 0-based** in Rust types ([`Isolation::Actuator`]`(1)` is the paper's
 //!   actuator 2); the integer fault code follows the paper's 1-based numbering.
+//!
+//! # In a controller's own code
+//!
+//! No FMU is needed: the controller hands the diagnoser its torque τ and the measured q̄ at
+//! every internal step h (four per 1 ms sample with the defaults) and reads the latched fault.
+//!
+//! ```
+//! use fd::{Diagnoser, defaults};
+//! use robot::{Manipulator, Planar3, Vector};
+//!
+//! let model = Planar3::new(defaults::nominal()).expect("the 3-link arm");
+//! let q = Vector::<3>::new(0.1, 0.2, 0.3);
+//! let tau = model.gravity(&q); // holding the arm still
+//! let mut fd = Diagnoser::new(model, defaults::params(), &q, 0.0).expect("valid parameters");
+//! let h = fd.params().h;
+//! for k in 1..=400 {
+//!     if let Some(event) = fd.step(k as f64 * h, &tau, &q) {
+//!         println!("{event:?}"); // logged by the controller
+//!     }
+//! }
+//! assert_eq!(fd.fault_code(), 0); // 0: no fault; i: actuator i; N + i: sensor i
+//! ```
 
 #![forbid(unsafe_code)]
 
+pub mod defaults;
 pub mod diagnoser;
 pub mod differentiator;
 mod dynamics;

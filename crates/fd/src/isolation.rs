@@ -152,7 +152,7 @@ fn mask_of<const N: usize>(r: &[bool; N]) -> u64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::fd::test_models::{N, bits};
+    use crate::test_models::{N, bits};
 
     fn unit(j: usize) -> u8 {
         1 << j

@@ -122,9 +122,9 @@ impl<const N: usize> Uio<N> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::fd::differentiator::{DiffOrder, Differentiator};
-    use crate::fd::filter::{FilterCoefficients, VectorFilter};
-    use crate::fd::test_models::{DoubleIntegrator, rk4_step};
+    use crate::differentiator::{DiffOrder, Differentiator};
+    use crate::filter::{FilterCoefficients, VectorFilter};
+    use crate::test_models::{DoubleIntegrator, rk4_step};
     use nalgebra::Vector1;
     use robot::{Manipulator, math};
 

@@ -207,7 +207,7 @@ impl SuboptimalComponent {
     /// rate of about β |q̇| Ts. Fed every step, the detector took each tooth for two extrema
     /// (1.95 turns per sample at h = 0.25 ms on the default arm against 0.3 at 1 ms), the
     /// switching line ½ σ''_M collapsed onto σ'' and Δτ̂'s ripple grew with the number of steps
-    /// (see `fmus/fd/src/defaults.rs`, [`H`](crate::defaults::H)). The switching function itself is
+    /// (see `crates/fd/src/defaults.rs`, [`H`](crate::defaults::H)). The switching function itself is
     /// evaluated every step.
     ///
     /// Returns z2(t_k), the value applied over this step (the state before the update), so that
