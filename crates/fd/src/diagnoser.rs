@@ -1,0 +1,1466 @@
+//! The whole FD block of Fig. 1: differentiator, actuator UIO (4), GOS bank (15), filters (12),
+//! residuals (13), (19)-(21), isolation (Table II), identification (14), and a latch of the
+//! isolated fault.
+//!
+//! Timing: [`Diagnoser::step`] advances the observers one internal step h with the inputs τ and
+//! q̄ held over it. Every Ts / h steps (Ts = 1 ms, the paper's controller sample) a *sample*
+//! completes: the means of B(q̄) z2 and of ρ^(i) over the sample's steps go through the filters
+//! (reading 2, so the filter keeps its meaning whatever h is), then residuals, isolation
+//! and the latch are updated (see [`super::latch`]).
+//!
+//! Per step: the model is evaluated N + 1 times (n̂ at q̄ for the UIO; f̂ at each GOS observer's
+//! own estimate), and nothing allocates. What depends on q̄ alone (its configuration, B(q̄) and
+//! its factorisation, shared with (14)) is computed once per sample ([`AtQBar`]): the UIO's
+//! steps of the sample, the kink test of the next one and the GOS observers share it.
+
+#![forbid(unsafe_code)]
+
+use robot::{Manipulator, Matrix, Vector};
+use serde::de::DeserializeOwned;
+use serde::{Deserialize, Serialize};
+
+use super::ObserverInputs;
+use super::differentiator::Differentiator;
+use super::dynamics::AtQBar;
+use super::filter::{ChatterFilter, MatrixFilter, TS, VectorFilter};
+use super::gos::GosBank;
+use super::isolation::{Isolation, isolate};
+use super::kink::{self, KinkDetector};
+use super::latch::{Change, Latch, LatchSamples, Latcher};
+use super::momentum::{self, MomentumObserver};
+use super::params::{ActuatorObserver, FdParamError, FdParams};
+use super::residuals::{ThresholdMode, actuator_residuals, configuration_load, sensor_residuals};
+use super::uio::Uio;
+use robot::serde_array;
+
+/// A new detection or isolation, reported by [`Diagnoser::step`] for the FMU's `logFault`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Event<const N: usize> {
+    /// Residuals were raised after all had been 0 for the filter's settling time (the start
+    /// of an episode), while no fault is latched.
+    Detected {
+        /// Sample time \[s\].
+        t: f64,
+        /// r_τ at that sample.
+        r_tau: [bool; N],
+        /// r_q at that sample.
+        r_q: [bool; N],
+    },
+    /// A fault was isolated and latched, or a latched result was replaced (see
+    /// [`Diagnoser::step`]).
+    Isolated {
+        /// Sample time of the latch \[s\].
+        t: f64,
+        /// The isolated fault.
+        isolation: Isolation,
+        /// Its code ([`Isolation::code`]).
+        code: i32,
+        /// Detection time of the episode \[s\].
+        t_fault: f64,
+        /// The fault estimate Δτ̂ (14) at that sample \[N m\].
+        dtau_hat: Vector<N>,
+    },
+}
+
+/// Sums over the internal steps of the current sample.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+struct SampleAccumulator<const N: usize> {
+    /// The raw actuator estimate: B(q̄) z2 (UIO) or r (momentum observer).
+    raw_dtau: Vector<N>,
+    rho: Matrix<N>,
+    /// The model-error bound of the thresholds (threshold mode 2; 0 otherwise).
+    load: Vector<N>,
+    /// ĝ(q̄) of the sample (threshold mode 2): q̄ is held over it, so it is taken once.
+    gravity: Vector<N>,
+    steps: u32,
+}
+
+impl<const N: usize> SampleAccumulator<N> {
+    fn new() -> Self {
+        Self {
+            raw_dtau: Vector::zeros(),
+            rho: Matrix::zeros(),
+            load: Vector::zeros(),
+            gravity: Vector::zeros(),
+            steps: 0,
+        }
+    }
+
+    /// The means over the sample; restarts the sums.
+    fn take_means(&mut self) -> (Vector<N>, Matrix<N>, Vector<N>) {
+        let m = f64::from(self.steps.max(1));
+        let means = (self.raw_dtau / m, self.rho / m, self.load / m);
+        *self = Self::new();
+        means
+    }
+}
+
+/// An episode ends when the residuals have been clear for the time the filter (12) takes to
+/// reach 1 − QUIET_TOLERANCE of a step (457 ms for the default filter).
+const QUIET_TOLERANCE: f64 = 0.05;
+
+/// The latch's durations in samples; an episode ends after the 95 % settling time of the
+/// filter (12), the time it takes to forget its input.
+fn latch_samples<const N: usize>(p: &FdParams<N>) -> LatchSamples {
+    LatchSamples {
+        confirm: samples_in(p.t_confirm),
+        window: samples_in(p.t_window),
+        persist: samples_in(p.t_persist),
+        replace: samples_in(p.t_replace),
+        kink_memory: samples_in(p.t_kink_memory),
+        quiet: p.filter().settling_samples(QUIET_TOLERANCE),
+        actuator_faults_only: p.actuator_faults_only,
+    }
+}
+
+/// A change of q̄ by more than this within one internal step \[rad\] is no motion of an arm
+/// (50 rad/s at h = 1 ms, 200 rad/s at 0.25 ms) and far above sensor noise: during the settling
+/// time it is an importer that connected the inputs late (FMPy's SSP runner steps the FD once on
+/// zeros), and the FD restarts from it ([`Diagnoser::step`]).
+pub const RESTART_JUMP: f64 = 0.05;
+
+/// The per-step gain 1 − e^(−2π f_c h) of a first-order low-pass with cut-off `f_c` \[Hz\],
+/// exact for a step held over h; 0 for f_c = 0 (off).
+fn low_pass_gain(f_c: f64, h: f64) -> f64 {
+    if f_c > 0.0 {
+        1.0 - robot::math::exp(-2.0 * std::f64::consts::PI * f_c * h)
+    } else {
+        0.0
+    }
+}
+
+/// Whole samples in `duration` (tolerant to its decimal representation).
+fn samples_in(duration: f64) -> u64 {
+    (duration / TS - 1e-6).ceil().max(0.0) as u64
+}
+
+/// What estimates the actuator faults ([`FdParams::actuator_observer`]): one of the two runs.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+enum ActuatorEstimator<const N: usize> {
+    /// The paper's UIO (4).
+    Uio(Uio<N>),
+    /// The generalized-momentum observer, with exp(−K_O h) per joint.
+    Momentum {
+        observer: MomentumObserver<N>,
+        decay: Vector<N>,
+    },
+}
+
+impl<const N: usize> ActuatorEstimator<N> {
+    fn new(p: &FdParams<N>, q0: &Vector<N>) -> Self {
+        match p.actuator_observer {
+            ActuatorObserver::Uio => ActuatorEstimator::Uio(Uio::new(p.law, q0)),
+            ActuatorObserver::Momentum => ActuatorEstimator::Momentum {
+                observer: MomentumObserver::new(),
+                decay: momentum::decay(&p.k_o, p.h),
+            },
+        }
+    }
+}
+
+/// The FD block for an N-joint manipulator with nominal model `R` (the f̂, B of (3), (14)).
+///
+/// All state is `Clone + Serialize + Deserialize`: a snapshot continues bit-identically.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Diagnoser<const N: usize, R: Manipulator<N>> {
+    model: R,
+    /// The model at q̄ of the last step: derived from q̄ alone, so not part of the state (a
+    /// snapshot recomputes it, to the same bits).
+    #[serde(skip)]
+    at_q_bar: Option<AtQBar<N, R::Configuration>>,
+    params: FdParams<N>,
+    /// Ts / h.
+    substeps: u32,
+    /// Start time \[s\].
+    t0: f64,
+    /// Time reached by the last step \[s\].
+    t: f64,
+    /// Completed samples since the start (or the last restart).
+    samples: u64,
+    /// q̄ of the last step (the q̄ the observers were started from before the first).
+    q_prev: Vector<N>,
+    differentiator: Differentiator<N>,
+    actuator: ActuatorEstimator<N>,
+    gos: GosBank<N>,
+    acc: SampleAccumulator<N>,
+    /// The UIO's pre-filter of B(q̄) z2 before (12) (`st_chatter_cutoff` or `so_chatter_cutoff`
+    /// by the law).
+    chatter_filter: ChatterFilter<N>,
+    /// F * B(q̄) z2 = Δτ̂ (14) (and F * r with the filtered momentum observer).
+    dtau_filter: VectorFilter<N>,
+    /// Δτ̂ of the last sample.
+    dtau_hat: Vector<N>,
+    /// F * ρ^(i), column i = observer i.
+    rho_filter: MatrixFilter<N>,
+    /// F * the model-error bound of the thresholds (threshold mode 2).
+    load_filter: VectorFilter<N>,
+    /// The thresholds r_τ is compared with: T_τ, plus the filtered bound in mode 2.
+    t_tau_eff: Vector<N>,
+    /// The raw actuator estimate of the last step: B(q̄) z2 (UIO) or r (momentum observer).
+    raw_dtau: Vector<N>,
+    /// v̂ of the last step.
+    v_hat: Vector<N>,
+    #[serde(with = "serde_array")]
+    r_tau: [bool; N],
+    #[serde(with = "serde_array")]
+    r_q: [bool; N],
+    /// q̄ at the first step of the last sample and the velocity estimate at its end (χ̂2 of the
+    /// UIO, v̂ with the momentum observer): the jump test's prediction.
+    q_sample: Vector<N>,
+    chi2_sample: Vector<N>,
+    /// q̄_j jumped at the start of the last sample ([`FdParams::t_jump`]).
+    #[serde(with = "serde_array")]
+    q_jump: [bool; N],
+    /// The kink test of q̄ over the last samples, and by how much q̄_j kinked M samples ago
+    /// (the slope change ĉ_j, 0 without a kink).
+    kinks: KinkDetector<N>,
+    #[serde(with = "serde_array")]
+    kink_slope: [f64; N],
+    /// Table II on the last sample.
+    isolation: Isolation,
+    /// The latched fault ([`super::latch`]).
+    latcher: Latcher<N>,
+    /// t_settle and the latch's durations in samples, derived from `params` when they are
+    /// set rather than at every sample.
+    settle_samples: u64,
+    latch_samples: LatchSamples,
+    /// The per-step gain of the UIO's low-pass z̄1 ([`FdParams::st_velocity_cutoff`]).
+    z1_gain: f64,
+}
+
+impl<const N: usize, R> Diagnoser<N, R>
+where
+    R: Manipulator<N> + Clone + Serialize + DeserializeOwned,
+{
+    /// A diagnoser started at time `t0` with the measured positions `q0` = q̄(t0): every
+    /// observer at χ̂1 = q̄(0), χ̂2 = 0, the differentiator at z0 = q̄(0), z1 = 0, filters at
+    /// rest, no fault.
+    pub fn new(
+        model: R,
+        params: FdParams<N>,
+        q0: &Vector<N>,
+        t0: f64,
+    ) -> Result<Self, FdParamError> {
+        params.validate()?;
+        Ok(Self::start(model, params, q0, t0))
+    }
+
+    /// [`Diagnoser::new`] with parameters already validated.
+    fn start(model: R, params: FdParams<N>, q0: &Vector<N>, t0: f64) -> Self {
+        let filter = params.filter();
+        Self {
+            substeps: params.substeps(),
+            t0,
+            t: t0,
+            samples: 0,
+            q_prev: *q0,
+            differentiator: Differentiator::new(params.diff_order, params.diff_l, q0),
+            actuator: ActuatorEstimator::new(&params, q0),
+            gos: GosBank::new(params.law, q0),
+            acc: SampleAccumulator::new(),
+            chatter_filter: ChatterFilter::new(params.chatter_cutoff()),
+            dtau_filter: VectorFilter::new(filter),
+            dtau_hat: Vector::zeros(),
+            rho_filter: MatrixFilter::new(filter),
+            load_filter: VectorFilter::new(filter),
+            t_tau_eff: params.t_tau,
+            raw_dtau: Vector::zeros(),
+            v_hat: Vector::zeros(),
+            r_tau: [false; N],
+            r_q: [false; N],
+            q_sample: *q0,
+            chi2_sample: Vector::zeros(),
+            q_jump: [false; N],
+            kinks: KinkDetector::new(),
+            kink_slope: [0.0; N],
+            isolation: Isolation::None,
+            latcher: Latcher::new(),
+            settle_samples: samples_in(params.t_settle),
+            latch_samples: latch_samples(&params),
+            z1_gain: low_pass_gain(params.velocity_cutoff(), params.h),
+            model,
+            at_q_bar: None,
+            params,
+        }
+    }
+
+    /// Start again from the measured positions `q0` at the current time: observers,
+    /// differentiator, laws, filters, residuals, latch and the settling time, as
+    /// [`Diagnoser::new`] does; parameters, the model, t0 and the time are kept.
+    pub fn restart(&mut self, q0: &Vector<N>) {
+        let t = self.t;
+        *self = Self::start(self.model.clone(), self.params.clone(), q0, self.t0);
+        self.t = t;
+    }
+
+    /// Change parameters while running. The structural ones, `law`, `actuator_observer`, `h`
+    /// and `diff_order`, cannot change (the observer states belong to them): error named after
+    /// the first that differs. Everything else takes effect at the next step; the state is kept.
+    pub fn set_params(&mut self, params: FdParams<N>) -> Result<(), FdParamError> {
+        params.validate()?;
+        let old = &self.params;
+        let structural = [
+            (
+                "law",
+                params.law != old.law,
+                f64::from(i32::from(params.law)),
+            ),
+            (
+                "actuator_observer",
+                params.actuator_observer != old.actuator_observer,
+                f64::from(i32::from(params.actuator_observer)),
+            ),
+            ("h", params.h != old.h, params.h),
+            (
+                "diff_order",
+                params.diff_order != old.diff_order,
+                f64::from(i32::from(params.diff_order)),
+            ),
+        ];
+        if let Some(&(name, _, value)) = structural.iter().find(|(_, changed, _)| *changed) {
+            return Err(FdParamError {
+                name,
+                index: None,
+                value,
+                requirement: "cannot change after the start",
+            });
+        }
+        self.differentiator.set_bound(params.diff_l);
+        if let ActuatorEstimator::Momentum { decay, .. } = &mut self.actuator {
+            *decay = momentum::decay(&params.k_o, params.h);
+        }
+        self.chatter_filter.set_cutoff(params.chatter_cutoff());
+        self.dtau_filter.set_coefficients(params.filter());
+        self.rho_filter.set_coefficients(params.filter());
+        self.load_filter.set_coefficients(params.filter());
+        self.settle_samples = samples_in(params.t_settle);
+        self.latch_samples = latch_samples(&params);
+        self.z1_gain = low_pass_gain(params.velocity_cutoff(), params.h);
+        if let ActuatorEstimator::Uio(uio) = &mut self.actuator
+            && self.z1_gain == 0.0
+        {
+            // Off means n̂ at χ̂2 again, not at χ̂2 plus a z̄1 frozen where it was.
+            uio.clear_z1_bar();
+        }
+        self.params = params;
+        Ok(())
+    }
+
+    /// Advance one internal step h from time `t` with τ and q̄ held over it; `t + h` is the time
+    /// reached. When the step completes a 1 ms sample, the filters, residuals, isolation and latch
+    /// are updated; a new detection or isolation is returned for logging.
+    ///
+    /// Residuals stay 0 until t_settle after the start.
+    ///
+    /// **Latch** ([`super::latch`]): the first flag opens an isolation window of t_window; at
+    /// its end the row of Table II with the most evidence is latched (the ambiguous
+    /// r_τ = r_q = e_j reads as actuator j once r_τ_j has persisted for t_persist, as sensor j
+    /// before); it holds until [`reset_diagnosis`](Self::reset_diagnosis), and only a row that
+    /// refines it (sensor j → actuator j, actuator → several actuators, unknown → any row)
+    /// replaces it, after t_replace of net evidence. Each change is reported as an
+    /// [`Event::Isolated`] with the detection time t_fault of its window.
+    ///
+    /// **Start**: before t_settle has passed, a step whose q̄ differs by more than
+    /// [`RESTART_JUMP`] from the one before (for the first step: from the q̄ the diagnoser was
+    /// created with) starts the diagnoser again from it ([`restart`](Self::restart), with a new
+    /// settling time). So the outputs do not depend on what an importer set at initialization
+    /// (its initial outputs, zeros, nothing) or on one step on unconnected inputs: the
+    /// residuals, held at 0 over t_settle, start from observers that only ever saw the arm's
+    /// own measurements. A first q̄ within RESTART_JUMP of the created one is an ordinary start
+    /// error, which the observers absorb (a container that hands the FD q̄(h) for its step from
+    /// 0 stays the master's run one step ahead).
+    ///
+    /// The inputs must be finite (the FMU layer holds the last valid input otherwise).
+    pub fn step(&mut self, t: f64, tau: &Vector<N>, q_meas: &Vector<N>) -> Option<Event<N>> {
+        if self.samples < self.settle_samples && (q_meas - self.q_prev).amax() > RESTART_JUMP {
+            self.restart(q_meas);
+        }
+        self.q_prev = *q_meas;
+        if self.acc.steps == 0 {
+            // A sample starts: q̄ is held over it, so a jump shows here, against the motion
+            // χ̂2 Ts that the UIO predicted over the last sample.
+            for j in 0..N {
+                let moved = q_meas[j] - self.q_sample[j] - self.chi2_sample[j] * TS;
+                self.q_jump[j] = moved.abs() > self.params.t_jump[j];
+            }
+            self.q_sample = *q_meas;
+            let model = &self.model;
+            let v_stick = self.params.v_stick;
+            let v_hat = self.v_hat;
+            // f̂ at q̄ of the sample before: the model at q̄ of the last step, unless q̄ changed
+            // within that sample.
+            let at = self.at_q_bar.as_ref();
+            self.kink_slope = self.kinks.push(
+                q_meas,
+                tau,
+                |q, qd, tau| {
+                    if v_stick > 0.0 {
+                        // The Coulomb term at the differentiator's velocity, not at q̄'s central
+                        // difference, whose noise flips tanh(q̇/v_c) in the stick band
+                        // (FdParams::v_stick).
+                        let coulomb = model.coulomb(qd) - model.coulomb(&v_hat);
+                        AtQBar::forward_dynamics(at, model, q, qd, &(tau + coulomb))
+                    } else {
+                        AtQBar::forward_dynamics(at, model, q, qd, tau)
+                    }
+                },
+                &self.params.t_kink,
+                v_stick,
+            );
+        }
+        if self.at_q_bar.as_ref().is_none_or(|at| at.q != *q_meas) {
+            self.at_q_bar = Some(AtQBar::new(&self.model, q_meas));
+        }
+        let Some(at) = &self.at_q_bar else {
+            unreachable!("set above")
+        };
+        let h = self.params.h;
+        let gains = self.params.law_gains();
+        self.v_hat = self.differentiator.step(q_meas, h);
+        let inputs = ObserverInputs {
+            tau,
+            q_bar: q_meas,
+            v_hat: &self.v_hat,
+            sample_start: self.acc.steps == 0,
+        };
+        let b = match &mut self.actuator {
+            ActuatorEstimator::Uio(uio) => {
+                // n̂(q̄, χ̂2) at the sample's configuration of q̄.
+                let n_hat = self.model.n_at(&at.configuration, &uio.velocity());
+                // st_extrapolate_q: q̄ between samples along χ̂2 of the sample's start, so e1
+                // carries no sawtooth of q̇ Ts (FdParams::st_extrapolate_q).
+                let q_between;
+                let uio_inputs = if self.params.extrapolates_q() {
+                    q_between = self.q_sample + self.chi2_sample * (f64::from(self.acc.steps) * h);
+                    ObserverInputs {
+                        q_bar: &q_between,
+                        ..inputs
+                    }
+                } else {
+                    inputs
+                };
+                // z̄1 follows z1 from t_settle on: before, z1 carries the UIO's convergence from
+                // χ̂2(0) = 0, which a low-pass of 0.2 Hz would hold for seconds.
+                let z1_gain = if self.samples >= self.settle_samples {
+                    self.z1_gain
+                } else {
+                    0.0
+                };
+                uio.step(&at.factor, &n_hat, uio_inputs, &gains, z1_gain, h);
+                self.raw_dtau = at.b * uio.z2();
+                at.b
+            }
+            ActuatorEstimator::Momentum { observer, decay } => {
+                let (b, beta) = self.model.inertia_and_beta(q_meas, &self.v_hat);
+                observer.step(&b, &beta, tau, &self.v_hat, decay, h);
+                self.raw_dtau = *observer.r();
+                b
+            }
+        };
+        let local = self.params.local_feedback();
+        self.gos
+            .step(&self.model, &at.configuration, inputs, &gains, &local, h);
+        self.acc.raw_dtau += self.raw_dtau;
+        self.acc.rho += self.gos.rho();
+        if self.params.threshold_mode == ThresholdMode::Configuration {
+            if self.acc.steps == 0 {
+                self.acc.gravity = self.model.gravity(q_meas);
+            }
+            let inertial = b * self.differentiator.acceleration();
+            self.acc.load += configuration_load(
+                &self.acc.gravity,
+                &inertial,
+                &self.v_hat,
+                &self.params.load_coefficients(),
+            );
+        }
+        self.acc.steps += 1;
+        self.t = t + h;
+        if self.acc.steps >= self.substeps {
+            self.chi2_sample = *self.qd_hat();
+            self.complete_sample()
+        } else {
+            None
+        }
+    }
+
+    fn complete_sample(&mut self) -> Option<Event<N>> {
+        let (raw_dtau, rho, load) = self.acc.take_means();
+        self.dtau_hat = match self.actuator {
+            ActuatorEstimator::Momentum { .. } if !self.params.momentum_filter => raw_dtau,
+            ActuatorEstimator::Momentum { .. } => self.dtau_filter.step(&raw_dtau),
+            ActuatorEstimator::Uio(_) => {
+                let smoothed = self.chatter_filter.step(&raw_dtau);
+                self.dtau_filter.step(&smoothed)
+            }
+        };
+        let dtau_hat = &self.dtau_hat;
+        let rho_filtered = self.rho_filter.step(&rho);
+        self.t_tau_eff = match self.params.threshold_mode {
+            ThresholdMode::Fixed => self.params.t_tau,
+            ThresholdMode::Configuration => self.params.t_tau + self.load_filter.step(&load),
+        };
+        self.samples += 1;
+        if self.samples < self.settle_samples + kink::WA as u64 {
+            // A kink is decided WA samples after its centre: one whose centre lies before
+            // t_settle is not evaluated, like a residual there.
+            self.kink_slope = [0.0; N];
+        }
+        if self.samples >= self.settle_samples {
+            self.r_tau = actuator_residuals(dtau_hat, &self.t_tau_eff);
+            self.r_q = sensor_residuals(&rho_filtered, &self.params.t_q);
+        } else {
+            self.r_tau = [false; N];
+            self.r_q = [false; N];
+            self.q_jump = [false; N];
+            self.kink_slope = [0.0; N];
+        }
+        self.isolation = isolate(&self.r_tau, &self.r_q, self.params.actuator_faults_only);
+        self.update_latch()
+    }
+
+    fn update_latch(&mut self) -> Option<Event<N>> {
+        match self.latcher.sample(
+            self.t,
+            &self.r_tau,
+            &self.r_q,
+            &self.q_jump,
+            &self.q_kink(),
+            &self.latch_samples,
+        )? {
+            Change::Detected => Some(Event::Detected {
+                t: self.t,
+                r_tau: self.r_tau,
+                r_q: self.r_q,
+            }),
+            Change::Isolated(latch) => Some(Event::Isolated {
+                t: self.t,
+                isolation: latch.isolation,
+                code: latch.isolation.code(N),
+                t_fault: latch.t_fault,
+                dtau_hat: self.dtau_hat,
+            }),
+        }
+    }
+}
+
+impl<const N: usize, R: Manipulator<N>> Diagnoser<N, R> {
+    /// Clear the latched fault (code 0, t_fault −1) and the pending confirmation; the observers,
+    /// filters and residuals keep running. A fault still present is latched again after
+    /// t_confirm.
+    pub fn reset_diagnosis(&mut self) {
+        self.latcher.reset();
+    }
+
+    /// Δτ̂: (14), the filtered B(q̄) z2, or the momentum observer's r (filtered by (12) with
+    /// [`FdParams::momentum_filter`]) \[N m\].
+    pub fn dtau_hat(&self) -> &Vector<N> {
+        &self.dtau_hat
+    }
+
+    /// The thresholds of the last sample's r_τ: T_τ, plus the filtered model-error bound in
+    /// threshold mode 2 \[N m\].
+    pub fn t_tau_eff(&self) -> &Vector<N> {
+        &self.t_tau_eff
+    }
+
+    /// The actuator residuals r_τ (13).
+    pub fn r_tau(&self) -> &[bool; N] {
+        &self.r_tau
+    }
+
+    /// The sensor residuals r_q (Table I).
+    pub fn r_q(&self) -> &[bool; N] {
+        &self.r_q
+    }
+
+    /// Whether q̄_j jumped by more than T_jump,j at the start of the last sample.
+    pub fn q_jump(&self) -> &[bool; N] {
+        &self.q_jump
+    }
+
+    /// Whether q̄_j kinked by more than T_kink,j M samples before the last one
+    /// ([`super::kink`]).
+    pub fn q_kink(&self) -> [bool; N] {
+        self.kink_slope.map(|c| c != 0.0)
+    }
+
+    /// The slope change ĉ_j of q̄_j where [`q_kink`](Self::q_kink) is raised \[rad per
+    /// sample\], 0 elsewhere.
+    pub fn kink_slope(&self) -> &[f64; N] {
+        &self.kink_slope
+    }
+
+    /// The filtered GOS injections ρ̃: column i is observer i, row k its component k; entry
+    /// (i, i) is the filtered local feedback (18).
+    pub fn rho_filtered(&self) -> &Matrix<N> {
+        self.rho_filter.output()
+    }
+
+    /// The latched fault code ([`Isolation::code`]), 0 when none is latched.
+    pub fn fault_code(&self) -> i32 {
+        self.latcher.latch().map_or(0, |l| l.isolation.code(N))
+    }
+
+    /// Detection time of the latched fault \[s\], −1.0 when none is latched.
+    pub fn t_fault(&self) -> f64 {
+        self.latcher.latch().map_or(-1.0, |l| l.t_fault)
+    }
+
+    /// The latched fault.
+    pub fn latch(&self) -> Option<Latch> {
+        self.latcher.latch()
+    }
+
+    /// Table II on the last sample (not latched).
+    pub fn isolation(&self) -> Isolation {
+        self.isolation
+    }
+
+    /// The position estimate (q_hat): χ̂1 of the UIO; q̄ of the last step with the momentum
+    /// observer, which estimates no position.
+    pub fn q_hat(&self) -> &Vector<N> {
+        match &self.actuator {
+            ActuatorEstimator::Uio(uio) => uio.chi1(),
+            ActuatorEstimator::Momentum { .. } => &self.q_prev,
+        }
+    }
+
+    /// The velocity estimate (qd_hat): χ̂2 of the UIO; the differentiator's v̂ of the last step
+    /// with the momentum observer (its velocity source).
+    pub fn qd_hat(&self) -> &Vector<N> {
+        match &self.actuator {
+            ActuatorEstimator::Uio(uio) => uio.chi2(),
+            ActuatorEstimator::Momentum { .. } => &self.v_hat,
+        }
+    }
+
+    /// The raw (unfiltered) actuator estimate of the last step: B(q̄) z2 of the UIO, or the
+    /// momentum observer's r.
+    pub fn raw_dtau_hat(&self) -> &Vector<N> {
+        &self.raw_dtau
+    }
+
+    /// Raw (unfiltered) ρ^(i) over the last step, column i = observer i.
+    pub fn rho(&self) -> Matrix<N> {
+        self.gos.rho()
+    }
+
+    /// The differentiator's velocity estimate v̂ used in the last step.
+    pub fn v_hat(&self) -> &Vector<N> {
+        &self.v_hat
+    }
+
+    /// The actuator UIO, when it is the actuator observer.
+    pub fn uio(&self) -> Option<&Uio<N>> {
+        match &self.actuator {
+            ActuatorEstimator::Uio(uio) => Some(uio),
+            ActuatorEstimator::Momentum { .. } => None,
+        }
+    }
+
+    /// The momentum observer, when it is the actuator observer.
+    pub fn momentum(&self) -> Option<&MomentumObserver<N>> {
+        match &self.actuator {
+            ActuatorEstimator::Uio(_) => None,
+            ActuatorEstimator::Momentum { observer, .. } => Some(observer),
+        }
+    }
+
+    /// The GOS bank.
+    pub fn gos(&self) -> &GosBank<N> {
+        &self.gos
+    }
+
+    /// Time reached by the last step \[s\].
+    pub fn time(&self) -> f64 {
+        self.t
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &FdParams<N> {
+        &self.params
+    }
+
+    /// The nominal model.
+    pub fn model(&self) -> &R {
+        &self.model
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::differentiator::DiffOrder;
+    use crate::filter::FilterCoefficients;
+    use crate::laws::Law;
+    use crate::params::ActuatorObserver;
+    use crate::residuals::{Activity, ThresholdMode, observer_activity};
+    use crate::test_models::{Coupled3, DoubleIntegrator, rk4_step};
+    use nalgebra::Vector3;
+    use robot::math;
+
+    /// The faults (Δτ, Δq) acting at time t.
+    type FaultFn = fn(f64) -> (Vector3<f64>, Vector3<f64>);
+
+    const T_ON: f64 = 2.0;
+
+    fn no_fault(_t: f64) -> (Vector3<f64>, Vector3<f64>) {
+        (Vector3::zeros(), Vector3::zeros())
+    }
+
+    /// Abrupt Δτ_2 = −20 N m (joint 2, index 1) from T_ON: the paper's second experiment.
+    fn actuator_2_fault(t: f64) -> (Vector3<f64>, Vector3<f64>) {
+        let on = if t >= T_ON { 1.0 } else { 0.0 };
+        (Vector3::new(0.0, -20.0 * on, 0.0), Vector3::zeros())
+    }
+
+    /// Step Δq_1 = 0.2 rad on sensor 1 (index 0) from T_ON.
+    fn sensor_1_fault(t: f64) -> (Vector3<f64>, Vector3<f64>) {
+        let on = if t >= T_ON { 1.0 } else { 0.0 };
+        (Vector3::zeros(), Vector3::new(0.2 * on, 0.0, 0.0))
+    }
+
+    /// The nominal torque: a smooth excitation of all three joints.
+    fn tau_nominal(t: f64) -> Vector3<f64> {
+        Vector3::new(
+            5.0 * math::sin(1.3 * t),
+            3.0 * math::sin(0.7 * t + 1.0),
+            2.0 * math::sin(2.0 * t),
+        )
+    }
+
+    /// Test parameters for the coupled test manipulator (exact model, no noise). α exceeds the
+    /// largest unknown acceleration of the tests, |B⁻¹ Δτ| ≈ 15 rad/s² for Δτ_2 = −20 N m.
+    /// Thresholds: fault-free maxima after t_settle (measured, see `Outcome`) are ≤ 0.65 N m
+    /// for Δτ̂ and ≤ 0.8 rad/s² for ρ̃; T_τ = 3 and T_q = 1.5 leave a margin of about 2–5×.
+    fn test_params(law: Law, h: f64) -> FdParams<3> {
+        FdParams {
+            law,
+            actuator_observer: ActuatorObserver::Uio,
+            k_o: Vector3::new(20.0, 20.0, 20.0),
+            momentum_filter: false,
+            st_extrapolate_q: false,
+            st_chatter_cutoff: 0.0,
+            so_chatter_cutoff: 0.0,
+            st_velocity_cutoff: 0.0,
+            h,
+            lambda: Vector3::new(8.0, 9.0, 8.0),
+            alpha: Vector3::new(20.0, 30.0, 20.0),
+            u_m: Vector3::new(1000.0, 1000.0, 1000.0),
+            z_max: Vector3::new(25.0, 25.0, 25.0),
+            alpha_star: 1.0,
+            beta: 10.0,
+            kp: 4.0,
+            kd: 4.0,
+            diff_order: DiffOrder::Second,
+            diff_l: 100.0,
+            filter_a: FilterCoefficients::default().a,
+            filter_b: FilterCoefficients::default().b,
+            t_tau: Vector3::new(3.0, 3.0, 3.0),
+            threshold_mode: ThresholdMode::Fixed,
+            c_g: Vector3::zeros(),
+            c_b: Vector3::zeros(),
+            t_rev: Vector3::zeros(),
+            v_rev: 0.05,
+            t_q: Vector3::new(1.5, 1.5, 1.5),
+            t_jump: Vector3::new(3e-3, 3e-3, 3e-3),
+            t_kink: Vector3::new(1e-4, 1e-4, 1e-4),
+            t_settle: 1.0,
+            t_confirm: 0.01,
+            t_window: 0.3,
+            t_persist: 0.1,
+            t_replace: 0.7,
+            t_kink_memory: 1.0,
+            v_stick: 0.0,
+            actuator_faults_only: false,
+        }
+    }
+
+    /// Plant (RK4, τ + Δτ held over each 1 ms communication step) and diagnoser (Ts / h
+    /// internal steps per communication step, τ and q̄ = q + Δq held) in co-simulation.
+    struct Sim<R: Manipulator<3>> {
+        plant: R,
+        faults: FaultFn,
+        q: Vector3<f64>,
+        qd: Vector3<f64>,
+        /// Communication steps done.
+        k: usize,
+        fd: Diagnoser<3, R>,
+        events: Vec<Event<3>>,
+        /// max_k |Δτ̂_k − Δτ_k| over the last 0.5 s before the end of `advance`.
+        dtau_err_end: f64,
+        /// Fault-free maxima (after t_settle, before T_ON) of |Δτ̂| and of |ρ̃_k^(i)|, k ≠ i.
+        fault_free_dtau: f64,
+        fault_free_rho: f64,
+    }
+
+    impl<R: Manipulator<3> + Clone + Serialize + DeserializeOwned> Sim<R> {
+        /// The plant starts moving (q̇(0) ≠ 0) while the observers start at χ̂2 = 0: a real
+        /// start error, as the FMU will see.
+        fn new(plant: R, params: FdParams<3>, faults: FaultFn) -> Self {
+            let (q, qd) = (Vector3::new(0.1, -0.2, 0.3), Vector3::new(0.5, -0.3, 0.2));
+            Self {
+                fd: Diagnoser::new(plant.clone(), params, &q, 0.0).unwrap(),
+                plant,
+                faults,
+                q,
+                qd,
+                k: 0,
+                events: Vec::new(),
+                dtau_err_end: 0.0,
+                fault_free_dtau: 0.0,
+                fault_free_rho: 0.0,
+            }
+        }
+
+        fn advance(&mut self, t_end: f64) -> &mut Self {
+            let (m, h, t_settle) = (self.fd.substeps, self.fd.params.h, self.fd.params.t_settle);
+            self.dtau_err_end = 0.0;
+            while (self.k as f64 * TS) < t_end - 0.5 * TS {
+                let t = self.k as f64 * TS;
+                let (dtau, dq) = (self.faults)(t);
+                let tau = tau_nominal(t);
+                let q_meas = self.q + dq;
+                for s in 0..m {
+                    self.events
+                        .extend(self.fd.step(t + f64::from(s) * h, &tau, &q_meas));
+                }
+                (self.q, self.qd) =
+                    rk4_step(&self.plant, &self.q, &self.qd, t, TS, 4, |_| tau + dtau);
+                self.k += 1;
+                let t_now = t + TS;
+                if t_now >= t_settle && t_now < T_ON {
+                    self.fault_free_dtau = self.fault_free_dtau.max(self.fd.dtau_hat().amax());
+                    let rho = self.fd.rho_filtered();
+                    for i in 0..3 {
+                        for kk in (0..3).filter(|&kk| kk != i) {
+                            self.fault_free_rho = self.fault_free_rho.max(rho[(kk, i)].abs());
+                        }
+                    }
+                }
+                if t_now > t_end - 0.5 {
+                    self.dtau_err_end = self.dtau_err_end.max((self.fd.dtau_hat() - dtau).amax());
+                }
+            }
+            self
+        }
+    }
+
+    fn run<R>(plant: R, params: FdParams<3>, faults: FaultFn, t_end: f64) -> Sim<R>
+    where
+        R: Manipulator<3> + Clone + Serialize + DeserializeOwned,
+    {
+        let mut sim = Sim::new(plant, params, faults);
+        sim.advance(t_end);
+        sim
+    }
+
+    fn activity_of<R: Manipulator<3>>(fd: &Diagnoser<3, R>, i: usize) -> Activity {
+        observer_activity(
+            i,
+            &fd.rho_filtered().column(i).into_owned(),
+            &fd.params().t_q,
+        )
+    }
+
+    /// Every event after the fault, and the first of them a detection at most `delay` after it.
+    fn assert_no_false_alarm(events: &[Event<3>], delay: f64) {
+        let t_first = match events.first() {
+            Some(Event::Detected { t, .. } | Event::Isolated { t, .. }) => *t,
+            None => panic!("no detection"),
+        };
+        assert!(
+            (T_ON..T_ON + delay).contains(&t_first),
+            "first event at {t_first}: {events:?}"
+        );
+    }
+
+    #[test]
+    fn actuator_fault_on_joint_2_is_identified_and_isolated() {
+        for law in [Law::SuperTwisting, Law::Suboptimal] {
+            for h in [1e-3, 2.5e-4] {
+                let o = run(
+                    Coupled3::default(),
+                    test_params(law, h),
+                    actuator_2_fault,
+                    5.0,
+                );
+                let latch = o.fd.latch().expect("a latched fault");
+                println!(
+                    "actuator 2 fault, {law:?}, h = {h}: max |Δτ̂ − Δτ| in the last 0.5 s = \
+                     {:.3} N m ({:.1} %), fault-free max |Δτ̂| = {:.3}, max |ρ̃| = {:.3}; \
+                     detected at {:.3} s, isolated at {:.3} s",
+                    o.dtau_err_end,
+                    o.dtau_err_end / 20.0 * 100.0,
+                    o.fault_free_dtau,
+                    o.fault_free_rho,
+                    latch.t_fault,
+                    latch.t_isolated,
+                );
+                for e in &o.events {
+                    println!("   {e:?}");
+                }
+                // Identification (14) within 10 % of the 20 N m fault.
+                assert!(o.dtau_err_end < 2.0, "{law:?} h {h}: {}", o.dtau_err_end);
+                assert_eq!(o.fd.r_tau(), &[false, true, false], "{law:?} h {h}");
+                assert_eq!(o.fd.isolation(), Isolation::Actuator(1));
+                assert_eq!(latch.isolation, Isolation::Actuator(1));
+                assert_eq!(o.fd.fault_code(), 2);
+                assert_eq!(o.fd.t_fault(), latch.t_fault);
+                // Detected within 50 ms (the filter's rise to T_τ / |Δτ| = 15 % takes ~25 ms).
+                assert!(
+                    (T_ON..T_ON + 0.05).contains(&latch.t_fault),
+                    "{}",
+                    latch.t_fault
+                );
+                assert!(o.fault_free_dtau < 3.0 && o.fault_free_rho < 1.5);
+                assert_no_false_alarm(&o.events, 0.05);
+                // The last event is the isolation, with its code and estimate.
+                match o.events.last() {
+                    Some(Event::Isolated { code, dtau_hat, .. }) => {
+                        assert_eq!(*code, 2);
+                        assert!(dtau_hat[1] < -3.0);
+                    }
+                    other => panic!("{other:?}"),
+                }
+                // Coupling: every GOS observer sees the fault (B⁻¹ spreads Δτ_2 over all
+                // accelerations), so no r_q — the actuator row is the only fit.
+                for i in 0..3 {
+                    assert_eq!(activity_of(&o.fd, i), Activity::Active, "observer {i}");
+                }
+            }
+        }
+    }
+
+    /// `st_extrapolate_q` and `st_chatter_cutoff` on the super-twisting UIO (exact model, no
+    /// noise): the fault-free floor of Δτ̂ drops from 0.42 to 0.009 N m and its error on the
+    /// fault from 0.58 to 0.12 N m (measured); with the suboptimal law they change nothing
+    /// (they act with law 1 only).
+    #[test]
+    fn super_twisting_sampling_refinements_lower_the_floor_of_dtau_hat() {
+        let refined = |law| FdParams {
+            st_extrapolate_q: true,
+            st_chatter_cutoff: 30.0,
+            ..test_params(law, 2.5e-4)
+        };
+        let fault_run = |params| run(Coupled3::default(), params, actuator_2_fault, 5.0);
+        let plain = fault_run(test_params(Law::SuperTwisting, 2.5e-4));
+        let better = fault_run(refined(Law::SuperTwisting));
+        println!(
+            "super-twisting, fault-free max |Δτ̂| {:.3} -> {:.3} N m, max |Δτ̂ − Δτ| over the \
+             last 0.5 s {:.3} -> {:.3} N m",
+            plain.fault_free_dtau, better.fault_free_dtau, plain.dtau_err_end, better.dtau_err_end
+        );
+        assert!(better.fault_free_dtau < 0.5 * plain.fault_free_dtau);
+        assert!(better.dtau_err_end < 0.5 * plain.dtau_err_end);
+        assert_eq!(better.fd.fault_code(), 2);
+        let so = fault_run(test_params(Law::Suboptimal, 2.5e-4));
+        let so_refined = fault_run(refined(Law::Suboptimal));
+        assert_eq!(so.fd.dtau_hat(), so_refined.fd.dtau_hat());
+        assert_eq!(so.fd.rho_filtered(), so_refined.fd.rho_filtered());
+    }
+
+    /// `so_chatter_cutoff` on the suboptimal UIO (exact model, no noise): the pre-filter takes
+    /// the wander of B z2 out of Δτ̂, its fault-free floor from 0.090 to 0.045 N m and its error
+    /// on the fault from 0.067 to 0.033 N m (measured); with super-twisting it changes nothing
+    /// (it acts with law 2 only).
+    #[test]
+    fn the_suboptimal_chatter_prefilter_lowers_the_floor_of_dtau_hat() {
+        let refined = |law| FdParams {
+            so_chatter_cutoff: 15.0,
+            ..test_params(law, 2.5e-4)
+        };
+        let fault_run = |params| run(Coupled3::default(), params, actuator_2_fault, 5.0);
+        let plain = fault_run(test_params(Law::Suboptimal, 2.5e-4));
+        let better = fault_run(refined(Law::Suboptimal));
+        println!(
+            "suboptimal, fault-free max |Δτ̂| {:.3} -> {:.3} N m, max |Δτ̂ − Δτ| over the last \
+             0.5 s {:.3} -> {:.3} N m",
+            plain.fault_free_dtau, better.fault_free_dtau, plain.dtau_err_end, better.dtau_err_end
+        );
+        assert!(better.fault_free_dtau < 0.8 * plain.fault_free_dtau);
+        assert!(better.dtau_err_end < plain.dtau_err_end);
+        assert_eq!(better.fd.fault_code(), 2);
+        let st = fault_run(test_params(Law::SuperTwisting, 2.5e-4));
+        let st_refined = fault_run(refined(Law::SuperTwisting));
+        assert_eq!(st.fd.dtau_hat(), st_refined.fd.dtau_hat());
+        assert_eq!(st.fd.rho_filtered(), st_refined.fd.rho_filtered());
+    }
+
+    /// `st_velocity_cutoff` acts with law 1 only, and switched off while running it leaves n̂
+    /// at χ̂2 again (z̄1 cleared, not frozen where it was).
+    #[test]
+    fn the_friction_velocity_acts_with_super_twisting_only_and_switches_off_cleanly() {
+        let with_cutoff = |law| FdParams {
+            st_velocity_cutoff: 0.2,
+            ..test_params(law, 2.5e-4)
+        };
+        let fault_run = |params| run(Coupled3::default(), params, actuator_2_fault, 5.0);
+        let so = fault_run(test_params(Law::Suboptimal, 2.5e-4));
+        let so_cutoff = fault_run(with_cutoff(Law::Suboptimal));
+        assert_eq!(so.fd.dtau_hat(), so_cutoff.fd.dtau_hat());
+        let mut st = fault_run(with_cutoff(Law::SuperTwisting)).fd;
+        let uio = st.uio().unwrap();
+        assert_ne!(uio.velocity(), *uio.chi2(), "z̄1 is 0 after 3 s of a fault");
+        st.set_params(test_params(Law::SuperTwisting, 2.5e-4))
+            .unwrap();
+        let uio = st.uio().unwrap();
+        assert_eq!(uio.velocity(), *uio.chi2());
+    }
+
+    /// The momentum observer in place of the UIO (`actuator_observer = 2`), r with and without
+    /// the filter (12): the same fault, code and detection as with the UIO; with the exact
+    /// model, Δτ̂ settles on the step.
+    #[test]
+    fn momentum_observer_identifies_and_isolates_the_actuator_fault() {
+        for law in [Law::SuperTwisting, Law::Suboptimal] {
+            for filtered in [false, true] {
+                let mut p = test_params(law, 2.5e-4);
+                p.actuator_observer = ActuatorObserver::Momentum;
+                p.momentum_filter = filtered;
+                let o = run(Coupled3::default(), p, actuator_2_fault, 5.0);
+                let latch = o.fd.latch().expect("a latched fault");
+                println!(
+                    "momentum observer, GOS {law:?}, filter (12) {filtered}: max |Δτ̂ − Δτ| in \
+                     the last 0.5 s = {:.2e} N m, fault-free max |Δτ̂| = {:.2e}; detected at \
+                     {:.3} s, code {}",
+                    o.dtau_err_end,
+                    o.fault_free_dtau,
+                    latch.t_fault,
+                    o.fd.fault_code()
+                );
+                assert!(o.fd.uio().is_none() && o.fd.momentum().is_some());
+                // Exact model: within 0.5 % of the 20 N m step.
+                assert!(o.dtau_err_end < 0.1, "{}", o.dtau_err_end);
+                assert_eq!(o.fd.fault_code(), 2);
+                // r itself would reach T_τ / |Δτ| = 15 % after −ln(0.85) / K_O = 8 ms, but
+                // p = B v̂ follows the fault's acceleration step only as fast as the
+                // differentiator's |v̈| ≤ L lets v̂ bend (measured 18–33 ms unfiltered).
+                assert!(
+                    (T_ON..T_ON + 0.05).contains(&latch.t_fault),
+                    "{}",
+                    latch.t_fault
+                );
+                assert!(o.fault_free_dtau < 3.0);
+                assert_no_false_alarm(&o.events, 0.05);
+            }
+        }
+    }
+
+    #[test]
+    fn sensor_fault_on_sensor_1_is_isolated_by_the_gos() {
+        for law in [Law::SuperTwisting, Law::Suboptimal] {
+            for h in [1e-3, 2.5e-4] {
+                let o = run(
+                    Coupled3::default(),
+                    test_params(law, h),
+                    sensor_1_fault,
+                    5.0,
+                );
+                let latch = o.fd.latch().expect("a latched fault");
+                println!(
+                    "sensor 1 fault, {law:?}, h = {h}: ρ̃ (column i = observer i) = {:.3?}, \
+                     Δτ̂ = {:.3?}; detected at {:.3} s, isolated at {:.3} s",
+                    o.fd.rho_filtered().as_slice(),
+                    o.fd.dtau_hat().as_slice(),
+                    latch.t_fault,
+                    latch.t_isolated,
+                );
+                for e in &o.events {
+                    println!("   {e:?}");
+                }
+                // Table I, column 1: observer 1 (index 0) quiet, observers 2 and 3 active.
+                assert_eq!(activity_of(&o.fd, 0), Activity::Quiet, "{law:?} h {h}");
+                assert_eq!(activity_of(&o.fd, 1), Activity::Active);
+                assert_eq!(activity_of(&o.fd, 2), Activity::Active);
+                assert_eq!(o.fd.r_q(), &[true, false, false]);
+                // The UIO sees the fault too: f̂ is evaluated at the wrong q̄, Δτ̂ → K Δq =
+                // [8, −4, 2] N m. Two r_τ set (not a unit vector): only the sensor row fits.
+                assert_eq!(o.fd.r_tau(), &[true, true, false]);
+                assert_eq!(latch.isolation, Isolation::Sensor(0));
+                assert_eq!(o.fd.fault_code(), 4);
+                assert_no_false_alarm(&o.events, 0.05);
+            }
+        }
+    }
+
+    #[test]
+    fn a_sensor_step_on_a_double_integrator_leaves_only_a_transient() {
+        // Physics: with f̂ independent of position, observers 2 and 3 follow the faulty q̄_1
+        // with an acceleration burst and then need no injection at all: a constant Δq_1 is
+        // invisible after the transient. The GOS needs f̂ to depend on the position of the
+        // faulty joint (gravity in a robot, the spring K here) to isolate sensor faults.
+        let plant = DoubleIntegrator::new([2.0, 1.5, 1.0]);
+        let o = run(
+            plant,
+            test_params(Law::Suboptimal, 1e-3),
+            sensor_1_fault,
+            5.0,
+        );
+        let rho_max = (0..3)
+            .flat_map(|i| (0..3).filter(move |&k| k != i).map(move |k| (k, i)))
+            .map(|ki| o.fd.rho_filtered()[ki].abs())
+            .fold(0.0, f64::max);
+        println!("sensor 1 fault on a double integrator: max |ρ̃| at 5 s = {rho_max:.2e}");
+        assert!(rho_max < 0.1 * 1.5, "{rho_max}");
+        assert_eq!(o.fd.r_q(), &[false, false, false]);
+        assert_eq!(o.fd.r_tau(), &[false, false, false]);
+    }
+
+    #[test]
+    fn several_actuator_faults_with_actuator_faults_only() {
+        fn faults(t: f64) -> (Vector3<f64>, Vector3<f64>) {
+            let mut dtau = Vector3::zeros();
+            if t >= T_ON {
+                dtau[0] = -10.0;
+            }
+            if t >= T_ON + 1.0 {
+                dtau[2] = 8.0;
+            }
+            (dtau, Vector3::zeros())
+        }
+        let mut p = test_params(Law::Suboptimal, 1e-3);
+        p.actuator_faults_only = true;
+        let o = run(Coupled3::default(), p.clone(), faults, 5.0);
+        assert_eq!(o.fd.r_tau(), &[true, false, true]);
+        assert_eq!(o.fd.isolation(), Isolation::SeveralActuators(0b101));
+        assert_eq!(o.fd.fault_code(), 7);
+        assert!(o.dtau_err_end < 1.0, "{}", o.dtau_err_end);
+        // First actuator 1 was latched, then superseded by the larger set.
+        let isolated: Vec<_> = o
+            .events
+            .iter()
+            .filter_map(|e| match e {
+                Event::Isolated { isolation, .. } => Some(*isolation),
+                _ => None,
+            })
+            .collect();
+        assert_eq!(
+            isolated,
+            [Isolation::Actuator(0), Isolation::SeveralActuators(0b101)]
+        );
+        // Without the hypothesis, two r_τ fit no row of Table II.
+        p.actuator_faults_only = false;
+        let o = run(Coupled3::default(), p, faults, 5.0);
+        assert_eq!(o.fd.isolation(), Isolation::Unknown);
+    }
+
+    #[test]
+    fn no_fault_no_event_and_residuals_held_during_settling() {
+        let p = test_params(Law::SuperTwisting, 1e-3);
+        let o = run(Coupled3::default(), p.clone(), no_fault, 3.0);
+        assert!(o.events.is_empty(), "{:?}", o.events);
+        assert_eq!(o.fd.fault_code(), 0);
+        assert_eq!(o.fd.t_fault(), -1.0);
+        assert_eq!(o.fd.latch(), None);
+        assert!((o.fd.time() - 3.0).abs() < 1e-9);
+        // Without the settling time the start transient (observers started with χ̂2 = 0 while
+        // the plant moves, filters from rest) raises residuals: that is what t_settle is for.
+        let mut p0 = p;
+        p0.t_settle = 0.0;
+        let o = run(Coupled3::default(), p0, no_fault, 3.0);
+        assert!(
+            matches!(o.events.first(), Some(Event::Detected { t, .. }) if *t < 0.5),
+            "{:?}",
+            o.events
+        );
+    }
+
+    /// A sensor-3 ramp of 0.5 rad/s from 10 ms before t_settle = 1 s: q̄_3's slope steps there.
+    fn ramp_before_settling(t: f64) -> (Vector3<f64>, Vector3<f64>) {
+        (
+            Vector3::zeros(),
+            Vector3::new(0.0, 0.0, 0.5 * (t - 0.99).max(0.0)),
+        )
+    }
+
+    #[test]
+    fn a_kink_whose_centre_lies_before_t_settle_is_not_evaluated() {
+        // Decided WA samples after its centre, the kink at 0.99 s would be raised at 1.015 s,
+        // after t_settle, from a window that straddles the settling.
+        let p = test_params(Law::SuperTwisting, 1e-3);
+        let mut sim = Sim::new(Coupled3::default(), p, ramp_before_settling);
+        let mut raised = Vec::new();
+        while sim.fd.time() < 1.2 - 0.5 * TS {
+            let t = sim.fd.time();
+            sim.advance(t + TS);
+            if sim.fd.q_kink()[2] {
+                raised.push(sim.fd.time());
+            }
+        }
+        assert!(raised.is_empty(), "kink of q̄_3 raised at {raised:?}");
+        // The same ramp from 1.1 s, its centre after t_settle, is a kink.
+        fn ramp_after_settling(t: f64) -> (Vector3<f64>, Vector3<f64>) {
+            (
+                Vector3::zeros(),
+                Vector3::new(0.0, 0.0, 0.5 * (t - 1.1).max(0.0)),
+            )
+        }
+        let p = test_params(Law::SuperTwisting, 1e-3);
+        let mut sim = Sim::new(Coupled3::default(), p, ramp_after_settling);
+        let mut first = None;
+        while first.is_none() && sim.fd.time() < 1.3 {
+            let t = sim.fd.time();
+            sim.advance(t + TS);
+            if sim.fd.q_kink()[2] {
+                first = Some(sim.fd.time());
+            }
+        }
+        let first = first.expect("the ramp from 1.1 s kinks q̄_3");
+        assert!((1.1..1.1 + 0.04).contains(&first), "kink raised at {first}");
+    }
+
+    #[test]
+    fn reset_diagnosis_clears_the_latch_only() {
+        let mut sim = run(
+            Coupled3::default(),
+            test_params(Law::Suboptimal, 1e-3),
+            actuator_2_fault,
+            3.0,
+        );
+        assert_eq!(sim.fd.fault_code(), 2);
+        let (q_hat, dtau) = (*sim.fd.q_hat(), *sim.fd.dtau_hat());
+        sim.fd.reset_diagnosis();
+        assert_eq!(sim.fd.fault_code(), 0);
+        assert_eq!(sim.fd.t_fault(), -1.0);
+        assert_eq!(sim.fd.latch(), None);
+        assert_eq!((*sim.fd.q_hat(), *sim.fd.dtau_hat()), (q_hat, dtau));
+        // The fault is still there: the next sample starts a new episode (a detection) and
+        // a new isolation window; its row, actuator 2, unanimous, is latched again once the
+        // episode is older than t_persist (these parameters' 0.1 s: the flag at 3.001, the
+        // latch at 3.101).
+        let n = sim.events.len();
+        sim.advance(3.4);
+        let new = &sim.events[n..];
+        assert!(
+            matches!(new[0], Event::Detected { t, .. } if (t - 3.001).abs() < 1e-9),
+            "{new:?}"
+        );
+        assert!(
+            matches!(new[1], Event::Isolated { code: 2, t, .. } if (t - 3.101).abs() < 1e-9),
+            "{new:?}"
+        );
+        assert_eq!(new.len(), 2);
+        assert_eq!(sim.fd.fault_code(), 2);
+        assert!(
+            (sim.fd.t_fault() - 3.001).abs() < 1e-9,
+            "{}",
+            sim.fd.t_fault()
+        );
+    }
+
+    #[test]
+    fn snapshot_continues_bit_identically() {
+        for law in [Law::SuperTwisting, Law::Suboptimal] {
+            let plant = Coupled3::default();
+            let mut p = test_params(law, 2.5e-4);
+            p.t_settle = 0.2;
+            let (mut q, mut qd) = (Vector3::new(0.1, -0.2, 0.3), Vector3::zeros());
+            let mut a = Diagnoser::new(plant.clone(), p, &q, 0.0).unwrap();
+            let mut b = None;
+            for k in 0..3000 {
+                let t = k as f64 * TS;
+                if k == 1500 {
+                    // Mid-run, mid-fault-transient would be at 2 s; here: mid-run, 0.5 s
+                    // before the fault, so the copy goes through detection and isolation.
+                    b = Some(a.clone());
+                }
+                let (dtau, dq) = if t >= 2.0 {
+                    (Vector3::new(0.0, -20.0, 0.0), Vector3::zeros())
+                } else {
+                    (Vector3::zeros(), Vector3::zeros())
+                };
+                let tau = tau_nominal(t);
+                let q_meas = q + dq;
+                for s in 0..4 {
+                    let ts = t + s as f64 * 2.5e-4;
+                    let ea = a.step(ts, &tau, &q_meas);
+                    if let Some(b) = b.as_mut() {
+                        let eb = b.step(ts, &tau, &q_meas);
+                        assert_eq!(format!("{ea:?}"), format!("{eb:?}"));
+                        let bits = |d: &Diagnoser<3, Coupled3>| {
+                            let mut v: Vec<u64> = Vec::new();
+                            for x in d
+                                .dtau_hat()
+                                .iter()
+                                .chain(d.rho_filtered().iter())
+                                .chain(d.q_hat().iter())
+                                .chain(d.qd_hat().iter())
+                                .chain(d.raw_dtau_hat().iter())
+                                .chain(d.rho().iter())
+                                .chain(d.v_hat().iter())
+                            {
+                                v.push(x.to_bits());
+                            }
+                            v.push(d.t_fault().to_bits());
+                            v.push(d.fault_code() as u64);
+                            v
+                        };
+                        assert_eq!(bits(&a), bits(b), "{law:?} at t = {ts}");
+                        assert_eq!((a.r_tau(), a.r_q()), (b.r_tau(), b.r_q()));
+                    }
+                }
+                (q, qd) = rk4_step(&plant, &q, &qd, t, TS, 4, |_| tau + dtau);
+            }
+            assert_eq!(a.fault_code(), 2);
+        }
+    }
+
+    #[test]
+    fn configuration_thresholds_follow_the_gravity_torque() {
+        // The arm moves on τ alone (no fault); the threshold is T_τ + F * (c_g |g(q̄)|), and q̄
+        // is held over each sample, so its per-sample mean is |g| at the sample's q̄.
+        let plant = Coupled3::default();
+        let c_g = Vector3::new(0.5, 1.0, 2.0);
+        let make = |mode| {
+            let mut p = test_params(Law::Suboptimal, 2.5e-4);
+            p.threshold_mode = mode;
+            p.c_g = c_g;
+            p.t_settle = 0.1;
+            p
+        };
+        let (mut q, mut qd) = (Vector3::new(0.1, -0.2, 0.3), Vector3::new(0.5, -0.3, 0.2));
+        let mut fixed = Diagnoser::new(plant.clone(), make(ThresholdMode::Fixed), &q, 0.0).unwrap();
+        let p = make(ThresholdMode::Configuration);
+        let t_tau = p.t_tau;
+        let mut conf = Diagnoser::new(plant.clone(), p, &q, 0.0).unwrap();
+        let mut reference = VectorFilter::<3>::new(FilterCoefficients::default());
+        let mut largest: f64 = 0.0;
+        for k in 0..2000 {
+            let t = k as f64 * TS;
+            let tau = tau_nominal(t);
+            for s in 0..4 {
+                fixed.step(t + s as f64 * 2.5e-4, &tau, &q);
+                conf.step(t + s as f64 * 2.5e-4, &tau, &q);
+            }
+            let expected = t_tau + reference.step(&plant.gravity(&q).abs().component_mul(&c_g));
+            let got = conf.t_tau_eff();
+            assert!(
+                (got - expected).amax() <= 1e-12,
+                "t = {t}: {got:?} vs {expected:?}"
+            );
+            largest = largest.max((got - t_tau).amax());
+            // Mode 1 is T_τ itself, and the mode changes nothing else.
+            assert_eq!(fixed.t_tau_eff(), &t_tau);
+            assert_eq!(fixed.dtau_hat(), conf.dtau_hat());
+            (q, qd) = rk4_step(&plant, &q, &qd, t, TS, 4, |_| tau);
+        }
+        assert!(largest > 1.0, "the bound moved the threshold: {largest}");
+    }
+
+    #[test]
+    fn diagnoser_state_is_serde() {
+        fn is_serde<T: Serialize + DeserializeOwned + Clone>() {}
+        is_serde::<Diagnoser<3, Coupled3>>();
+        is_serde::<Diagnoser<6, DoubleIntegrator<6>>>();
+    }
+
+    #[test]
+    fn new_validates_and_set_params_keeps_structure() {
+        let q0 = Vector3::zeros();
+        let bad = test_params(Law::SuperTwisting, 3e-4);
+        let e = Diagnoser::new(Coupled3::default(), bad, &q0, 0.0).unwrap_err();
+        assert_eq!(e.name, "h");
+        let mut p = test_params(Law::SuperTwisting, 1e-3);
+        let mut fd = Diagnoser::new(Coupled3::default(), p.clone(), &q0, 0.0).unwrap();
+        p.t_tau[1] = 7.0;
+        p.diff_l = 50.0;
+        assert_eq!(fd.set_params(p.clone()), Ok(()));
+        assert_eq!(fd.params().t_tau[1], 7.0);
+        p.law = Law::Suboptimal;
+        assert_eq!(fd.set_params(p.clone()).unwrap_err().name, "law");
+        p.law = Law::SuperTwisting;
+        p.h = 5e-4;
+        assert_eq!(fd.set_params(p.clone()).unwrap_err().name, "h");
+        p.h = 1e-3;
+        p.actuator_observer = ActuatorObserver::Momentum;
+        let e = fd.set_params(p.clone()).unwrap_err();
+        assert_eq!((e.name, e.value), ("actuator_observer", 2.0));
+        p.actuator_observer = ActuatorObserver::Uio;
+        p.k_o[0] = 50.0;
+        assert_eq!(fd.set_params(p.clone()), Ok(()));
+        p.t_q[2] = -1.0;
+        assert_eq!(fd.set_params(p).unwrap_err().name, "t_q");
+        assert_eq!(fd.params().t_q[2], 1.5);
+    }
+
+    /// The whole state as text: Debug prints every f64 so that it reads back to the same bits,
+    /// so equal texts are an equal state.
+    fn state_bytes<R: Manipulator<3> + std::fmt::Debug>(fd: &Diagnoser<3, R>) -> String {
+        format!("{fd:?}")
+    }
+
+    /// The coupled test run with its diagnoser created from q̄ = 0 (the plant starts elsewhere).
+    fn started_from_zeros(law: Law, faults: FaultFn) -> Sim<Coupled3> {
+        let mut sim = Sim::new(Coupled3::default(), test_params(law, 1e-3), faults);
+        sim.fd = Diagnoser::new(
+            Coupled3::default(),
+            test_params(law, 1e-3),
+            &Vector3::zeros(),
+            0.0,
+        )
+        .unwrap();
+        sim
+    }
+
+    #[test]
+    fn the_start_does_not_depend_on_the_q_bar_given_at_creation() {
+        // An importer that initializes the FD from zeros (or leaves its start values) and one
+        // that gives it the plant's initial outputs: the first stepped q̄, 0.3 rad from the
+        // zeros, restarts it from the plant's.
+        for law in [Law::SuperTwisting, Law::Suboptimal] {
+            for faults in [actuator_2_fault as FaultFn, sensor_1_fault, no_fault] {
+                let given = run(Coupled3::default(), test_params(law, 1e-3), faults, 4.0);
+                let mut zeros = started_from_zeros(law, faults);
+                zeros.advance(4.0);
+                assert_eq!(state_bytes(&given.fd), state_bytes(&zeros.fd), "{law:?}");
+                assert_eq!(given.events, zeros.events, "{law:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn one_step_on_unconnected_inputs_restarts_the_observers() {
+        // FMPy's SSP runner steps the FD once on zeros before the first connected values: the
+        // jump of q̄ in the settling time restarts it, one step later than a master that
+        // connects first; the diagnosis is the same.
+        for law in [Law::SuperTwisting, Law::Suboptimal] {
+            for faults in [actuator_2_fault as FaultFn, sensor_1_fault, no_fault] {
+                let given = run(Coupled3::default(), test_params(law, 1e-3), faults, 4.0);
+                let mut late = started_from_zeros(law, faults);
+                late.fd.step(-TS, &Vector3::zeros(), &Vector3::zeros());
+                late.advance(4.0);
+                let (a, b) = (given.fd.latch(), late.fd.latch());
+                assert_eq!(a.map(|l| l.isolation), b.map(|l| l.isolation), "{law:?}");
+                if let (Some(a), Some(b)) = (a, b) {
+                    assert!(
+                        (a.t_fault - b.t_fault).abs() <= 2e-3,
+                        "{law:?}: {a:?} {b:?}"
+                    );
+                }
+                let d = (given.fd.dtau_hat() - late.fd.dtau_hat()).amax();
+                assert!(
+                    d <= 0.01 * given.fd.dtau_hat().amax().max(1.0),
+                    "{law:?}: {d}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn a_jump_after_the_settling_time_is_a_fault_not_a_restart() {
+        let o = run(
+            Coupled3::default(),
+            test_params(Law::SuperTwisting, 1e-3),
+            sensor_1_fault,
+            3.0,
+        );
+        // 0.2 rad > RESTART_JUMP at T_ON = 2 s > t_settle: diagnosed, not restarted.
+        assert!(o.fd.samples > 2500, "{}", o.fd.samples);
+        assert_eq!(
+            o.fd.latch().map(|l| l.isolation),
+            Some(Isolation::Sensor(0))
+        );
+    }
+}
