@@ -115,7 +115,7 @@ def test_the_fd_kinks_where_the_commissioned_kink_statistic_exceeds_t_kink(commi
     q[k0:, 1] += 0.02 * idf.TS * np.arange(len(q) - k0)
     t_kink = np.array([out[f"T_kink[{j}]"] for j in (1, 2, 3)])
     expected = com.kink_statistic(log.tau, q, out) > t_kink
-    expected[:1000] = False  # held during t_settle
+    expected[:999] = False  # centres before t_settle (the sample ending at it is the first): held
     kinks = [f"q_kink[{j}]" for j in (1, 2, 3)]
     run = replay(fd_fmu, log.tau, q, out, booleans=kinks)
     got = np.column_stack([run[k] for k in kinks])
@@ -138,9 +138,12 @@ def test_the_fds_kink_slope_with_a_probe_threshold_is_the_commissioned_kink_stat
     probe = {**out, **{f"T_kink[{j}]": 1e-9 for j in (1, 2, 3)}}
     run = replay(fd_fmu, log.tau, log.q_meas, probe)
     lag = com.KINK_WA + 1
-    # From the first centre whose decision comes after t_settle (the FD holds kinks before).
-    got = np.abs(run.stack("kink_slope"))[1000:]
-    expected = np.where(expected > 1e-9, expected, 0.0)[1000 - lag:-lag]
+    # The FD evaluates no kink whose centre sample ends before t_settle (1000 samples): its
+    # decision, WA samples later, is held as well.
+    got = np.abs(run.stack("kink_slope"))
+    assert not got[:1000 + com.KINK_WA].any()
+    got = got[1000 + com.KINK_WA:]
+    expected = np.where(expected > 1e-9, expected, 0.0)[1000 + com.KINK_WA - lag:-lag]
     assert np.array_equal(got > 0, expected > 0)
     assert (got > 0).sum() > 1000
     assert np.allclose(got, expected, rtol=1e-6, atol=0.0)
