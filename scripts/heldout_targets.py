@@ -63,9 +63,10 @@ ONSETS, AFTER = (2.5, 5.5), 3.0
 #: The right code within this long after the onset [s]; share of runs; Δτ̂ error.
 DEADLINE, SHARE, DTAU_ERROR = 0.3, 0.98, 0.05
 LAWS = {1: "super-twisting", 2: "suboptimal"}
-#: Base of every seed of an arm (its index times 100 is added; 1000 for the chain plant). 7000 was
-#: the tuning set (the Z1's first runs, which led to `commission.fixed_part`), 9000 the held-out one.
-SEED = 9000
+#: Base of every seed of an arm (its index times 100 is added; 1000 for the chain plant). Used:
+#: 7000 (tuning), 9000 (held out at f1ef6ce, then tuning), 11000 (stopped at c177507, tuning),
+#: 13000 (held out at 87127fb). The default is the next set none of them touched.
+SEED = 15000
 
 
 @dataclass(frozen=True)
