@@ -513,7 +513,6 @@ where
             self.r_tau = [false; N];
             self.r_q = [false; N];
             self.q_jump = [false; N];
-            self.kink_slope = [0.0; N];
         }
         self.isolation = isolate(&self.r_tau, &self.r_q, self.params.actuator_faults_only);
         self.update_latch()
