@@ -167,6 +167,8 @@ class Outcome:
     #: max over joints and samples of |Δτ̂_j| / T_τ_eff,j after t_settle, before the onset.
     dtau_ratio: float
     wall: float
+    #: max over samples after t_settle, before the onset, of `mujoco_plant.rho_ratio`.
+    rho_ratio: float = 0.0
 
     @property
     def right(self) -> bool:
@@ -174,7 +176,7 @@ class Outcome:
                 and (self.fault is None or (self.right_from is not None and self.right_from - self.fault[3] <= DEADLINE)))
 
 
-def evaluate(job: Job, t, fault, flags, names, dtau_hat, t_settle, t_tau_eff, wall) -> Outcome:
+def evaluate(job: Job, t, fault, flags, names, dtau_hat, t_settle, t_tau_eff, wall, rho_ratio) -> Outcome:
     n = dtau_hat.shape[1]
     onset = job.fault[3] if job.fault else math.inf
     injected = 0 if job.fault is None else (job.fault[1] if job.fault[0] == "actuator" else n + job.fault[1])
@@ -194,8 +196,9 @@ def evaluate(job: Job, t, fault, flags, names, dtau_hat, t_settle, t_tau_eff, wa
         j, v = job.fault[1] - 1, job.fault[2]
         dtau_last = float(abs(dtau_hat[t > t[-1] - 1.0, j].mean() - v) / abs(v))
     ratio = float((np.abs(dtau_hat[before]) / t_tau_eff[before]).max()) if before.any() else 0.0
+    q_ratio = float(rho_ratio[before].max()) if before.any() else 0.0
     return Outcome(job.arm, job.plant, job.law, job.noise, job.fault, injected, int(fault[-1]), alarm_at, what,
-                   right_from, dtau_last, ratio, wall)
+                   right_from, dtau_last, ratio, wall, q_ratio)
 
 
 def run_job(job: Job) -> Outcome:
@@ -221,7 +224,7 @@ def _run_job(job: Job, t0: float) -> Outcome:
         r = mp.simulate(arm, job.t_end, mp.sine_reference(arm), fault, job.files.fd, fd_params, sensor=sensor)
         flags = np.hstack([r.fd["r_tau"], r.fd["r_q"]])
         return evaluate(job, r.t, r.fd["fault"], flags, names, r.fd["dtau_hat"], t_settle, r.fd["T_tau_eff"],
-                        time.perf_counter() - t0)
+                        time.perf_counter() - t0, r.fd["rho_ratio"])
     plant = {**chain_error(job.files.plant, ERROR, job.seed), "noise_seed": job.noise_seed}
     if job.noise != 1.0:
         plant.update(noise_scaled(job.files.plant, job.noise))
@@ -231,8 +234,9 @@ def _run_job(job: Job, t0: float) -> Outcome:
     run = master.simulate(job.files.plant, job.files.fd, job.t_end, plant, fd_params)
     flags = np.column_stack([run[name] for name in names]).astype(bool)
     dtau_hat = np.column_stack([run[f"dtau_hat[{j}]"] for j in range(1, n + 1)])
+    rho = np.stack([[run[f"rho[{i},{k}]"] for k in range(1, n + 1)] for i in range(1, n + 1)]).transpose(2, 0, 1)
     return evaluate(job, run.t, run["fault"].astype(int), flags, names, dtau_hat, t_settle, run.stack("T_tau_eff"),
-                    time.perf_counter() - t0)
+                    time.perf_counter() - t0, mp.rho_ratio(rho, run.stack("T_q_eff")))
 
 
 def jobs_of(arm: str, plant: str, files: ArmFiles, seed: int, fd_params: dict, fault_free: float) -> list[Job]:
@@ -272,8 +276,8 @@ def report(outcomes: list[Outcome], fault_free: float, commit: str, wall: float)
              "Written by `scripts/heldout_targets.py` (its docstring has the method); nothing here is edited by hand.",
              f"Fault-free runs: {fault_free:g} s each. Wall time {wall / 60:.0f} min on two shared cores.", "",
              "| plant | arm | law | fault-free alarms | faulty runs right in time | code after the onset p50 / p90 / max [ms] "
-             "| max Δτ̂ error (actuator steps) | fault-free max \\|Δτ̂\\| / T_τ_eff |",
-             "|---|---|---|---|---|---|---|---|"]
+             "| max Δτ̂ error (actuator steps) | fault-free max \\|Δτ̂\\| / T_τ_eff | fault-free max \\|ρ̃\\| / T_q_eff |",
+             "|---|---|---|---|---|---|---|---|---|"]
     ok = True
     total = right = 0
     for plant in dict.fromkeys(o.plant for o in outcomes):
@@ -290,7 +294,8 @@ def report(outcomes: list[Outcome], fault_free: float, commit: str, wall: float)
                 total, right = total + len(faulty), right + len(good)
                 lines.append(f"| {plant} | {arm} | {LAWS[law]} | {alarms} of {len(free)} | {len(good)} of {len(faulty)} "
                              f"| {pct(delays, 50)} / {pct(delays, 90)} / {pct(delays, 100)} "
-                             f"| {100 * max(errs):.1f} % | {max(o.dtau_ratio for o in free):.2f} |")
+                             f"| {100 * max(errs):.1f} % | {max(o.dtau_ratio for o in free):.2f} "
+                             f"| {max(o.rho_ratio for o in free):.2f} |")
     share = right / total if total else 1.0
     ok &= share >= SHARE
     lines += ["", f"Faulty runs right in time: {right} of {total} ({100 * share:.1f} %; target ≥ {100 * SHARE:g} %). "

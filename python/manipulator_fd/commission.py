@@ -279,6 +279,34 @@ def configuration_fit(dtau: np.ndarray, features: np.ndarray, margin: float = MA
     return out
 
 
+def reversal_fit(rho: np.ndarray, features: np.ndarray, margin: float = MARGIN) -> np.ndarray:
+    """Per component k, (T_q, c_q_rev) >= 0 minimising the mean of T_q + c_q_rev features[:, k]
+    over the samples subject to T_q + c_q_rev features[:, k] >= margin rho[:, k] at every sample.
+
+    `rho` (n, N): max over observers i != k of |rho_k^(i)| per sample; `features` (n, N): the
+    filtered |v'_k| exp(-|v_k|/v_rev) (the FD's T_q_eff - T_q with c_q_rev = 1). Returns (N, 2);
+    T_q is kept >= 1e-3 of the fixed threshold (the FD needs T_q > 0)."""
+    from scipy.optimize import linprog
+
+    out = np.zeros((rho.shape[1], 2))
+    for k in range(rho.shape[1]):
+        a = np.column_stack([np.ones(len(rho)), features[:, k]])
+        need = margin * rho[:, k]
+        res = linprog(a.mean(axis=0), A_ub=-a, b_ub=-need, bounds=[(1e-3 * need.max(), None), (0, None)],
+                      method="highs")
+        if not res.success:
+            raise RuntimeError(f"T_q fit of component {k + 1}: {res.message}")
+        out[k] = res.x
+    return out
+
+
+def _rho_per_sample(run, after) -> np.ndarray:
+    """(samples, N): max over observers i != k of |rho_k^(i)| after t_settle."""
+    n = run.joints
+    return np.column_stack([np.max([np.abs(run[f"rho[{i},{k}]"][after]) for i in range(1, n + 1) if i != k], axis=0)
+                            for k in range(1, n + 1)])
+
+
 #: A joint slides where its allowance is at most this share of its largest on the log.
 SLIDING_SHARE = 0.05
 
@@ -302,7 +330,8 @@ def fixed_part(run, t_settle: float, t_tau) -> np.ndarray:
 
 
 def thresholds(fd_fmu: str, log: ident.Log, fd_params: dict, laws, margin: float = MARGIN, mode: int = 1,
-               noise_margin: float = NOISE_MARGIN, headroom: float | None = None, probe_kink: bool = False):
+               noise_margin: float = NOISE_MARGIN, headroom: float | None = None, probe_kink: bool = False,
+               q_reversal: bool = False):
     """{law name: (max |dtau_hat|, max |rho|)} of the FD with `fd_params` replaying `log` (and, with
     `noise_margin` > 1, `noisier(log, noise_margin)`), and the thresholds over `laws` and both
     replays ({"T_tau[1]": ..., "T_q[3]": ...}, one per joint of the FD): T_q margin × the maxima of
@@ -312,15 +341,24 @@ def thresholds(fd_fmu: str, log: ident.Log, fd_params: dict, laws, margin: float
     replays also run with T_kink = KINK_PROBE, so that the FD's kink_slope output carries the kink
     statistic of every sample (as `arm calibrate` reads it), and T_kink[j] = KINK_MARGIN x its
     largest |kink_slope_j| after t_settle over them, at least KINK_FLOOR, is added (the residuals
-    do not depend on T_kink)."""
+    do not depend on T_kink). `q_reversal`: T_q and c_q_rev from `reversal_fit` per law (the
+    replays carry the feature in T_q_eff, the residuals do not depend on T_q), the larger of
+    each over the laws, instead of T_q = margin x max |rho|."""
     if headroom is None:
         headroom = CONFIGURATION_HEADROOM if mode == 2 else FIXED_HEADROOM
     n = joints(fd_fmu)
     t_settle = float(fd_params.get("t_settle", fd_start(fd_fmu, "t_settle")))
     logs = [log] + ([noisier(log, noise_margin)] if noise_margin > 1.0 else [])
     probe = {f"T_kink[{j}]": KINK_PROBE for j in range(1, n + 1)} if probe_kink else {}
+    # The allowance needs the second-order differentiator's acceleration.
+    q_reversal = q_reversal and int(fd_params.get("diff_order", fd_start(fd_fmu, "diff_order"))) == 2
+    if q_reversal:
+        probe.update({f"T_q[{j}]": _T_PROBE for j in range(1, n + 1)})
+        probe.update({f"c_q_rev[{j}]": 1.0 for j in range(1, n + 1)})
     maxima, dtau, feats, kink = {}, [], [], np.zeros(n)
+    q_fits = []
     for law in laws:
+        q_rho, q_feat = [], []
         for lg in logs:
             first = _unit(LOAD_COEFFICIENTS[0], n) if mode == 2 else {}
             run = replay(fd_fmu, lg.tau, lg.q_meas, {**fd_params, **first, **probe, "law": LAWS[law]})
@@ -331,6 +369,10 @@ def thresholds(fd_fmu: str, log: ident.Log, fd_params: dict, laws, margin: float
             maxima[law] = m if law not in maxima else tuple(np.maximum(a, b) for a, b in zip(maxima[law], m))
             if probe_kink:
                 kink = np.maximum(kink, np.abs(run.stack("kink_slope")[run.t > t_settle]).max(axis=0))
+            if q_reversal:
+                after = run.t > t_settle
+                q_rho.append(_rho_per_sample(run, after))
+                q_feat.append(run.stack("T_q_eff")[after] - _T_PROBE)
             if mode == 2:
                 after = run.t > t_settle
                 f = [run.stack("T_tau_eff")[after] - _T_PROBE]
@@ -339,10 +381,18 @@ def thresholds(fd_fmu: str, log: ident.Log, fd_params: dict, laws, margin: float
                     f.append(again.stack("T_tau_eff")[after] - _T_PROBE)
                 dtau.append(run.stack("dtau_hat")[after])
                 feats.append(np.stack(f, axis=2))
+        if q_reversal:
+            q_fits.append(reversal_fit(np.vstack(q_rho), np.vstack(q_feat), margin))
     tau = np.max([m[0] for m in maxima.values()], axis=0)
     rho = np.max([m[1] for m in maxima.values()], axis=0)
     out = {f"T_tau[{i + 1}]": float(margin * headroom * tau[i]) for i in range(n)}
     out.update({f"T_q[{i + 1}]": float(margin * rho[i]) for i in range(n)})
+    if q_reversal:
+        # A threshold at least each law's fitted one at every sample serves both laws.
+        fit = np.max(q_fits, axis=0)
+        for i in range(n):
+            out[f"T_q[{i + 1}]"] = float(fit[i, 0])
+            out[f"c_q_rev[{i + 1}]"] = float(fit[i, 1])
     if probe_kink:
         out.update({f"T_kink[{j + 1}]": float(max(KINK_MARGIN * kink[j], KINK_FLOOR)) for j in range(n)})
     if mode == 2:
@@ -483,7 +533,7 @@ def _is_float(text: str) -> bool:
 def commission_chain(log: ident.Log, fd_fmu: str, law: int | None = None, margin: float = MARGIN,
                      data_sheet: dict | None = None, verbose: bool = False, mode: int = 1, actuator_observer: int = 1,
                      noise_margin: float = NOISE_MARGIN, st_sampling: bool = True, headroom: float | None = None,
-                     so_sampling: bool = True, gains: dict | None = None):
+                     so_sampling: bool = True, gains: dict | None = None, q_reversal: bool = True):
     """`commission` for a chain FD FMU (`cargo build-fmu --robot`, N joints): the model by
     `chain_identify.identify_chain` (the FMU's own robot, resources/robot.urdf and robot.toml, as
     the prior; `data_sheet` FD start values replace its values), then the thresholds from the log
@@ -491,7 +541,8 @@ def commission_chain(log: ident.Log, fd_fmu: str, law: int | None = None, margin
     `noise_margin` x it) and T_kink from the FD's own kink statistic over the same replays
     (`probe_kink`). `gains`: FD start values (the observer gains of `cargo build-fmu design --json`; default the FD FMU's own) used in
     the replays and written out. Returns (FD start values, ChainIdentification, residual maxima
-    per law)."""
+    per law). `q_reversal` (default): T_q with its reversal allowance c_q_rev (`thresholds`); False:
+    T_q fixed at margin x max |rho|."""
     from .chain_identify import identify_chain
     from .chain_regressor import read_fmu_chain
 
@@ -508,7 +559,7 @@ def commission_chain(log: ident.Log, fd_fmu: str, law: int | None = None, margin
     sampling = {**ST_SAMPLING, **(SO_SAMPLING if so_sampling else {})} if st_sampling else {}
     extra = dict(gains or {})
     maxima, limits = thresholds(fd_fmu, log, {**extra, **result.fd_params, **observer, **sampling}, laws, margin, mode,
-                                noise_margin, headroom, probe_kink=True)
+                                noise_margin, headroom, probe_kink=True, q_reversal=q_reversal)
     out = {**extra, **result.fd_params, **limits, **observer, **sampling}
     if law is not None:
         out["law"] = int(law)
@@ -518,8 +569,10 @@ def commission_chain(log: ident.Log, fd_fmu: str, law: int | None = None, margin
         for name, (tau, rho) in maxima.items():
             print(f"{name:<15} fault-free max |dtau_hat| = {fmt(tau, 3)} N.m   max |rho| = {fmt(rho, 4)} rad/s2")
         h = headroom if headroom is not None else (CONFIGURATION_HEADROOM if mode == 2 else FIXED_HEADROOM)
-        for key, label in (("T_tau", f"x {margin} x headroom {h:g}, N.m"), ("T_q", f"x {margin}, rad/s2"),
-                           ("T_kink", f"x {KINK_MARGIN:g}, rad")):
+        t_q = f"fitted with c_q_rev at x {margin}, rad/s2" if q_reversal else f"x {margin}, rad/s2"
+        rows = (("T_tau", f"x {margin} x headroom {h:g}, N.m"), ("T_q", t_q))
+        rows += (("c_q_rev", "per rad/s2 of |v'|"),) if q_reversal else ()
+        for key, label in rows + (("T_kink", f"x {KINK_MARGIN:g}, rad"),):
             print(f"{key} ({label}) = {fmt([limits[f'{key}[{i}]'] for i in range(1, n + 1)], 4)}")
     return out, result, maxima
 

@@ -31,7 +31,7 @@ def plant_record(n: int = 3) -> list[str]:
 def fd_real_record(n: int = 3) -> list[str]:
     """The FD's Real outputs a run records."""
     return (vector("dtau_hat", n) + [f"rho[{i},{j}]" for i in range(1, n + 1) for j in range(1, n + 1)]
-            + vector("q_hat", n) + vector("qd_hat", n) + ["t_fault"] + vector("T_tau_eff", n)
+            + vector("q_hat", n) + vector("qd_hat", n) + ["t_fault"] + vector("T_tau_eff", n) + vector("T_q_eff", n)
             + vector("kink_slope", n))
 
 

@@ -708,7 +708,7 @@ class Result:
     """One run's time series at 1 kHz (row k at t_k = k TS): the arm's and, with an FD, its outputs.
     ``tau`` is the commanded torque (what the FD gets), ``dtau`` the actuator fault added to it;
     ``fd``: the FD's ``fault``, ``t_fault``, ``dtau_hat``, ``T_tau_eff``, ``r_tau``, ``r_q``, ``q_jump``, ``q_kink``
-    (columns j - 1 of joint j)."""
+    (columns j - 1 of joint j) and ``rho_ratio`` (`rho_ratio`: the GOS injections against T_q_eff)."""
 
     arm: Arm
     fault: Fault | None
@@ -733,6 +733,14 @@ class Result:
         if not w.any():
             w = np.ones_like(self.t, dtype=bool)
         return np.abs(self.q[w] - self.q_ref[w]).max(0)
+
+
+def rho_ratio(rho: np.ndarray, t_q_eff: np.ndarray) -> np.ndarray:
+    """Per sample, max over components k and observers i != k of |rho_k^(i)| / T_q_eff,k: r_q's
+    closest approach to its thresholds. `rho` (samples, i, k), `t_q_eff` (samples, k)."""
+    n = rho.shape[1]
+    off = ~np.eye(n, dtype=bool)
+    return np.max(np.where(off[None], np.abs(rho) / t_q_eff[:, None, :], 0.0), axis=(1, 2))
 
 
 def simulate(arm: Arm, t_end: float, reference: Reference | None = None, fault: Fault | None = None,
@@ -763,7 +771,8 @@ def simulate(arm: Arm, t_end: float, reference: Reference | None = None, fault: 
         check_fd(arm, fd_fmu)
         fd = Fmu(str(fd_fmu), name="fd")
         vr_in = fd.vrs(vector("tau", n) + vector("q_meas", n))
-        real_names = vector("dtau_hat", n) + ["t_fault"] + vector("T_tau_eff", n)
+        rho_names = [f"rho[{i},{k}]" for i in range(1, n + 1) for k in range(1, n + 1)]
+        real_names = vector("dtau_hat", n) + ["t_fault"] + vector("T_tau_eff", n) + vector("T_q_eff", n) + rho_names
         bool_names = vector("r_tau", n) + vector("r_q", n) + vector("q_jump", n) + vector("q_kink", n)
         vr_real, vr_bool, vr_int = fd.vrs(real_names), fd.vrs(bool_names), fd.vrs(["fault"])
         rec_real, rec_bool = np.zeros((rows, len(vr_real))), np.zeros((rows, len(vr_bool)), dtype=bool)
@@ -807,7 +816,8 @@ def simulate(arm: Arm, t_end: float, reference: Reference | None = None, fault: 
                 f.doStep(currentCommunicationPoint=tk, communicationStepSize=TS)
         if fd is not None:
             fd_out = {"fault": rec_int, "t_fault": rec_real[:, n], "dtau_hat": rec_real[:, :n],
-                      "T_tau_eff": rec_real[:, n + 1:],
+                      "T_tau_eff": rec_real[:, n + 1:2 * n + 1],
+                      "rho_ratio": rho_ratio(rec_real[:, 3 * n + 1:].reshape(-1, n, n), rec_real[:, 2 * n + 1:3 * n + 1]),
                       "r_tau": rec_bool[:, :n], "r_q": rec_bool[:, n:2 * n], "q_jump": rec_bool[:, 2 * n:3 * n],
                       "q_kink": rec_bool[:, 3 * n:]}
             t_settle = float((fd_params or {}).get("t_settle", fd.vars["t_settle"].start or T_SETTLE))

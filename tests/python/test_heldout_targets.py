@@ -25,7 +25,7 @@ def outcome(fault, code, flags=None, dtau_hat=None):
         series[T >= t_from] = value
     flags = np.zeros((len(T), 4), dtype=bool) if flags is None else flags
     dtau_hat = np.zeros((len(T), 2)) if dtau_hat is None else dtau_hat
-    return ht.evaluate(job, T, series, flags, NAMES, dtau_hat, 1.0, np.ones((len(T), 2)), 0.0)
+    return ht.evaluate(job, T, series, flags, NAMES, dtau_hat, 1.0, np.ones((len(T), 2)), 0.0, np.zeros(len(T)))
 
 
 def test_an_actuator_step_latched_in_time_with_its_estimate_is_right():

@@ -29,7 +29,9 @@ use super::kink::{self, KinkDetector};
 use super::latch::{Change, Latch, LatchSamples, Latcher};
 use super::momentum::{self, MomentumObserver};
 use super::params::{ActuatorObserver, FdParamError, FdParams};
-use super::residuals::{ThresholdMode, actuator_residuals, configuration_load, sensor_residuals};
+use super::residuals::{
+    ThresholdMode, actuator_residuals, configuration_load, reversal_allowance, sensor_residuals,
+};
 use super::uio::Uio;
 use robot::serde_array;
 
@@ -72,6 +74,8 @@ struct SampleAccumulator<const N: usize> {
     load: Vector<N>,
     /// ĝ(q̄) of the sample (threshold mode 2): q̄ is held over it, so it is taken once.
     gravity: Vector<N>,
+    /// The reversal allowance of T_q ([`FdParams::c_q_rev`]; 0 when off).
+    q_load: Vector<N>,
     steps: u32,
 }
 
@@ -82,14 +86,20 @@ impl<const N: usize> SampleAccumulator<N> {
             rho: Matrix::zeros(),
             load: Vector::zeros(),
             gravity: Vector::zeros(),
+            q_load: Vector::zeros(),
             steps: 0,
         }
     }
 
     /// The means over the sample; restarts the sums.
-    fn take_means(&mut self) -> (Vector<N>, Matrix<N>, Vector<N>) {
+    fn take_means(&mut self) -> (Vector<N>, Matrix<N>, Vector<N>, Vector<N>) {
         let m = f64::from(self.steps.max(1));
-        let means = (self.raw_dtau / m, self.rho / m, self.load / m);
+        let means = (
+            self.raw_dtau / m,
+            self.rho / m,
+            self.load / m,
+            self.q_load / m,
+        );
         *self = Self::new();
         means
     }
@@ -196,6 +206,10 @@ pub struct Diagnoser<const N: usize, R: Manipulator<N>> {
     load_filter: VectorFilter<N>,
     /// The thresholds r_τ is compared with: T_τ, plus the filtered bound in mode 2.
     t_tau_eff: Vector<N>,
+    /// F * the reversal allowance of T_q ([`FdParams::c_q_rev`]).
+    q_load_filter: VectorFilter<N>,
+    /// The thresholds r_q is compared with: T_q, plus the filtered reversal allowance.
+    t_q_eff: Vector<N>,
     /// The raw actuator estimate of the last step: B(q̄) z2 (UIO) or r (momentum observer).
     raw_dtau: Vector<N>,
     /// v̂ of the last step.
@@ -264,6 +278,8 @@ where
             rho_filter: MatrixFilter::new(filter),
             load_filter: VectorFilter::new(filter),
             t_tau_eff: params.t_tau,
+            q_load_filter: VectorFilter::new(filter),
+            t_q_eff: params.t_q,
             raw_dtau: Vector::zeros(),
             v_hat: Vector::zeros(),
             r_tau: [false; N],
@@ -333,6 +349,7 @@ where
         self.dtau_filter.set_coefficients(params.filter());
         self.rho_filter.set_coefficients(params.filter());
         self.load_filter.set_coefficients(params.filter());
+        self.q_load_filter.set_coefficients(params.filter());
         self.settle_samples = samples_in(params.t_settle);
         self.latch_samples = latch_samples(&params);
         self.z1_gain = low_pass_gain(params.velocity_cutoff(), params.h);
@@ -474,6 +491,14 @@ where
                 &self.params.load_coefficients(),
             );
         }
+        if self.params.q_allowance() {
+            self.acc.q_load += reversal_allowance(
+                &self.v_hat,
+                self.differentiator.acceleration(),
+                &self.params.c_q_rev,
+                self.params.v_rev,
+            );
+        }
         self.acc.steps += 1;
         self.t = t + h;
         if self.acc.steps >= self.substeps {
@@ -485,7 +510,7 @@ where
     }
 
     fn complete_sample(&mut self) -> Option<Event<N>> {
-        let (raw_dtau, rho, load) = self.acc.take_means();
+        let (raw_dtau, rho, load, q_load) = self.acc.take_means();
         self.dtau_hat = match self.actuator {
             ActuatorEstimator::Momentum { .. } if !self.params.momentum_filter => raw_dtau,
             ActuatorEstimator::Momentum { .. } => self.dtau_filter.step(&raw_dtau),
@@ -500,6 +525,11 @@ where
             ThresholdMode::Fixed => self.params.t_tau,
             ThresholdMode::Configuration => self.params.t_tau + self.load_filter.step(&load),
         };
+        self.t_q_eff = if self.params.q_allowance() {
+            self.params.t_q + self.q_load_filter.step(&q_load)
+        } else {
+            self.params.t_q
+        };
         self.samples += 1;
         if self.samples < self.settle_samples + kink::WA as u64 {
             // A kink is decided WA samples after its centre: one whose centre lies before
@@ -508,7 +538,7 @@ where
         }
         if self.samples >= self.settle_samples {
             self.r_tau = actuator_residuals(dtau_hat, &self.t_tau_eff);
-            self.r_q = sensor_residuals(&rho_filtered, &self.params.t_q);
+            self.r_q = sensor_residuals(&rho_filtered, &self.t_q_eff);
         } else {
             self.r_tau = [false; N];
             self.r_q = [false; N];
@@ -561,6 +591,12 @@ impl<const N: usize, R: Manipulator<N>> Diagnoser<N, R> {
     /// threshold mode 2 \[N m\].
     pub fn t_tau_eff(&self) -> &Vector<N> {
         &self.t_tau_eff
+    }
+
+    /// The thresholds of the last sample's r_q: T_q, plus the filtered reversal allowance
+    /// ([`FdParams::c_q_rev`]) \[rad/s²\].
+    pub fn t_q_eff(&self) -> &Vector<N> {
+        &self.t_q_eff
     }
 
     /// The actuator residuals r_τ (13).
@@ -648,6 +684,12 @@ impl<const N: usize, R: Manipulator<N>> Diagnoser<N, R> {
     /// The differentiator's velocity estimate v̂ used in the last step.
     pub fn v_hat(&self) -> &Vector<N> {
         &self.v_hat
+    }
+
+    /// The differentiator's acceleration estimate v̇̂ of the last step (0 with the first-order
+    /// differentiator).
+    pub fn acceleration_hat(&self) -> &Vector<N> {
+        self.differentiator.acceleration()
     }
 
     /// The actuator UIO, when it is the actuator observer.
@@ -763,6 +805,7 @@ mod tests {
             t_rev: Vector3::zeros(),
             v_rev: 0.05,
             t_q: Vector3::new(1.5, 1.5, 1.5),
+            c_q_rev: Vector3::zeros(),
             t_jump: Vector3::new(3e-3, 3e-3, 3e-3),
             t_kink: Vector3::new(1e-4, 1e-4, 1e-4),
             t_settle: 1.0,
@@ -1346,6 +1389,53 @@ mod tests {
             (q, qd) = rk4_step(&plant, &q, &qd, t, TS, 4, |_| tau);
         }
         assert!(largest > 1.0, "the bound moved the threshold: {largest}");
+    }
+
+    #[test]
+    fn the_reversal_allowance_of_t_q_is_the_filtered_bound_and_off_at_zero() {
+        // T_q,eff = T_q + F * (c_q |v̇̂| exp(−|v̂|/v_rev)), one step per sample; with c_q = 0 it
+        // is T_q and the injections are the same (the paper's r_q).
+        let plant = Coupled3::default();
+        let c_q = Vector3::new(0.5, 1.0, 2.0);
+        let make = |c_q_rev| {
+            let mut p = test_params(Law::Suboptimal, TS);
+            p.c_q_rev = c_q_rev;
+            p.t_settle = 0.1;
+            p
+        };
+        let (mut q, mut qd): (Vector3<f64>, Vector3<f64>) =
+            (Vector3::new(0.1, -0.2, 0.3), Vector3::new(0.5, -0.3, 0.2));
+        let mut off = Diagnoser::new(plant.clone(), make(Vector3::zeros()), &q, 0.0).unwrap();
+        let p = make(c_q);
+        let (t_q, v_rev) = (p.t_q, p.v_rev);
+        let mut on = Diagnoser::new(plant.clone(), p, &q, 0.0).unwrap();
+        let mut reference = VectorFilter::<3>::new(FilterCoefficients::default());
+        let mut largest: f64 = 0.0;
+        for k in 0..3000 {
+            let t = k as f64 * TS;
+            let tau = tau_nominal(t);
+            off.step(t, &tau, &q);
+            on.step(t, &tau, &q);
+            let (v, a) = (on.v_hat(), on.acceleration_hat());
+            let raw = Vector3::from_fn(|j, _| c_q[j] * a[j].abs() * math::exp(-v[j].abs() / v_rev));
+            let expected = t_q + reference.step(&raw);
+            let got = on.t_q_eff();
+            assert!(
+                (got - expected).amax() <= 1e-12,
+                "t = {t}: {got:?} vs {expected:?}"
+            );
+            assert_eq!(off.t_q_eff(), &t_q);
+            assert_eq!(off.rho_filtered(), on.rho_filtered());
+            largest = largest.max((got - t_q).amax());
+            (q, qd) = rk4_step(&plant, &q, &qd, t, TS, 4, |_| tau);
+        }
+        assert!(
+            largest > 0.1,
+            "the allowance moved the threshold: {largest}"
+        );
+        let mut p = make(c_q);
+        p.diff_order = DiffOrder::First;
+        assert_eq!(p.validate().unwrap_err().name, "c_q_rev");
     }
 
     #[test]

@@ -136,6 +136,11 @@ pub struct FdParams<const N: usize> {
     pub v_rev: f64,
     /// Sensor (GOS) thresholds T_q,k of (19)-(20) \[rad/s²\].
     pub t_q: Vector<N>,
+    /// Beyond the paper: c_q,k ≥ 0, the allowance of T_q,k at a velocity reversal of joint k
+    /// per unit of its acceleration, c_q,k |v̇̂_k| exp(−|v̂_k| / v_rev) filtered by (12) like ρ̃
+    /// ([`super::residuals::reversal_allowance`], output `T_q_eff`), v̇̂ the second-order
+    /// differentiator's acceleration \[s²/s², 1\]; 0: T_q,k fixed, as in the paper.
+    pub c_q_rev: Vector<N>,
     /// Jump thresholds of q̄ \[rad\]: |q̄_j(k) − q̄_j(k−1) − χ̂2_j Ts| above T_jump,j over one
     /// sample is a step of sensor j (the arm cannot move that far in 1 ms beyond what the UIO
     /// predicts); it resolves the residuals of its window to sensor j ([`super::latch`]).
@@ -273,6 +278,14 @@ impl<const N: usize> FdParams<N> {
             non_negative("c_g", Some(j), self.c_g[j])?;
             non_negative("c_b", Some(j), self.c_b[j])?;
             non_negative("t_rev", Some(j), self.t_rev[j])?;
+            non_negative("c_q_rev", Some(j), self.c_q_rev[j])?;
+            check(
+                self.c_q_rev[j] == 0.0 || self.diff_order == DiffOrder::Second,
+                "c_q_rev",
+                Some(j),
+                self.c_q_rev[j],
+                "must be 0 with diff_order = 1 (no acceleration estimate)",
+            )?;
             // The first-order differentiator estimates no acceleration (its z2 stays 0).
             check(
                 self.c_b[j] == 0.0 || self.diff_order == DiffOrder::Second,
@@ -378,6 +391,11 @@ impl<const N: usize> FdParams<N> {
         }
     }
 
+    /// Whether T_q follows the reversal allowance (some c_q,k > 0).
+    pub fn q_allowance(&self) -> bool {
+        self.c_q_rev.iter().any(|&c| c > 0.0)
+    }
+
     /// The GOS local feedback (18).
     pub fn local_feedback(&self) -> LocalFeedback {
         LocalFeedback {
@@ -457,11 +475,13 @@ mod tests {
         );
 
         type Spoil = fn(&mut FdParams<3>);
-        let cases: [(Spoil, &str); 28] = [
+        let cases: [(Spoil, &str); 30] = [
             (|p| p.c_g[0] = -0.1, "c_g"),
             (|p| p.c_b[2] = f64::NAN, "c_b"),
             (|p| p.t_rev[1] = f64::INFINITY, "t_rev"),
             (|p| p.v_rev = 0.0, "v_rev"),
+            (|p| p.c_q_rev[2] = -1.0, "c_q_rev"),
+            (|p| p.c_q_rev[0] = f64::NAN, "c_q_rev"),
             (|p| p.st_chatter_cutoff = 500.0, "st_chatter_cutoff"),
             (|p| p.st_chatter_cutoff = -1.0, "st_chatter_cutoff"),
             (|p| p.so_chatter_cutoff = f64::NAN, "so_chatter_cutoff"),

@@ -72,6 +72,27 @@ pub fn configuration_load<const N: usize>(
     })
 }
 
+/// The allowance that T_q,k takes at a velocity reversal of joint k before the filter (12):
+/// c_q,k |v̇̂_k| exp(−|v̂_k| / v_rev), beyond the paper.
+///
+/// At a reversal the Coulomb term of f̂(χ̂1^(i), χ̂2^(i)) switches on the observer's velocity,
+/// which lags the arm's: every observer's component k then injects what the switch leaves,
+/// which looks like a fault of sensor k in Table I (observer k alone ignores component k).
+/// The lagging band is crossed in a time inversely proportional to the acceleration there, so
+/// the injection grows with |q̈_k| at the crossing (measured: its filtered peak is 0.22-0.29
+/// × |q̈_k| on the Panda's wrist for |q̈_k| ≤ 4 rad/s², reports/tq-reversal-*.md): a bound
+/// proportional to |v̇̂| carries a log's reversals over to faster ones.
+pub fn reversal_allowance<const N: usize>(
+    v_hat: &Vector<N>,
+    acceleration: &Vector<N>,
+    c_q_rev: &Vector<N>,
+    v_rev: f64,
+) -> Vector<N> {
+    Vector::<N>::from_fn(|k, _| {
+        c_q_rev[k] * acceleration[k].abs() * math::exp(-v_hat[k].abs() / v_rev)
+    })
+}
+
 /// Actuator residuals (13): r_τ,i = |Δτ̂_i| > T_τ,i.
 pub fn actuator_residuals<const N: usize>(dtau_hat: &Vector<N>, t_tau: &Vector<N>) -> [bool; N] {
     std::array::from_fn(|i| dtau_hat[i].abs() > t_tau[i])
@@ -170,6 +191,27 @@ mod tests {
         assert_eq!(ThresholdMode::try_from(2), Ok(ThresholdMode::Configuration));
         assert_eq!(ThresholdMode::try_from(0), Err(0));
         assert_eq!(i32::from(ThresholdMode::Fixed), 1);
+    }
+
+    #[test]
+    fn the_reversal_allowance_grows_with_the_acceleration_near_zero_velocity() {
+        let c = Vector3::new(2.0, 0.0, 1.0);
+        let got = reversal_allowance(
+            &Vector3::new(0.0, 0.0, -0.05),
+            &Vector3::new(-3.0, 5.0, 4.0),
+            &c,
+            0.05,
+        );
+        // 2·3·e⁰; c = 0 is off; 1·4·e⁻¹.
+        let expected = Vector3::new(6.0, 0.0, 4.0 * math::exp(-1.0));
+        assert!((got - expected).amax() < 1e-12, "{got:?}");
+        let fast = reversal_allowance(
+            &Vector3::new(10.0, 10.0, 10.0),
+            &Vector3::new(5.0, 5.0, 5.0),
+            &c,
+            0.05,
+        );
+        assert!(fast.amax() < 1e-80, "{fast:?}");
     }
 
     #[test]

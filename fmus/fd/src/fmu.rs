@@ -465,6 +465,20 @@ pub fn table<M: Embeds<FdModel<N, P>>, const N: usize, P: FdArm<N>>() -> Vec<Var
             i + 1
         )
     });
+    t.real("T_q_eff", v3, "", |m, i| {
+        let fd = m.embedded();
+        fd.diag
+            .as_ref()
+            .map_or(fd.params.t_q[i], |d| d.t_q_eff()[i])
+    })
+    .output()
+    .unit("rad/s2")
+    .describe(|i| {
+        format!(
+            "Threshold of component {} of every GOS observer's filtered injection in r_q: T_q, plus the filtered reversal allowance c_q_rev |v'| exp(-|v|/v_rev)",
+            i + 1
+        )
+    });
     t.real("q_hat", v3, "", |m, i| m.embedded().out(|d| d.q_hat()[i]))
         .output()
         .unit("rad")
@@ -754,6 +768,16 @@ pub fn table<M: Embeds<FdModel<N, P>>, const N: usize, P: FdArm<N>>() -> Vec<Var
         .describe(|i| {
             format!(
                 "Threshold T_k of component {} on the filtered GOS injections (19)-(20)",
+                i + 1
+            )
+        });
+    t.real("c_q_rev", v3, "", |m, i| m.embedded().params.c_q_rev[i])
+        .parameter(|m, i, x| m.embedded_mut().params.c_q_rev[i] = x)
+        .range(0.0, 1e3)
+        .describe(|i| {
+            format!(
+                "Beyond the paper: allowance of T_q[{}] at a velocity reversal of joint {} per unit of its acceleration, c_q_rev |v'| exp(-|v|/v_rev) filtered like the injections (output T_q_eff; 0: T_q fixed, the paper's; 0 with diff_order = 1): the Coulomb term of the observers' model switches on their velocity there",
+                i + 1,
                 i + 1
             )
         });

@@ -33,6 +33,9 @@ def parser() -> argparse.ArgumentParser:
     ap.add_argument("--noise-margin", type=float, default=com.NOISE_MARGIN,
                     help=f"thresholds hold up to this x the log's sensor noise (default {com.NOISE_MARGIN:g}; "
                          "1: the log alone)")
+    ap.add_argument("--fixed-t-q", action="store_true",
+                    help="a chain FD: T_q fixed at margin x the largest |rho| (default: T_q fitted with its allowance "
+                         "c_q_rev at velocity reversals, which grows with the joint's acceleration)")
     ap.add_argument("--paper-sampling", action="store_true",
                     help="leave both laws' refinements off (st_extrapolate_q, st_chatter_cutoff, so_chatter_cutoff; SAMPLING)")
     ap.add_argument("--fd", default=os.path.join("dist", "ManipulatorFD.fmu"),
@@ -67,7 +70,7 @@ def run(args) -> int:
             out, result, _ = com.commission_chain(log, args.fd, args.law, args.margin, sheet, verbose=True,
                                                   mode=args.threshold_mode, actuator_observer=args.actuator_observer,
                                                   noise_margin=args.noise_margin, st_sampling=not args.paper_sampling,
-                                                  headroom=args.headroom, gains=gains)
+                                                  headroom=args.headroom, gains=gains, q_reversal=not args.fixed_t_q)
         else:
             if gains:
                 parser().error("--gains is for a chain FD FMU (the 3-link FD's gains are its defaults)")
