@@ -201,6 +201,12 @@ ST_SAMPLING = {"st_extrapolate_q": True, "st_chatter_cutoff": 30.0, "st_velocity
 SO_SAMPLING = {"so_chatter_cutoff": 15.0}
 #: Both laws' refinements: what the replays run with and the output holds.
 SAMPLING = {**ST_SAMPLING, **SO_SAMPLING}
+#: What `commission_chain` adds to ST_SAMPLING: the super-twisting UIO's Coulomb term at the
+#: differentiator's velocity (the FD's st_coulomb_v_hat). On the chain Z1 (seed 14200) the
+#: super-twisting Δτ̂ of 5 %-of-effort steps on joints 5 and 6 was 8.4 % and 5.4 % off over
+#: the last second, where the joint dwelt near zero velocity; with it, at most 1.7 % over all
+#: twelve steps (reports/st-coulomb-*.md). The 3-link's commissioning keeps its held-out figures.
+CHAIN_ST = {"st_coulomb_v_hat": True}
 
 
 def sensor_noise(q_meas: np.ndarray) -> np.ndarray:
@@ -556,7 +562,7 @@ def commission_chain(log: ident.Log, fd_fmu: str, law: int | None = None, margin
         print(result.summary())
     laws = [name for name, code in LAWS.items() if law is None or code == law]
     observer = {} if actuator_observer == 1 else {"actuator_observer": actuator_observer}
-    sampling = {**ST_SAMPLING, **(SO_SAMPLING if so_sampling else {})} if st_sampling else {}
+    sampling = {**ST_SAMPLING, **CHAIN_ST, **(SO_SAMPLING if so_sampling else {})} if st_sampling else {}
     extra = dict(gains or {})
     maxima, limits = thresholds(fd_fmu, log, {**extra, **result.fd_params, **observer, **sampling}, laws, margin, mode,
                                 noise_margin, headroom, probe_kink=True, q_reversal=q_reversal)

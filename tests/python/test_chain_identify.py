@@ -306,20 +306,23 @@ def test_an_unreachable_base_parameter_shrinks_the_correction_toward_the_urdf(ur
 
 def test_commission_writes_the_chain_fds_model_and_thresholds(ur5, ur5_log, ur5_identified, tmp_path):
     """`commission LOG --fd ManipulatorFD_ur5.fmu` (one law, the log alone, to keep it short):
-    the identified model and T_tau, T_q, T_kink for the 6 joints, margin (x FIXED_HEADROOM) x the
-    maxima of the log replayed through the FD with that model (for T_tau, of |dtau_hat| less the
-    FD's allowances), T_kink 3 x its kink_slope."""
+    the identified model and T_tau, T_q with c_q_rev, T_kink for the 6 joints: T_tau margin x
+    FIXED_HEADROOM x the maxima of the log replayed through the FD with that model (of |dtau_hat|
+    less the FD's allowances), T_q with its reversal allowance bounding margin x |rho| at every
+    sample of that replay, T_kink 3 x its kink_slope."""
     out = tmp_path / "fd.json"
     assert cli.main(["commission", ur5_log, "--fd", ur5[0], "--out", str(out), "--law", "2",
                      "--noise-margin", "1"]) == 0
     values = json.loads(out.read_text())
     n = 6
-    thresholds = {f"T_{x}[{j}]" for x in ("tau", "q", "kink") for j in range(1, n + 1)}
-    assert set(values) == set(ur5_identified.fd_params) | thresholds | set(com.SAMPLING) | {"law"}
+    thresholds = {f"{x}[{j}]" for x in ("T_tau", "T_q", "c_q_rev", "T_kink") for j in range(1, n + 1)}
+    assert set(values) == set(ur5_identified.fd_params) | thresholds | set(com.SAMPLING) | set(com.CHAIN_ST) | {"law"}
     assert {k: values[k] for k in ur5_identified.fd_params} == ur5_identified.fd_params
     log = com.read_fd_log(ur5_log, ur5[0])
     model = {k: values[k] for k in ur5_identified.fd_params}
-    run = replay(ur5[0], log.tau, log.q_meas, {**model, **{k: values[k] for k in com.SAMPLING}, "law": 2,
+    t_q = {f"{x}[{j}]": values[f"{x}[{j}]"] for x in ("T_q", "c_q_rev") for j in range(1, n + 1)}
+    sampling = {k: values[k] for k in {**com.SAMPLING, **com.CHAIN_ST}}
+    run = replay(ur5[0], log.tau, log.q_meas, {**model, **sampling, "law": 2, **t_q,
                                                **{f"T_kink[{j}]": com.KINK_PROBE for j in range(1, n + 1)}})
     tau, rho = residual_maxima(run, 1.0)
     kink = np.abs(run.stack("kink_slope")[run.t > 1.0]).max(axis=0)
@@ -328,7 +331,14 @@ def test_commission_writes_the_chain_fds_model_and_thresholds(ur5, ur5_log, ur5_
     fixed = com.fixed_part(run, 1.0, [com.fd_start(ur5[0], f"T_tau[{j}]") for j in range(1, n + 1)])
     assert np.all(fixed <= tau) and np.any(fixed < 0.9 * tau) and np.all(fixed > 0)
     assert [values[f"T_tau[{j}]"] for j in range(1, n + 1)] == pytest.approx(com.MARGIN * com.FIXED_HEADROOM * fixed, rel=1e-12)
-    assert [values[f"T_q[{j}]"] for j in range(1, n + 1)] == pytest.approx(com.MARGIN * rho, rel=1e-12)
+    # T_q_eff bounds margin x |rho_k^(i)| at every sample, with a fixed part below the old rule's.
+    after = run.t > 1.0
+    rho_k = np.column_stack([np.max([np.abs(run[f"rho[{i},{k}]"][after]) for i in range(1, n + 1) if i != k], axis=0)
+                             for k in range(1, n + 1)])
+    assert np.all(com.MARGIN * rho_k <= run.stack("T_q_eff")[after] * (1 + 1e-9))
+    base = np.array([values[f"T_q[{j}]"] for j in range(1, n + 1)])
+    assert np.all(base > 0) and np.all(base <= com.MARGIN * rho * (1 + 1e-9))
+    assert all(values[f"c_q_rev[{j}]"] >= 0 for j in range(1, n + 1))
     assert [values[f"T_kink[{j}]"] for j in range(1, n + 1)] == pytest.approx(com.KINK_MARGIN * kink, rel=1e-12)
     # The identified model takes the URDF's error out of the replay's floor (measured: printed).
     urdf = replay(ur5[0], log.tau, log.q_meas, {**{k: values[k] for k in com.SAMPLING}, "law": 2})

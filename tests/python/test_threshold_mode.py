@@ -57,6 +57,18 @@ def test_the_fit_recovers_an_envelope_and_bounds_every_sample():
         assert fit[j] == pytest.approx([2.5, 3.75, 0.0, 0.0], abs=0.05)
 
 
+def test_the_reversal_fit_of_t_q_recovers_its_envelope_and_bounds_every_sample():
+    rng = np.random.default_rng(2)
+    n = 4000
+    features = np.abs(rng.normal(size=(n, 2)))
+    # |rho_k| reaches 0.1 + 0.4 f_k at some samples, stays below it elsewhere.
+    rho = (0.1 + 0.4 * features) * np.where(rng.uniform(size=(n, 2)) < 0.3, 1.0, rng.uniform(size=(n, 2)))
+    fit = com.reversal_fit(rho, features, margin=1.25)
+    for k in range(2):
+        assert np.all(fit[k, 0] + fit[k, 1] * features[:, k] >= 1.25 * rho[:, k] - 1e-9)
+        assert fit[k] == pytest.approx([0.125, 0.5], abs=0.01)
+
+
 MODE_2 = ["threshold_mode"] + [f"{c}[{i}]" for c in com.LOAD_COEFFICIENTS for i in (1, 2, 3)]
 T_FAULT = 4.0
 #: An actuator-1 step of 0.05 x the paper's -50 N.m (super-twisting): below the fixed T_tau1 of the

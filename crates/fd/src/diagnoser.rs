@@ -443,7 +443,12 @@ where
         let b = match &mut self.actuator {
             ActuatorEstimator::Uio(uio) => {
                 // n̂(q̄, χ̂2) at the sample's configuration of q̄.
-                let n_hat = self.model.n_at(&at.configuration, &uio.velocity());
+                let velocity = uio.velocity();
+                let mut n_hat = self.model.n_at(&at.configuration, &velocity);
+                if self.params.coulomb_at_v_hat() {
+                    // The Coulomb term at v̂ (FdParams::st_coulomb_v_hat).
+                    n_hat += self.model.coulomb(&self.v_hat) - self.model.coulomb(&velocity);
+                }
                 // st_extrapolate_q: q̄ between samples along χ̂2 of the sample's start, so e1
                 // carries no sawtooth of q̇ Ts (FdParams::st_extrapolate_q).
                 let q_between;
@@ -782,6 +787,7 @@ mod tests {
             k_o: Vector3::new(20.0, 20.0, 20.0),
             momentum_filter: false,
             st_extrapolate_q: false,
+            st_coulomb_v_hat: false,
             st_chatter_cutoff: 0.0,
             so_chatter_cutoff: 0.0,
             st_velocity_cutoff: 0.0,

@@ -79,6 +79,13 @@ pub struct FdParams<const N: usize> {
     /// mean: χ̂1 moves at χ̂2 + z1, so on average χ̂2 = q̇ − z̄1, and n̂'s friction at χ̂2 is
     /// read at a velocity the arm does not have (docs/calibration.md#the-super-twisting-bias).
     pub st_velocity_cutoff: f64,
+    /// Super-twisting UIO (law 1 only; beyond the paper): n̂'s Coulomb term at the
+    /// differentiator's velocity v̂ instead of χ̂2 (+ z̄1). z̄1 takes the mean of the duty-cycle
+    /// bias of χ̂2 out, but where a joint dwells near zero velocity, a few hundredths of rad/s
+    /// of what is left flip F_c tanh(·/v_c) (v_c = 0.01 rad/s) across the stick band, for as
+    /// long as the dwell: v̂ carries no bias of the UIO's injection. The suboptimal χ̂2 has no
+    /// such bias and keeps its own, less noisy, velocity.
+    pub st_coulomb_v_hat: bool,
     /// Suboptimal UIO (law 2 only; beyond the paper): cut-off f_c of the same
     /// [`ChatterFilter`](super::filter::ChatterFilter) on B(q̄) z2 before the filter (12)
     /// \[Hz\]; 0 = none. In [0, 500). The suboptimal z2 is continuous, but with q̄ held over
@@ -407,6 +414,11 @@ impl<const N: usize> FdParams<N> {
     /// Whether the UIO sees q̄ extrapolated between samples: `st_extrapolate_q` with law 1.
     pub fn extrapolates_q(&self) -> bool {
         self.st_extrapolate_q && self.law == Law::SuperTwisting
+    }
+
+    /// Whether the UIO's n̂ takes its Coulomb term at v̂: `st_coulomb_v_hat` with law 1.
+    pub fn coulomb_at_v_hat(&self) -> bool {
+        self.st_coulomb_v_hat && self.law == Law::SuperTwisting
     }
 
     /// The cut-off of the UIO's z1 low-pass in effect \[Hz\]: `st_velocity_cutoff` with law 1,

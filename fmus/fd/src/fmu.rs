@@ -563,6 +563,13 @@ pub fn table<M: Embeds<FdModel<N, P>>, const N: usize, P: FdArm<N>>() -> Vec<Var
     .parameter(|m, _, x| m.embedded_mut().params.st_velocity_cutoff = x)
     .unit("Hz")
     .range(0.0, 499.0);
+    t.boolean(
+        "st_coulomb_v_hat",
+        Shape::Scalar,
+        "Super-twisting UIO (law = 1; beyond the paper): the Coulomb term of the model's n at the differentiator's velocity instead of qd_hat (+ zbar1): where a joint dwells near zero velocity, what is left of the duty-cycle bias of qd_hat flips F_c tanh(qd/v_c) across the stick band. commission sets it for a chain FD",
+        |m, _| m.embedded().params.st_coulomb_v_hat,
+    )
+    .parameter(|m, _, x| m.embedded_mut().params.st_coulomb_v_hat = x);
     t.real(
         "so_chatter_cutoff",
         Shape::Scalar,

@@ -88,13 +88,16 @@ fn coupled_steps_allocate_nothing(threshold_mode: i32, actuator_observer: i32) {
         ("st_velocity_cutoff", 0.2),
         ("so_chatter_cutoff", 15.0),
         ("v_stick", 0.05),
+        ("c_q_rev[2]", 0.5),
     ] {
         set(&mut fd, name, x);
     }
-    if let Some(v) = fd_vars.iter().find(|v| v.name == "st_extrapolate_q")
-        && let fmi2::Kind::Boolean { set: Some(set), .. } = v.kind
-    {
-        set(&mut fd, v.index, true);
+    for name in ["st_extrapolate_q", "st_coulomb_v_hat"] {
+        if let Some(v) = fd_vars.iter().find(|v| v.name == name)
+            && let fmi2::Kind::Boolean { set: Some(set), .. } = v.kind
+        {
+            set(&mut fd, v.index, true);
+        }
     }
     for (k, n) in names.iter().enumerate() {
         let x = if k < 3 {
@@ -108,6 +111,7 @@ fn coupled_steps_allocate_nothing(threshold_mode: i32, actuator_observer: i32) {
     let p = fd.diagnoser().unwrap().params();
     assert!(p.extrapolates_q() && p.chatter_cutoff() == 30.0 && p.velocity_cutoff() == 0.2);
     assert_eq!(p.v_stick, 0.05);
+    assert!(p.coulomb_at_v_hat() && p.q_allowance());
     let h = 1e-3;
     let before = allocations();
     for k in 0..10_000 {

@@ -20,8 +20,9 @@ const DTAU_3: f64 = -2.0;
 /// The mean of Δτ̂₃ over the last second: the default plant held at rest (q_amp = 0, the FD's
 /// nominal model is the plant's), its default sensor noise, an actuator-3 step of −2 N·m at
 /// 3 s, run to 8 s; the FD with the super-twisting refinements `commission` writes and the given
-/// `st_velocity_cutoff`, set through its variable table as an importer does.
-fn dtau_hat_3_at_rest(velocity_cutoff: f64) -> f64 {
+/// `st_velocity_cutoff` and `st_coulomb_v_hat`, set through its variable table as an importer
+/// does.
+fn dtau_hat_3_at_rest(velocity_cutoff: f64, coulomb_v_hat: bool) -> f64 {
     let sink = LogSink::silent();
     let mut log = Logger::new(&sink);
     let ctx = InstanceContext::default();
@@ -39,17 +40,20 @@ fn dtau_hat_3_at_rest(velocity_cutoff: f64) -> f64 {
         Kind::Real { set: Some(set), .. } => set(fd, var(name).index, x),
         _ => panic!("{name} is not a settable Real"),
     };
+    let set_bool = |fd: &mut ManipulatorFd, name: &str, x: bool| match var(name).kind {
+        Kind::Boolean { set: Some(set), .. } => set(fd, var(name).index, x),
+        _ => panic!("{name} is not a settable Boolean"),
+    };
     let mut fd = ManipulatorFd::new(&ctx);
-    match var("st_extrapolate_q").kind {
-        Kind::Boolean { set: Some(set), .. } => set(&mut fd, var("st_extrapolate_q").index, true),
-        _ => panic!("st_extrapolate_q is not a settable Boolean"),
-    }
+    set_bool(&mut fd, "st_extrapolate_q", true);
+    set_bool(&mut fd, "st_coulomb_v_hat", coulomb_v_hat);
     set_real(&mut fd, "st_chatter_cutoff", 30.0);
     set_real(&mut fd, "st_velocity_cutoff", velocity_cutoff);
     fd.set_inputs((*plant.tau()).into(), (*plant.q_meas()).into());
     fd.initialize(0.0, &mut log).unwrap();
     let p = fd.diagnoser().unwrap().params();
     assert_eq!(p.velocity_cutoff(), velocity_cutoff, "law 1 is the default");
+    assert_eq!(p.coulomb_at_v_hat(), coulomb_v_hat);
 
     let (mut sum, mut n) = (0.0, 0);
     for k in 0..(T_END / 1e-3).round() as usize {
@@ -71,8 +75,8 @@ fn dtau_hat_3_at_rest(velocity_cutoff: f64) -> f64 {
 #[test]
 fn the_super_twisting_estimate_of_a_fault_at_rest_is_not_biased_by_the_friction() {
     let _bound = deadline::bound(std::time::Duration::from_secs(300));
-    let plain = dtau_hat_3_at_rest(0.0);
-    let corrected = dtau_hat_3_at_rest(0.2);
+    let plain = dtau_hat_3_at_rest(0.0, false);
+    let corrected = dtau_hat_3_at_rest(0.2, false);
     let error = |x: f64| (x - DTAU_3).abs() / DTAU_3.abs();
     println!(
         "actuator-3 step of {DTAU_3} N·m at rest: mean Δτ̂₃ over the last second {plain:.3} \
@@ -86,4 +90,22 @@ fn the_super_twisting_estimate_of_a_fault_at_rest_is_not_biased_by_the_friction(
     // test fails if it is off.
     assert!(error(plain) > 0.15, "{plain}");
     assert!(error(corrected) < 0.05, "{corrected}");
+}
+
+/// `st_coulomb_v_hat` (beyond the paper): the Coulomb term at the differentiator's velocity,
+/// which no injection of the UIO biases, takes the same bias out without z̄1.
+#[test]
+fn the_coulomb_term_at_the_differentiators_velocity_takes_the_bias_out_too() {
+    let _bound = deadline::bound(std::time::Duration::from_secs(300));
+    let at_v_hat = dtau_hat_3_at_rest(0.0, true);
+    let both = dtau_hat_3_at_rest(0.5, true);
+    let error = |x: f64| (x - DTAU_3).abs() / DTAU_3.abs();
+    println!(
+        "actuator-3 step of {DTAU_3} N·m at rest, Coulomb term at v̂: mean Δτ̂₃ over the last \
+         second {at_v_hat:.3} (error {:.1} %), with z̄1 at 0.5 Hz too {both:.3} (error {:.1} %)",
+        100.0 * error(at_v_hat),
+        100.0 * error(both)
+    );
+    assert!(error(at_v_hat) < 0.05, "{at_v_hat}");
+    assert!(error(both) < 0.05, "{both}");
 }
