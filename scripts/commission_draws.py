@@ -22,7 +22,7 @@ import numpy as np
 
 from manipulator_fd import commission as com
 from manipulator_fd import identify as idf
-from manipulator_fd.calibrate import residual_maxima
+from manipulator_fd.thresholds import residual_maxima
 from manipulator_fd.master import simulate
 
 T_SETTLE = 1.0
@@ -55,7 +55,7 @@ def main(argv=None):
                                          noise_scale=args.noise_scale)
             # Fixed thresholds: the figures of reports/commission-draws-7623e09.md.
             out, result, _ = com.commission(idf.read_log(path), fd_fmu, mode=1, headroom=1.0)
-            truth = idf.base_parameters({**idf.DATA_SHEET, **plant})
+            truth = idf.base_parameters({**idf.nominal_model(), **plant})
             err = np.abs(result.base - truth) / np.abs(truth)
             k = int(np.argmax(err))
             worst_err = max(worst_err, err[k])

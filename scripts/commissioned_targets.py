@@ -43,7 +43,7 @@ sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "python"))
 
 from manipulator_fd import commission as com  # noqa: E402
 from manipulator_fd import identify as idf  # noqa: E402
-from manipulator_fd.calibrate import residual_maxima  # noqa: E402
+from manipulator_fd.thresholds import residual_maxima  # noqa: E402
 from manipulator_fd.master import simulate  # noqa: E402
 from manipulator_fd.scenarios import PAPER  # noqa: E402
 
@@ -179,7 +179,7 @@ def main(argv=None):
             plant = idf.drawn_plant(seed)
             path = idf.record_excitation(plant_fmu, os.path.join(tmp, f"draw{seed}.csv"), plant)
             out, result, _ = com.commission(idf.read_log(path), fd_fmu, noise_margin=args.noise_margin)
-            truth = idf.base_parameters({**idf.DATA_SHEET, **plant})
+            truth = idf.base_parameters({**idf.nominal_model(), **plant})
             base_err = float(np.max(np.abs(result.base - truth) / np.abs(truth)))
             if args.nominal:
                 out = {f"T_tau[{i}]": com.fd_start(fd_fmu, f"T_tau[{i}]") for i in (1, 2, 3)}

@@ -114,9 +114,9 @@ def main(argv=None):
             plant = idf.drawn_plant(seed)
             path = idf.record_excitation(plant_fmu, os.path.join(tmp, f"draw{seed}.csv"), plant)
             out, _, _ = com.commission(idf.read_log(path), fd_fmu, mode=1, headroom=1.0)
-            plant_model = {**idf.DATA_SHEET, **plant}
-            models = {"nominal": ({}, dict(idf.DATA_SHEET)),
-                      "commissioned": (out, {**idf.DATA_SHEET, **{k: out[k] for k in idf.MODEL_NAMES}})}
+            plant_model = {**idf.nominal_model(), **plant}
+            models = {"nominal": ({}, dict(idf.nominal_model())),
+                      "commissioned": (out, {**idf.nominal_model(), **{k: out[k] for k in idf.MODEL_NAMES}})}
             print(f"draw {seed}")
             for mname, (fdp, fd_model) in models.items():
                 for law in (1, 2):

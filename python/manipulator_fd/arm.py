@@ -38,8 +38,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .calibrate import T_SETTLE, residual_maxima
-from .commission import KINK_FLOOR, KINK_MARGIN, MARGIN, NOISE_MARGIN
+from .thresholds import KINK_PROBE, MARGIN, NOISE_MARGIN, T_SETTLE, kink_maxima, residual_maxima, scaled, t_kink
+from .fmu import start_values  # noqa: F401 - part of this module's interface
 from .master import joints, simulate
 from .scenarios import LAWS
 
@@ -54,13 +54,6 @@ DRAWS = 4
 #: steps of this many degrees.
 ACTUATOR = 0.1
 SENSOR_DEG = 2.0
-
-
-def start_values(fmu_path: str) -> dict[str, float]:
-    """The Real parameters' start values of an FMU, by name."""
-    from fmpy import read_model_description
-    return {v.name: float(v.start) for v in read_model_description(fmu_path).modelVariables
-            if v.type == "Real" and v.causality == "parameter" and v.start is not None}
 
 
 def model_error(plant_fmu: str, rng: np.random.Generator, level: float) -> dict[str, float]:
@@ -113,10 +106,6 @@ def fault_free_set(plant_fmu: str, seed: int, draws: int, level: float) -> list[
     return cases
 
 
-#: T_kink of the calibration runs, its smallest value: far below any threshold set from it, so
-#: the FD's `kink_slope` output carries the statistic of every sample (the kink test only gates
-#: the latch's evidence; the residuals, whose maxima set T_tau and T_q, do not depend on it).
-KINK_PROBE = 1e-9
 
 #: Bound on one coupled run of `run_all` [s]: a 10 s run of a 7-joint arm takes about 2 s.
 RUN_TIMEOUT = 300.0
@@ -175,17 +164,13 @@ def calibrate(plant: str, fd: str, gains: dict, level: float = LEVEL, draws: int
                    workers)
     for (law, name, _), run in zip(cases, runs):
         tau, rho = residual_maxima(run)
-        kink = np.abs(run.stack("kink_slope")[run.t > T_SETTLE]).max(axis=0)
+        kink = kink_maxima(run, T_SETTLE)
         tau_max, rho_max, kink_max = np.maximum(tau_max, tau), np.maximum(rho_max, rho), np.maximum(kink_max, kink)
         if verbose:
             print(f"  {law:<15} {name:<32} max|dtau_hat| = {np.array2string(tau, precision=3)}"
                   f"  max|rho| = {np.array2string(rho, precision=3)}"
                   f"  max kink = {np.array2string(kink, precision=2)}", flush=True)
-    out = dict(gains)
-    out.update({f"T_tau[{j + 1}]": float(margin * tau_max[j]) for j in range(n)})
-    out.update({f"T_q[{k + 1}]": float(margin * rho_max[k]) for k in range(n)})
-    out.update({f"T_kink[{j + 1}]": float(max(KINK_MARGIN * kink_max[j], KINK_FLOOR)) for j in range(n)})
-    return out
+    return {**gains, **scaled(tau_max, rho_max, margin), **t_kink(kink_max)}
 
 
 @dataclass

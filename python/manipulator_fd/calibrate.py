@@ -34,28 +34,23 @@ from __future__ import annotations
 
 import numpy as np
 
+from .identify import nominal_model
 from .master import simulate
+from .thresholds import MARGIN, T_SETTLE, residual_maxima, scaled  # noqa: F401
 from .scenarios import LAWS
 
 #: Plant parameters the model error acts on (all of them vectors of 3).
 ERROR_PARAMS = ("m", "I", "Jm", "Fv")
-DEFAULT_ROBOT = {"m": [30.0, 20.0, 5.0], "I": [30 * 0.65**2 / 12, 20 * 0.66**2 / 12, 5 * 0.2**2 / 12],
-                 "Jm": [4e-4, 4e-4, 1e-4], "Fv": [30.0, 10.0, 1.0]}
 #: Number of random model-error plants.
 N_DRAWS = 5
-#: Residuals are held at 0 this long after the start (the FMU's default t_settle) [s].
-T_SETTLE = 1.0
-#: Default margin: threshold = MARGIN x the largest fault-free residual.
-MARGIN = 1.25
 
 
 def model_error(factors: dict[str, list[float]]) -> dict:
-    """Plant parameters with each default multiplied by its factor."""
-    out = {}
-    for name, fs in factors.items():
-        for i, f in enumerate(fs):
-            out[f"{name}[{i + 1}]"] = DEFAULT_ROBOT[name][i] * f
-    return out
+    """Plant parameters with each default (the FD's nominal model, which is the plant's,
+    `identify.nominal_model`) multiplied by its factor."""
+    nominal = nominal_model()
+    return {f"{name}[{i + 1}]": nominal[f"{name}[{i + 1}]"] * f for name, fs in factors.items()
+            for i, f in enumerate(fs)}
 
 
 def fault_free_set(seed: int = 2024, draws: int = N_DRAWS) -> list[tuple[str, dict]]:
@@ -67,16 +62,6 @@ def fault_free_set(seed: int = 2024, draws: int = N_DRAWS) -> list[tuple[str, di
         f = {p: list(1 + rng.uniform(-0.1, 0.1, 3)) for p in ERROR_PARAMS}
         cases.append((f"random model error #{k + 1}", {**model_error(f), "noise_seed": 10 + k}))
     return cases
-
-
-def residual_maxima(run, t_settle: float = T_SETTLE) -> tuple[np.ndarray, np.ndarray]:
-    """max |dtau_hat_j| and max over i != k of |rho_k^(i)| per component k, after t_settle (any
-    number of joints: the run's)."""
-    joints = range(1, run.joints + 1)
-    after = run.t > t_settle
-    tau = np.array([np.abs(run[f"dtau_hat[{j}]"][after]).max() for j in joints])
-    rho = np.array([max(np.abs(run[f"rho[{i},{k}]"][after]).max() for i in joints if i != k) for k in joints])
-    return tau, rho
 
 
 def fd_params(law: str, actuator_observer: int = 1) -> dict:
@@ -107,11 +92,12 @@ def thresholds(plant: str, fd: str, margin: float = MARGIN, verbose: bool = Fals
     per_law = {law: calibrate(plant, fd, law, verbose=verbose, actuator_observer=actuator_observer) for law in LAWS}
     tau = np.maximum(*[r[0] for r in per_law.values()])
     rho = np.maximum(*[r[1] for r in per_law.values()])
+    limits = scaled(tau, rho, margin)
     return {
         **({"actuator_observer": actuator_observer} if actuator_observer != 1 else {}),
         "margin": margin,
-        "T_tau": list(margin * tau),
-        "T_q": list(margin * rho),
+        "T_tau": [limits[f"T_tau[{j}]"] for j in (1, 2, 3)],
+        "T_q": [limits[f"T_q[{j}]"] for j in (1, 2, 3)],
         "per_law": {law: {"max_dtau_hat": list(t), "max_rho": list(r)} for law, (t, r) in per_law.items()},
     }
 

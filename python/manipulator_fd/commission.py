@@ -26,7 +26,7 @@ serial arm").
    to q̄ so that its sensor noise is k × the log's (thresholds that still hold when the noise grows,
    at a price in small faults: reports/commissioned-targets-ef6c2b8.md). The
    thresholds are ``margin`` × the largest fault-free residual after t_settle over both replays
-   (``calibrate.residual_maxima``: |Δτ̂_j| for T_tau, |ρ_k^(i)|, k ≠ i, for T_q), as the defaults
+   (``thresholds.residual_maxima``: |Δτ̂_j| for T_tau, |ρ_k^(i)|, k ≠ i, for T_q), as the defaults
    are calibrated (docs/calibration.md), T_tau also × FIXED_HEADROOM (10 minutes of use reach
    higher than the log).
 3. ``--out``: one JSON object of FD start values, the identified model and T_tau[1..3], T_q[1..3],
@@ -71,33 +71,22 @@ import numpy as np
 from fmpy import read_model_description
 
 from . import identify as ident
-from .calibrate import residual_maxima
+from .thresholds import (CONFIGURATION_HEADROOM, FIXED_HEADROOM, KINK_FLOOR, KINK_MARGIN, KINK_PROBE,  # noqa: F401
+                         LOAD_COEFFICIENTS, MARGIN, NOISE_MARGIN, SLIDING_SHARE, T_PROBE, configuration_fit, fixed_part,
+                         kink_maxima, residual_maxima, reversal_fit, rho_per_sample, scaled, t_kink)
 from .master import joints, replay
 from .scenarios import LAWS
 
-#: Default margin on the fault-free residual maxima (the one of the FMU's defaults).
-MARGIN = 1.25
-#: T_kink = KINK_MARGIN x the log's largest kink statistic over 60 s. What the model leaves near a
-#: light link's velocity reversal (the Coulomb switch within a sample) reaches that maximum; an
-#: actuator fault that sharpens the reversal reached 1.5 x it, all of a 1.5 x threshold
-#: (scripts/kink_designs.py, plants 3-5), so 3.
-KINK_MARGIN = 3.0
 #: The kink test's window (crates/fd/src/kink.rs): WB samples before the centre, WA after, acceleration
 #: steps within +-D samples of it, and the share RHO_MIN of the slope change's fit that no
 #: acceleration step may reach.
 KINK_WB, KINK_WA, KINK_D, KINK_RHO_MIN = 40, 25, 3, 0.8
-#: The smallest T_kink set [rad] (a log without noise would otherwise make the test flag
-#: rounding).
-KINK_FLOOR = 1e-6
-#: T_kink of the replays that read the FD's kink statistic from its kink_slope output (a chain FD:
-#: `thresholds(probe_kink=True)`), its smallest value, as `arm calibrate`'s KINK_PROBE.
-KINK_PROBE = 1e-9
 
 
 def model_acceleration(tau: np.ndarray, q_meas: np.ndarray, fd_params: dict) -> np.ndarray:
     """f̂(q̄, q̄̇, τ) = B⁻¹(q̄)(τ − n(q̄, q̄̇)) of the FD's model at every sample, q̄̇ the central
     difference (NaN at the first and last sample), as crates/fd/src/kink.rs evaluates it."""
-    p = {**ident.DATA_SHEET, **fd_params}
+    p = {**ident.nominal_model(), **fd_params}
     beta = ident.base_parameters(p)
     l, g, vc = ident.vec(p, "l"), p["g"], p["coulomb_velocity"]
     q = np.asarray(q_meas, float)
@@ -169,14 +158,6 @@ def kink_thresholds(log: ident.Log, t_settle: float, fd_params: dict, margin: fl
     return {f"T_kink[{j + 1}]": float(max(margin * s[j], KINK_FLOOR)) for j in range(3)}
 
 
-#: With NOISE_MARGIN k > 1 the residual thresholds hold for up to k x the log's sensor noise: the
-#: log is also replayed with white noise added to q_meas (its own noise estimated by
-#: `sensor_noise`) so that its std is k x the log's, and the thresholds cover both replays. The
-#: default is 2. Between the super-twisting refinements (ST_SAMPLING) and SO_SAMPLING the one
-#: threshold set was the suboptimal law's, whose floor grew with the noise (joint 1: 2.9 to
-#: 3.5-4.5 N.m over 600 s at noise x 2); with k = 1 it raised r_tau in 12 of 20 runs of 600 s (2 at
-#: the log's own noise) on drawn plants 1-10 (reports/commissioned-targets-6851a10.md).
-NOISE_MARGIN = 2.0
 #: Seed of the added noise (the thresholds are a deterministic function of the log).
 NOISE_SEED = 20261218
 #: The super-twisting UIO's sampling refinements that `commission` turns on (FD parameters; law 1
@@ -205,7 +186,7 @@ SAMPLING = {**ST_SAMPLING, **SO_SAMPLING}
 #: differentiator's velocity (the FD's st_coulomb_v_hat). On the chain Z1 (seed 14200) the
 #: super-twisting Δτ̂ of 5 %-of-effort steps on joints 5 and 6 was 8.4 % and 5.4 % off over
 #: the last second, where the joint dwelt near zero velocity; with it, at most 1.7 % over all
-#: twelve steps (reports/st-coulomb-*.md). The 3-link's commissioning keeps its held-out figures.
+#: twelve steps (scripts/friction_refinements.py). The 3-link's commissioning keeps its held-out figures.
 CHAIN_ST = {"st_coulomb_v_hat": True}
 
 
@@ -232,107 +213,14 @@ def fd_start(fd_fmu: str, name: str) -> float:
     return float(next(v.start for v in md.modelVariables if v.name == name))
 
 
-#: Extra factor on the fitted thresholds of mode 2. The fit is tight on the excitation log (the
-#: bound touches margin x |dtau_hat| at its peaks), and the default trajectory's reversals reach
-#: higher, the more so over 10 minutes: with 1.25 (and NOISE_MARGIN 2) the suboptimal law's max
-#: |dtau_hat| / T_tau_eff over 600 s at noise x 2 reached 1.28 on drawn plant 1 (1.00 with 1.6);
-#: 2.0 left it 20 % of room (tuned on drawn plants 1-5). Since SO_SAMPLING halved that law's floor
-#: the one threshold set halved too, and what the 60 s log does not contain then shows: the
-#: super-twisting UIO's rare loss of sliding at a high joint speed (drawn plant 15, joint 3 at
-#: -1.8 rad/s, once in 600 s at noise x 2: max |dtau_hat_3| / T_tau_eff 1.17 with 2.0, code 3
-#: latched). The fit scales linearly with this factor: 3.0 leaves that event 22 % of room and the
-#: suboptimal law on plants 1-5 47 % (reports/so-prefilter-3814250.md).
-CONFIGURATION_HEADROOM = 3.0
-#: Extra factor on the fixed thresholds of mode 1, which `commission` writes by default: the 60 s
-#: log holds fewer and lower peaks than 10 minutes of the default trajectory at noise x 2 (there
-#: max |dtau_hat_j| / (margin x the log's max) reached 1.03, 1.31, 0.71 on drawn plants 1-5). 2.0
-#: leaves the worst joint the room mode 2's CONFIGURATION_HEADROOM leaves it (0.65 against 0.67);
-#: at that room fixed thresholds isolate smaller actuator steps on joints 1 and 2 than mode 2 (4.0
-#: and 1.2 against 6.0 and 2.4 N.m, medians over held-out plants 31-35: reports/threshold-mode-f43b779.md).
-FIXED_HEADROOM = 2.0
-#: The coefficients of threshold mode 2 besides T_tau, in the order of `configuration_fit`.
-LOAD_COEFFICIENTS = ("c_g", "c_b", "T_rev")
-#: T_tau of the feature replays: the smallest the FD accepts is > 0; subtracted again [N.m].
-_T_PROBE = 1e-6
 
 
 def _unit(name: str, n: int = 3) -> dict:
     """FD start values (n joints) that make T_tau_eff - T_tau the filtered feature of coefficient
     `name`."""
     joints = range(1, n + 1)
-    return {"threshold_mode": 2, **{f"T_tau[{i}]": _T_PROBE for i in joints},
+    return {"threshold_mode": 2, **{f"T_tau[{i}]": T_PROBE for i in joints},
             **{f"{c}[{i}]": float(c == name) for c in LOAD_COEFFICIENTS for i in joints}}
-
-
-def configuration_fit(dtau: np.ndarray, features: np.ndarray, margin: float = MARGIN) -> np.ndarray:
-    """Per joint j, (T_tau, c_g, c_b, T_rev) >= 0 minimising the mean of T_tau + features[:, j] @ c
-    over the samples subject to T_tau + features[:, j] @ c >= margin |dtau[:, j]| at every sample.
-
-    `dtau` (n, N); `features` (n, N, 3): the filtered |g|, |B v'|, exp(-|v|/v_rev) per sample and
-    joint. Returns (N, 4). T_tau is kept >= 1e-3 of the fixed threshold (the FD needs T_tau > 0)."""
-    from scipy.optimize import linprog
-
-    out = np.zeros((dtau.shape[1], 1 + features.shape[2]))
-    for j in range(dtau.shape[1]):
-        a = np.column_stack([np.ones(len(dtau)), features[:, j, :]])
-        need = margin * np.abs(dtau[:, j])
-        floor = 1e-3 * need.max()
-        res = linprog(a.mean(axis=0), A_ub=-a, b_ub=-need, bounds=[(floor, None)] + [(0, None)] * features.shape[2],
-                      method="highs")
-        if not res.success:
-            raise RuntimeError(f"threshold fit of joint {j + 1}: {res.message}")
-        out[j] = res.x
-    return out
-
-
-def reversal_fit(rho: np.ndarray, features: np.ndarray, margin: float = MARGIN) -> np.ndarray:
-    """Per component k, (T_q, c_q_rev) >= 0 minimising the mean of T_q + c_q_rev features[:, k]
-    over the samples subject to T_q + c_q_rev features[:, k] >= margin rho[:, k] at every sample.
-
-    `rho` (n, N): max over observers i != k of |rho_k^(i)| per sample; `features` (n, N): the
-    filtered |v'_k| exp(-|v_k|/v_rev) (the FD's T_q_eff - T_q with c_q_rev = 1). Returns (N, 2);
-    T_q is kept >= 1e-3 of the fixed threshold (the FD needs T_q > 0)."""
-    from scipy.optimize import linprog
-
-    out = np.zeros((rho.shape[1], 2))
-    for k in range(rho.shape[1]):
-        a = np.column_stack([np.ones(len(rho)), features[:, k]])
-        need = margin * rho[:, k]
-        res = linprog(a.mean(axis=0), A_ub=-a, b_ub=-need, bounds=[(1e-3 * need.max(), None), (0, None)],
-                      method="highs")
-        if not res.success:
-            raise RuntimeError(f"T_q fit of component {k + 1}: {res.message}")
-        out[k] = res.x
-    return out
-
-
-def _rho_per_sample(run, after) -> np.ndarray:
-    """(samples, N): max over observers i != k of |rho_k^(i)| after t_settle."""
-    n = run.joints
-    return np.column_stack([np.max([np.abs(run[f"rho[{i},{k}]"][after]) for i in range(1, n + 1) if i != k], axis=0)
-                            for k in range(1, n + 1)])
-
-
-#: A joint slides where its allowance is at most this share of its largest on the log.
-SLIDING_SHARE = 0.05
-
-
-def fixed_part(run, t_settle: float, t_tau) -> np.ndarray:
-    """The share of |Δτ̂_j| the fixed threshold T_τ,j must cover, per joint, over the samples after
-    t_settle: the larger of max (|Δτ̂_j| less what T_τ_eff,j adds there to the run's fixed T_τ,j,
-    threshold mode 2's allowances: a slow joint's dry friction T_rev, the configuration terms)
-    and max |Δτ̂_j| where the joint slides (its allowance at most SLIDING_SHARE of its largest):
-    the allowance covers the stick band, not the model error of a sliding joint, which another
-    trajectory meets at other velocities. Without allowances (threshold mode 1, or mode 2 with
-    T_rev = c_g = c_b = 0) it is max |Δτ̂_j|."""
-    after = run.t > t_settle
-    dtau = np.abs(run.stack("dtau_hat")[after])
-    allowance = run.stack("T_tau_eff")[after] - np.asarray(t_tau)
-    beyond = np.maximum(dtau - allowance, 0.0).max(axis=0)
-    sliding = allowance <= SLIDING_SHARE * allowance.max(axis=0)
-    floor = np.array([dtau[sliding[:, j], j].max() if sliding[:, j].any() else dtau[:, j].max()
-                      for j in range(dtau.shape[1])])
-    return np.maximum(beyond, floor)
 
 
 def thresholds(fd_fmu: str, log: ident.Log, fd_params: dict, laws, margin: float = MARGIN, mode: int = 1,
@@ -359,7 +247,7 @@ def thresholds(fd_fmu: str, log: ident.Log, fd_params: dict, laws, margin: float
     # The allowance needs the second-order differentiator's acceleration.
     q_reversal = q_reversal and int(fd_params.get("diff_order", fd_start(fd_fmu, "diff_order"))) == 2
     if q_reversal:
-        probe.update({f"T_q[{j}]": _T_PROBE for j in range(1, n + 1)})
+        probe.update({f"T_q[{j}]": T_PROBE for j in range(1, n + 1)})
         probe.update({f"c_q_rev[{j}]": 1.0 for j in range(1, n + 1)})
     maxima, dtau, feats, kink = {}, [], [], np.zeros(n)
     q_fits = []
@@ -374,25 +262,24 @@ def thresholds(fd_fmu: str, log: ident.Log, fd_params: dict, laws, margin: float
                                                 for j in range(1, n + 1)]), m[1])
             maxima[law] = m if law not in maxima else tuple(np.maximum(a, b) for a, b in zip(maxima[law], m))
             if probe_kink:
-                kink = np.maximum(kink, np.abs(run.stack("kink_slope")[run.t > t_settle]).max(axis=0))
+                kink = np.maximum(kink, kink_maxima(run, t_settle))
             if q_reversal:
                 after = run.t > t_settle
-                q_rho.append(_rho_per_sample(run, after))
-                q_feat.append(run.stack("T_q_eff")[after] - _T_PROBE)
+                q_rho.append(rho_per_sample(run, after))
+                q_feat.append(run.stack("T_q_eff")[after] - T_PROBE)
             if mode == 2:
                 after = run.t > t_settle
-                f = [run.stack("T_tau_eff")[after] - _T_PROBE]
+                f = [run.stack("T_tau_eff")[after] - T_PROBE]
                 for name in LOAD_COEFFICIENTS[1:]:
                     again = replay(fd_fmu, lg.tau, lg.q_meas, {**fd_params, **_unit(name, n), "law": LAWS[law]})
-                    f.append(again.stack("T_tau_eff")[after] - _T_PROBE)
+                    f.append(again.stack("T_tau_eff")[after] - T_PROBE)
                 dtau.append(run.stack("dtau_hat")[after])
                 feats.append(np.stack(f, axis=2))
         if q_reversal:
             q_fits.append(reversal_fit(np.vstack(q_rho), np.vstack(q_feat), margin))
     tau = np.max([m[0] for m in maxima.values()], axis=0)
     rho = np.max([m[1] for m in maxima.values()], axis=0)
-    out = {f"T_tau[{i + 1}]": float(margin * headroom * tau[i]) for i in range(n)}
-    out.update({f"T_q[{i + 1}]": float(margin * rho[i]) for i in range(n)})
+    out = scaled(tau, rho, margin, headroom)
     if q_reversal:
         # A threshold at least each law's fitted one at every sample serves both laws.
         fit = np.max(q_fits, axis=0)
@@ -400,7 +287,7 @@ def thresholds(fd_fmu: str, log: ident.Log, fd_params: dict, laws, margin: float
             out[f"T_q[{i + 1}]"] = float(fit[i, 0])
             out[f"c_q_rev[{i + 1}]"] = float(fit[i, 1])
     if probe_kink:
-        out.update({f"T_kink[{j + 1}]": float(max(KINK_MARGIN * kink[j], KINK_FLOOR)) for j in range(n)})
+        out.update(t_kink(kink))
     if mode == 2:
         fit = configuration_fit(np.vstack(dtau), np.vstack(feats), margin * headroom)
         out["threshold_mode"] = 2
@@ -426,7 +313,7 @@ def commission(log: ident.Log, fd_fmu: str, law: int | None = None, margin: floa
     mode's own, FIXED_HEADROOM or CONFIGURATION_HEADROOM)."""
     if actuator_observer not in (1, 2):
         raise ValueError(f"actuator_observer = {actuator_observer!r}: 1 (UIO) or 2 (generalized momentum)")
-    result = ident.identify(log, data_sheet)
+    result = ident.identify(log, data_sheet, fd_fmu=fd_fmu)
     if verbose:
         print(result.summary())
     laws = [name for name, code in LAWS.items() if law is None or code == law]

@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+import functools
+import os
 import shutil
 import tempfile
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 from fmpy import calloc, extract, free, read_model_description
@@ -15,6 +18,24 @@ from fmpy.fmi2 import (
     fmi2CallbackFunctions,
     fmi2CallbackLoggerTYPE,
 )
+
+
+def dist_dir() -> Path:
+    """The folder of the built FMUs: $FMU_DIST, default <repository>/dist (`cargo build-fmu`)."""
+    return Path(os.environ.get("FMU_DIST", Path(__file__).resolve().parents[2] / "dist"))
+
+
+@functools.lru_cache(maxsize=64)
+def _start_values(path: str, mtime: float) -> tuple:
+    return tuple((v.name, float(v.start)) for v in read_model_description(path).modelVariables
+                 if v.type == "Real" and v.causality == "parameter" and v.start is not None)
+
+
+def start_values(fmu_path: str) -> dict[str, float]:
+    """The Real parameters' start values of an FMU, by name: the FMU's defaults, which the
+    Python side reads rather than copies."""
+    path = os.path.abspath(fmu_path)
+    return dict(_start_values(path, os.path.getmtime(path)))
 
 
 class FmuError(Exception):

@@ -66,6 +66,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy import linalg, signal
 
+from .fmu import dist_dir, start_values
+
 #: Sampling period the FD (and this identification) expect [s].
 TS = 1e-3
 #: Names of the base parameters, the order of β.
@@ -90,23 +92,25 @@ REL_STD_MAX = 0.05
 #: Smallest link inertia left to I_i when choosing the masses, as a fraction of K_i.
 I_MIN_FRACTION = 0.01
 
-#: The data sheet: the FD FMU's start values (its nominal model). Known: l, kr, g,
-#: coulomb_velocity; m, Jm1 preferred where consistent; lc, I, Jm2, Jm3, Fv, Fc identified.
-DATA_SHEET = {
-    **{f"l[{i + 1}]": v for i, v in enumerate((0.65, 0.66, 0.2))},
-    **{f"kr[{i + 1}]": v for i, v in enumerate((207.0, 60.0, 37.0))},
-    "g": 9.81,
-    "coulomb_velocity": 0.01,
-    **{f"m[{i + 1}]": v for i, v in enumerate((30.0, 20.0, 5.0))},
-    **{f"lc[{i + 1}]": v for i, v in enumerate((0.325, 0.33, 0.1))},
-    **{f"I[{i + 1}]": v for i, v in enumerate((30 * 0.65**2 / 12, 20 * 0.66**2 / 12, 5 * 0.2**2 / 12))},
-    **{f"Jm[{i + 1}]": v for i, v in enumerate((4e-4, 4e-4, 1e-4))},
-    **{f"Fv[{i + 1}]": v for i, v in enumerate((30.0, 10.0, 1.0))},
-    **{f"Fc[{i + 1}]": v for i, v in enumerate((10.0, 5.0, 0.5))},
-}
 #: The FD parameters the output sets (every parameter of its robot model).
 MODEL_NAMES = [f"{n}[{i}]" for n in ("l", "lc", "m", "I", "Jm", "kr", "Fv", "Fc") for i in (1, 2, 3)] + [
     "coulomb_velocity", "g"]
+
+
+def nominal_model(fd_fmu: str | None = None) -> dict[str, float]:
+    """The data sheet: the 3-link FD FMU's start values of MODEL_NAMES, its nominal model (default
+    ManipulatorFD.fmu of `fmu.dist_dir()`), read from the FMU, not copied. Known: l, kr, g,
+    coulomb_velocity; m, Jm1 preferred where consistent; lc, I, Jm2, Jm3, Fv, Fc identified."""
+    path = fd_fmu or str(dist_dir() / "ManipulatorFD.fmu")
+    try:
+        starts = start_values(path)
+    except (OSError, ValueError) as e:
+        raise IdentificationError(f"{path}: cannot read the FD's nominal model ({e}); build it with cargo build-fmu") \
+            from None
+    missing = [n for n in MODEL_NAMES if n not in starts]
+    if missing:
+        raise IdentificationError(f"{path}: not the 3-link FD (no {', '.join(missing[:3])})")
+    return {n: starts[n] for n in MODEL_NAMES}
 
 
 class IdentificationError(ValueError):
@@ -307,9 +311,11 @@ def _weighted_fit(A, y, joint, driver=None):
     return beta, cov, cond
 
 
-def identify(log: Log, data_sheet: dict | None = None, cutoff: float = CUTOFF, t_skip: float = T_SKIP) -> Identification:
-    """Base parameters from a fault-free log and the FD parameter set that has them."""
-    sheet = {**DATA_SHEET, **(data_sheet or {})}
+def identify(log: Log, data_sheet: dict | None = None, cutoff: float = CUTOFF, t_skip: float = T_SKIP,
+             fd_fmu: str | None = None) -> Identification:
+    """Base parameters from a fault-free log and the FD parameter set that has them; `data_sheet`
+    replaces values of the nominal model of `fd_fmu` (`nominal_model`)."""
+    sheet = {**nominal_model(fd_fmu), **(data_sheet or {})}
     log = check_log(log)
     if log.t[-1] - log.t[0] - t_skip - 0.5 < MIN_DURATION:
         raise IdentificationError(f"log too short: {log.t[-1] - log.t[0]:.3f} s, of which {t_skip:g} s at the start and 0.5 s "
@@ -421,11 +427,13 @@ DRAWN = ("m", "lc", "I", "Jm", "Fv", "Fc")
 SPREAD = 0.2
 
 
-def drawn_plant(seed: int, spread: float = SPREAD) -> dict:
-    """Plant start values whose m, lc, I, Jm, Fv, Fc are each the FD's nominal value times an
-    independent uniform draw in [1 - spread, 1 + spread] (numpy default_rng(seed))."""
+def drawn_plant(seed: int, spread: float = SPREAD, fd_fmu: str | None = None) -> dict:
+    """Plant start values whose m, lc, I, Jm, Fv, Fc are each the FD's nominal value
+    (`nominal_model(fd_fmu)`) times an independent uniform draw in [1 - spread, 1 + spread]
+    (numpy default_rng(seed))."""
     rng = np.random.default_rng(seed)
-    return {f"{name}[{i}]": DATA_SHEET[f"{name}[{i}]"] * float(rng.uniform(1 - spread, 1 + spread))
+    nominal = nominal_model(fd_fmu)
+    return {f"{name}[{i}]": nominal[f"{name}[{i}]"] * float(rng.uniform(1 - spread, 1 + spread))
             for name in DRAWN for i in (1, 2, 3)}
 
 

@@ -33,7 +33,7 @@ from manipulator_fd import chain_regressor as cr
 from manipulator_fd import commission as com
 from manipulator_fd import identify as idf
 from manipulator_fd.arm import chain_error, start_values
-from manipulator_fd.calibrate import residual_maxima
+from manipulator_fd.thresholds import residual_maxima
 from manipulator_fd.master import replay
 from manipulator_fd.robots import ERD, write_urdf
 

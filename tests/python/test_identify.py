@@ -22,7 +22,7 @@ ROOT = Path(__file__).resolve().parents[2]
 
 
 def true_values(plant_params):
-    return {**idf.DATA_SHEET, **plant_params}
+    return {**idf.nominal_model(), **plant_params}
 
 
 def tau_of(arm, q, qd, qdd):
@@ -33,7 +33,7 @@ def tau_of(arm, q, qd, qdd):
 def test_the_regressor_times_the_base_parameters_is_the_lagrangian_model():
     rng = np.random.default_rng(3)
     for _ in range(3):
-        values = {**idf.DATA_SHEET}
+        values = {**idf.nominal_model()}
         for name in ("l", "lc", "m", "I", "Jm", "kr", "Fv", "Fc"):
             for i in (1, 2, 3):
                 values[f"{name}[{i}]"] *= rng.uniform(0.5, 1.5)
@@ -54,7 +54,7 @@ def test_exactly_14_combinations_of_the_physical_parameters_are_identifiable():
     rng = np.random.default_rng(5)
     q, qd, qdd = (rng.uniform(-2, 2, (40, 3)) for _ in range(3))
     names = [f"{n}[{i}]" for n in ("m", "lc", "I", "Jm", "Fv", "Fc") for i in (1, 2, 3)]
-    base = dict(idf.DATA_SHEET)
+    base = dict(idf.nominal_model())
 
     def torques(values):
         arm = ReferenceArm(values)
@@ -119,19 +119,23 @@ def test_the_physical_set_has_the_plants_dynamics(identified, drawn_plant, fd_fm
         assert np.abs(n - n0).max() <= 2e-3 * np.abs(n0).max()
 
 
-def test_the_data_sheet_is_the_fds_nominal_model(fd_fmu):
+def test_the_data_sheet_is_read_from_the_fds_start_values(fd_fmu, tmp_path):
     md = {v.name: v for v in read_model_description(fd_fmu).modelVariables}
-    for name, value in idf.DATA_SHEET.items():
-        assert float(md[name].start) == pytest.approx(value, rel=1e-12), name
+    sheet = idf.nominal_model(fd_fmu)
+    assert set(sheet) == set(idf.MODEL_NAMES)
+    assert all(float(md[name].start) == value for name, value in sheet.items())
+    missing = str(tmp_path / "none.fmu")
+    with pytest.raises(idf.IdentificationError, match="none.fmu: cannot read the FD's nominal model"):
+        idf.nominal_model(missing)
 
 
 def test_a_first_moment_beyond_the_data_sheet_mass_takes_a_heavier_link():
     """Link 3 with m3 lc3 = 0.72 kg.m and K3 = 0.0998 kg.m2: the data sheet's 5 kg would need
     lc3 = 0.144 m and I3 = 0.0998 - 0.72^2/5 < 0, so the mass grows until I3 = 1 % of K3."""
-    beta = idf.base_parameters(idf.DATA_SHEET)
+    beta = idf.base_parameters(idf.nominal_model())
     beta[7], beta[2] = 0.72, 0.0998
     notes = []
-    fd = idf.physical_set(beta, np.zeros(14), idf.DATA_SHEET, notes)
+    fd = idf.physical_set(beta, np.zeros(14), idf.nominal_model(), notes)
     assert fd["m[3]"] == pytest.approx(0.72**2 / (0.99 * 0.0998))
     assert fd["I[3]"] == pytest.approx(0.01 * 0.0998)
     assert fd["m[3]"] * fd["lc[3]"] == pytest.approx(0.72)
@@ -143,24 +147,24 @@ def test_a_rotor_lighter_than_the_data_sheets_gives_its_share_to_link_1():
     """drawn_plant(17): Jm1 x 0.8 and a light link 1, so the data sheet's Jm1 would leave
     K1 = I1 + m1 lc1^2 < 0; K1 + kr1^2 Jm1 is one base parameter, so r1 takes what link 1 cannot
     hold, with the same base parameters (the same B(q))."""
-    beta = idf.base_parameters({**idf.DATA_SHEET, **idf.drawn_plant(17)})
+    beta = idf.base_parameters({**idf.nominal_model(), **idf.drawn_plant(17)})
     notes = []
-    fd = idf.physical_set(beta, np.zeros(14), idf.DATA_SHEET, notes)
+    fd = idf.physical_set(beta, np.zeros(14), idf.nominal_model(), notes)
     assert fd["I[1]"] > 0 and 0 < fd["lc[1]"] <= fd["l[1]"] and fd["Jm[1]"] > 0
-    assert fd["Jm[1]"] < idf.DATA_SHEET["Jm[1]"]
+    assert fd["Jm[1]"] < idf.nominal_model()["Jm[1]"]
     assert any("Jm[1]" in n for n in notes)
     assert np.allclose(idf.base_parameters(fd), beta, rtol=1e-12)
 
 
 def test_no_consistent_set_is_an_error_naming_the_link():
-    beta = idf.base_parameters(idf.DATA_SHEET)
+    beta = idf.base_parameters(idf.nominal_model())
     beta[6] = 0.5  # s2 < m3 l2: link 2 would need a negative first moment
     with pytest.raises(idf.IdentificationError, match="first moment m2 lc2"):
-        idf.physical_set(beta, np.zeros(14), idf.DATA_SHEET)
-    beta = idf.base_parameters(idf.DATA_SHEET)
+        idf.physical_set(beta, np.zeros(14), idf.nominal_model())
+    beta = idf.base_parameters(idf.nominal_model())
     beta[8] = -3.0  # Fv1 negative beyond its standard deviation
     with pytest.raises(idf.IdentificationError, match="Fv1 = -3 .* is negative"):
-        idf.physical_set(beta, np.full(14, 0.1), idf.DATA_SHEET)
+        idf.physical_set(beta, np.full(14, 0.1), idf.nominal_model())
 
 
 # -- bad logs -------------------------------------------------------------------------------------

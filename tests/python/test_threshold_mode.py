@@ -30,7 +30,7 @@ def test_t_tau_eff_follows_the_gravity_torque(plant_fmu, fd_fmu):
     assert np.array_equal(fixed.stack("T_tau_eff"), np.tile(t_tau, (len(fixed.t), 1)))
     # Mode 2: the FD's sample k + 1 saw q_bar(t_k), held over its internal steps.
     q_bar = moving.stack("q_meas")[:-1]
-    p = idf.DATA_SHEET
+    p = idf.nominal_model()
     zeros = np.zeros_like(q_bar)
     g = idf.regressor(q_bar, zeros, zeros, idf.vec(p, "l"), p["g"], p["coulomb_velocity"]) @ idf.base_parameters(p)
     expected = t_tau + filter_12(C_G * np.abs(g), fd_fmu)

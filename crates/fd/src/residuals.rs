@@ -80,7 +80,7 @@ pub fn configuration_load<const N: usize>(
 /// which looks like a fault of sensor k in Table I (observer k alone ignores component k).
 /// The lagging band is crossed in a time inversely proportional to the acceleration there, so
 /// the injection grows with |q̈_k| at the crossing (measured: its filtered peak is 0.22-0.29
-/// × |q̈_k| on the Panda's wrist for |q̈_k| ≤ 4 rad/s², reports/tq-reversal-*.md): a bound
+/// × |q̈_k| on the Panda's wrist for |q̈_k| ≤ 4 rad/s², scripts/friction_refinements.py): a bound
 /// proportional to |v̇̂| carries a log's reversals over to faster ones.
 pub fn reversal_allowance<const N: usize>(
     v_hat: &Vector<N>,

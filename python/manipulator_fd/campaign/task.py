@@ -67,9 +67,10 @@ def scenario_of(sc: dict) -> Scenario:
 
 
 def model_error(factors: dict[str, list[float]]) -> dict:
-    """Plant parameters: each drawn parameter's nominal value (the FD's, ``identify.DATA_SHEET``)
+    """Plant parameters: each drawn parameter's nominal value (the FD's, ``identify.nominal_model``)
     times its factor."""
-    return {f"{name}[{j}]": ident.DATA_SHEET[f"{name}[{j}]"] * f for name, fs in factors.items()
+    nominal = ident.nominal_model()
+    return {f"{name}[{j}]": nominal[f"{name}[{j}]"] * f for name, fs in factors.items()
             for j, f in enumerate(fs, start=1)}
 
 
@@ -159,7 +160,7 @@ def commissioned(plant_path: str, fd_path: str, key: str, cache_dir: str | None 
         fd, result, _ = com.commission(ident.check_log(log, "commissioning log"), fd_path, law=law,
                                        actuator_observer=k.get("actuator_observer", 1),
                                        mode=k.get("threshold_mode", 2))
-        truth = ident.base_parameters({**ident.DATA_SHEET, **robot})
+        truth = ident.base_parameters({**ident.nominal_model(), **robot})
         out = {"fd": fd, "seed": seed, "ident_err": float(np.max(np.abs(result.base - truth) / np.abs(truth)))}
     except ident.IdentificationError as e:
         out = {"error": f"IdentificationError: {e}", "seed": seed}

@@ -19,6 +19,8 @@ def parser() -> argparse.ArgumentParser:
     ap.add_argument("--report", metavar="DIR", help="write torque_fit.png and identification.txt there")
     ap.add_argument("--data-sheet", metavar="JSON", help="FD parameters known from the data sheet (l, kr, g, m, Jm[1], ...)"
                     " replacing the FD's defaults")
+    ap.add_argument("--fd", help="the 3-link FD FMU whose start values are the nominal model (default "
+                    "ManipulatorFD.fmu in $FMU_DIST or dist/)")
     ap.add_argument("--cutoff", type=float, default=identify.CUTOFF,
                     help=f"low-pass cut-off [Hz] (default {identify.CUTOFF:g})")
     return ap
@@ -27,7 +29,8 @@ def parser() -> argparse.ArgumentParser:
 def run(args) -> int:
     try:
         result = identify.identify(identify.read_log(args.log),
-                                   identify.load_json(args.data_sheet) if args.data_sheet else None, cutoff=args.cutoff)
+                                   identify.load_json(args.data_sheet) if args.data_sheet else None, cutoff=args.cutoff,
+                                   fd_fmu=args.fd)
     except identify.IdentificationError as e:
         print(f"identify: {e}", file=sys.stderr)
         return 2
