@@ -63,6 +63,10 @@ z1_bar the UIO's z1 through a first-order low-pass z1_bar <- z1_bar + (1 - exp(-
 from t_settle on (0 before).
 With law 2 all three are ignored, and so_chatter_cutoff = f_c > 0 puts the same low-pass there (the
 suboptimal refinement; law 1 ignores it).
+With st_coulomb_v_hat (law 1, UIO only) the UIO's Coulomb term is F_c tanh(v_hat / v_c) of the
+step's v_hat, the rest of its model at chi2 (+ z1_bar). With c_q_rev > 0 (any law) the GOS
+thresholds are T_q_eff = T_q + F*(c_q_rev |a_hat| exp(-|v_hat| / v_rev)), the allowance's mean
+over the sample's steps filtered by (12), a_hat the differentiator's z2 after the step.
 
 The four model evaluations of a step (UIO at (q_bar, chi2) or the momentum observer at
 (q_bar, v_hat), GOS i at (chi1^(i), chi2^(i))) are done as one batch of shape (4, 3).
@@ -125,14 +129,16 @@ class Params:
     st_chatter_cutoff: float
     so_chatter_cutoff: float
     st_velocity_cutoff: float
+    st_coulomb_v_hat: bool
+    c_q_rev: np.ndarray
 
     VECTORS = ("l", "lc", "m", "I", "Jm", "kr", "Fv", "Fc", "lambda", "alpha", "U_M", "z_max", "T_tau", "T_q", "c_g", "c_b",
-               "T_rev", "K_O")
+               "T_rev", "K_O", "c_q_rev")
     SCALARS = ("internal_step", "coulomb_velocity", "g", "alpha_star", "beta", "Kp", "Kd", "diff_L",
                "filter_a", "filter_b", "t_settle", "v_rev", "st_chatter_cutoff", "so_chatter_cutoff",
                "st_velocity_cutoff")
     INTEGERS = ("law", "diff_order", "threshold_mode", "actuator_observer")
-    BOOLEANS = ("momentum_filter", "st_extrapolate_q")
+    BOOLEANS = ("momentum_filter", "st_extrapolate_q", "st_coulomb_v_hat")
 
     @classmethod
     def from_values(cls, values: dict) -> "Params":
@@ -410,6 +416,11 @@ class NumpyFD:
         self.filter_load = FilterBank(p.filter_a, p.filter_b, (N,))
         self.sum_load = np.zeros(N)
         self.t_tau_eff = np.array(p.T_tau, dtype=float)
+        # c_q_rev: T_q's reversal allowance, its per-sample mean filtered by (12).
+        self.q_allowance = bool(np.any(np.asarray(p.c_q_rev) > 0))
+        self.filter_q_load = FilterBank(p.filter_a, p.filter_b, (N,))
+        self.sum_q_load = np.zeros(N)
+        self.t_q_eff = np.array(p.T_q, dtype=float)
         self.sum_bz2 = np.zeros(N)
         self.sum_rho = np.zeros((N, N))
         st = p.law == SUPER_TWISTING and self.uio
@@ -420,6 +431,8 @@ class NumpyFD:
         # st_velocity_cutoff: z1_bar, z1 of the UIO through a first-order low-pass (exact for z1
         # held over h); the UIO's model is evaluated at chi2 + z1_bar.
         f_v = p.st_velocity_cutoff if st else 0.0
+        # st_coulomb_v_hat: the UIO's Coulomb term at the differentiator's v_hat.
+        self.coulomb_v_hat = st and p.st_coulomb_v_hat
         self.z1_gain = 1.0 - np.exp(-2.0 * np.pi * f_v * self.h) if f_v > 0 else 0.0
         self.z1_bar = np.zeros(N)
         self.steps_in_sample = 0
@@ -484,7 +497,10 @@ class NumpyFD:
             if self.samples >= self.settle_samples:
                 self.z1_bar = self.z1_bar + (z1[0] - self.z1_bar) * self.z1_gain
         B, c_qd, ct_qd, g = self.arm.evaluate(q_eval, qd_eval)
-        rhs = tau[None, :] - (c_qd + g + self.arm.friction(qd_eval))[rows]
+        friction = self.arm.friction(qd_eval)
+        if self.coulomb_v_hat:
+            friction[0] = self.arm.fv * qd_eval[0] + self.arm.fc * np.tanh(v_hat / self.arm.vc)
+        rhs = tau[None, :] - (c_qd + g + friction)[rows]
         f_hat = np.linalg.solve(B[rows], rhs[..., None])[..., 0]
         self.chi1[rows] = self.chi1[rows] + h * (self.chi2[rows] + z1[rows])
         self.chi2[rows] = self.chi2[rows] + h * (f_hat + z2[rows])
@@ -499,6 +515,8 @@ class NumpyFD:
             inertial = B[0] @ self.diff.z2
             self.sum_load += (p.c_g * np.abs(g) + p.c_b * np.abs(inertial)
                               + p.T_rev * np.exp(-np.abs(v_hat) / p.v_rev))
+        if self.q_allowance:
+            self.sum_q_load += p.c_q_rev * np.abs(self.diff.z2) * np.exp(-np.abs(v_hat) / p.v_rev)
         self.steps_in_sample += 1
         if self.steps_in_sample == self.m:
             self._complete_sample()
@@ -520,14 +538,17 @@ class NumpyFD:
         if p.threshold_mode == 2:
             self.t_tau_eff = p.T_tau + self.filter_load.step(self.sum_load / self.m)
         self.sum_load = np.zeros(N)
+        if self.q_allowance:
+            self.t_q_eff = p.T_q + self.filter_q_load.step(self.sum_q_load / self.m)
+        self.sum_q_load = np.zeros(N)
         self.steps_in_sample = 0
         self.samples += 1
         if self.samples >= self.settle_samples:
             self.r_tau = np.abs(dtau) > self.t_tau_eff
             mag = np.abs(rho)  # [i, k]
             off = ~np.eye(N, dtype=bool)
-            active = np.any((mag > p.T_q) & off, axis=1)  # (19)
-            quiet = np.all((mag < p.T_q) | ~off, axis=1)  # (20)
+            active = np.any((mag > self.t_q_eff) & off, axis=1)  # (19)
+            quiet = np.all((mag < self.t_q_eff) | ~off, axis=1)  # (20)
             self.r_q = np.array([quiet[i] and all(active[j] for j in range(N) if j != i)
                                  for i in range(N)])
         else:
@@ -566,6 +587,7 @@ class NumpyFD:
             out[f"r_tau[{i + 1}]"] = bool(self.r_tau[i])
             out[f"r_q[{i + 1}]"] = bool(self.r_q[i])
             out[f"T_tau_eff[{i + 1}]"] = self.t_tau_eff[i]
+            out[f"T_q_eff[{i + 1}]"] = self.t_q_eff[i]
             for k in range(N):
                 out[f"rho[{i + 1},{k + 1}]"] = self.rho_filtered[i, k]
         return out

@@ -45,7 +45,7 @@ from numpy_fd import TS, NumpyFD, Params
 T_END = 6.0
 REL = 1e-9
 REALS = vector("dtau_hat") + [f"rho[{i},{j}]" for i in range(1, 4) for j in range(1, 4)] \
-    + vector("q_hat") + vector("qd_hat") + vector("T_tau_eff")
+    + vector("q_hat") + vector("qd_hat") + vector("T_tau_eff") + vector("T_q_eff")
 BOOLS = vector("r_tau") + vector("r_q")
 PLANT = {"fault_kind": 1, "fault_joint": 2, "fault_value": -20.0, "fault_time": 3.0}
 SENSOR_3 = (4.5, np.deg2rad(11.0))
@@ -59,6 +59,9 @@ MOMENTUM = {"actuator_observer": 2}
 ST_SAMPLING = {"st_extrapolate_q": True, "st_chatter_cutoff": 30.0, "st_velocity_cutoff": 0.2}
 #: The suboptimal refinement commission turns on (law 2 only).
 SO_SAMPLING = {"so_chatter_cutoff": 15.0}
+#: Beyond the paper for a chain FD (commission sets them there): T_q's reversal allowance, every
+#: coefficient non-zero and large enough to move r_q, and the super-twisting Coulomb term at v_hat.
+FRICTION = {**{f"c_q_rev[{i}]": c for i, c in zip((1, 2, 3), (0.5, 1.0, 2.0))}, "st_coulomb_v_hat": True}
 #: UIO: both laws in both threshold modes, super-twisting with its refinements; generalized momentum: each law with r unfiltered and
 #: filtered, each of these once in each threshold mode.
 CASES = [
@@ -68,6 +71,8 @@ CASES = [
     pytest.param({"law": 2, **CONFIGURATION}, id="uio-suboptimal-configuration"),
     pytest.param({"law": 1, **ST_SAMPLING}, id="uio-super_twisting-refined"),
     pytest.param({"law": 2, **SO_SAMPLING}, id="uio-suboptimal-refined"),
+    pytest.param({"law": 1, **ST_SAMPLING, **FRICTION}, id="uio-super_twisting-friction"),
+    pytest.param({"law": 2, **SO_SAMPLING, **FRICTION}, id="uio-suboptimal-friction"),
     pytest.param({**MOMENTUM, "law": 1, "momentum_filter": False}, id="momentum-super_twisting-unfiltered-fixed"),
     pytest.param({**MOMENTUM, "law": 1, "momentum_filter": True, **CONFIGURATION},
                  id="momentum-super_twisting-filtered-configuration"),
@@ -84,7 +89,7 @@ def sensor_fault(t, plant, fd):
 
 
 def numpy_reals(fd: NumpyFD) -> np.ndarray:
-    return np.concatenate([fd.dtau_hat, fd.rho_filtered.ravel(), fd.q_hat, fd.qd_hat, fd.t_tau_eff])
+    return np.concatenate([fd.dtau_hat, fd.rho_filtered.ravel(), fd.q_hat, fd.qd_hat, fd.t_tau_eff, fd.t_q_eff])
 
 
 def numpy_bools(fd: NumpyFD) -> np.ndarray:
