@@ -65,8 +65,9 @@ DEADLINE, SHARE, DTAU_ERROR = 0.3, 0.98, 0.05
 LAWS = {1: "super-twisting", 2: "suboptimal"}
 #: Base of every seed of an arm (its index times 100 is added; 1000 for the chain plant). Used:
 #: 7000 (tuning), 9000 (held out at f1ef6ce, then tuning), 11000 (stopped at c177507, tuning),
-#: 13000 (held out at 87127fb). The default is the next set none of them touched.
-SEED = 15000
+#: 13000 (held out at 87127fb), 15000 (held out at dcf9586, then tuning). The default is the next
+#: set none of them touched.
+SEED = 17000
 
 
 @dataclass(frozen=True)
@@ -278,7 +279,7 @@ def report(outcomes: list[Outcome], fault_free: float, commit: str, wall: float)
              "| plant | arm | law | fault-free alarms | faulty runs right in time | code after the onset p50 / p90 / max [ms] "
              "| max Δτ̂ error (actuator steps) | fault-free max \\|Δτ̂\\| / T_τ_eff | fault-free max \\|ρ̃\\| / T_q_eff |",
              "|---|---|---|---|---|---|---|---|---|"]
-    ok = True
+    quiet = accurate = True
     total = right = 0
     for plant in dict.fromkeys(o.plant for o in outcomes):
         for arm in dict.fromkeys(o.arm for o in outcomes if o.plant == plant):
@@ -290,17 +291,20 @@ def report(outcomes: list[Outcome], fault_free: float, commit: str, wall: float)
                 delays = [1e3 * (o.right_from - o.fault[3]) for o in good]
                 errs = [o.dtau_last for o in faulty if o.dtau_last is not None]
                 alarms = sum(o.alarm_at is not None or o.code != 0 for o in free)
-                ok &= alarms == 0 and (not errs or max(errs) <= DTAU_ERROR)
+                quiet &= alarms == 0
+                accurate &= not errs or max(errs) <= DTAU_ERROR
                 total, right = total + len(faulty), right + len(good)
                 lines.append(f"| {plant} | {arm} | {LAWS[law]} | {alarms} of {len(free)} | {len(good)} of {len(faulty)} "
                              f"| {pct(delays, 50)} / {pct(delays, 90)} / {pct(delays, 100)} "
                              f"| {100 * max(errs):.1f} % | {max(o.dtau_ratio for o in free):.2f} "
                              f"| {max(o.rho_ratio for o in free):.2f} |")
     share = right / total if total else 1.0
-    ok &= share >= SHARE
-    lines += ["", f"Faulty runs right in time: {right} of {total} ({100 * share:.1f} %; target ≥ {100 * SHARE:g} %). "
-              f"Targets {'met' if ok else 'NOT met'}: 0 fault-free alarms, ≥ {100 * SHARE:g} % right within "
-              f"{1e3 * DEADLINE:.0f} ms, Δτ̂ within {100 * DTAU_ERROR:g} %.", ""]
+    in_time = share >= SHARE
+    ok = quiet and accurate and in_time
+    verdict = lambda met: "met" if met else "NOT met"  # noqa: E731
+    lines += ["", f"Faulty runs right in time: {right} of {total} ({100 * share:.1f} %). Targets: 0 fault-free alarms "
+              f"{verdict(quiet)}; ≥ {100 * SHARE:g} % right within {1e3 * DEADLINE:.0f} ms {verdict(in_time)}; "
+              f"Δτ̂ within {100 * DTAU_ERROR:g} % {verdict(accurate)}.", ""]
     wrong = [o for o in outcomes if not o.right or (o.dtau_last or 0) > DTAU_ERROR]
     if wrong:
         lines += ["Runs that missed a target:", "", "| plant | arm | law | run | code | alarm before the onset "

@@ -72,7 +72,8 @@ from fmpy import read_model_description
 
 from . import identify as ident
 from .thresholds import (CONFIGURATION_HEADROOM, FIXED_HEADROOM, KINK_FLOOR, KINK_MARGIN, KINK_PROBE,  # noqa: F401
-                         LOAD_COEFFICIENTS, MARGIN, NOISE_MARGIN, SLIDING_SHARE, T_PROBE, configuration_fit, fixed_part,
+                         LOAD_COEFFICIENTS, MARGIN, NOISE_MARGIN, SLIDING_SHARE, T_PROBE, T_Q_HEADROOM, configuration_fit,
+                         fixed_part,
                          kink_maxima, residual_maxima, reversal_fit, rho_per_sample, scaled, t_kink)
 from .master import joints, replay
 from .scenarios import LAWS
@@ -235,7 +236,7 @@ def thresholds(fd_fmu: str, log: ident.Log, fd_params: dict, laws, margin: float
     replays also run with T_kink = KINK_PROBE, so that the FD's kink_slope output carries the kink
     statistic of every sample (as `arm calibrate` reads it), and T_kink[j] = KINK_MARGIN x its
     largest |kink_slope_j| after t_settle over them, at least KINK_FLOOR, is added (the residuals
-    do not depend on T_kink). `q_reversal`: T_q and c_q_rev from `reversal_fit` per law (the
+    do not depend on T_kink). `q_reversal`: T_q and c_q_rev from `reversal_fit` at margin x T_Q_HEADROOM per law (the
     replays carry the feature in T_q_eff, the residuals do not depend on T_q), the larger of
     each over the laws, instead of T_q = margin x max |rho|."""
     if headroom is None:
@@ -276,7 +277,7 @@ def thresholds(fd_fmu: str, log: ident.Log, fd_params: dict, laws, margin: float
                 dtau.append(run.stack("dtau_hat")[after])
                 feats.append(np.stack(f, axis=2))
         if q_reversal:
-            q_fits.append(reversal_fit(np.vstack(q_rho), np.vstack(q_feat), margin))
+            q_fits.append(reversal_fit(np.vstack(q_rho), np.vstack(q_feat), margin * T_Q_HEADROOM))
     tau = np.max([m[0] for m in maxima.values()], axis=0)
     rho = np.max([m[1] for m in maxima.values()], axis=0)
     out = scaled(tau, rho, margin, headroom)
@@ -462,7 +463,7 @@ def commission_chain(log: ident.Log, fd_fmu: str, law: int | None = None, margin
         for name, (tau, rho) in maxima.items():
             print(f"{name:<15} fault-free max |dtau_hat| = {fmt(tau, 3)} N.m   max |rho| = {fmt(rho, 4)} rad/s2")
         h = headroom if headroom is not None else (CONFIGURATION_HEADROOM if mode == 2 else FIXED_HEADROOM)
-        t_q = f"fitted with c_q_rev at x {margin}, rad/s2" if q_reversal else f"x {margin}, rad/s2"
+        t_q = f"fitted with c_q_rev at x {margin} x headroom {T_Q_HEADROOM:g}, rad/s2" if q_reversal else f"x {margin}, rad/s2"
         rows = (("T_tau", f"x {margin} x headroom {h:g}, N.m"), ("T_q", t_q))
         rows += (("c_q_rev", "per rad/s2 of |v'|"),) if q_reversal else ()
         for key, label in rows + (("T_kink", f"x {KINK_MARGIN:g}, rad"),):

@@ -59,6 +59,14 @@ CONFIGURATION_HEADROOM = 3.0
 #: at that room fixed thresholds isolate smaller actuator steps on joints 1 and 2 than mode 2 (4.0
 #: and 1.2 against 6.0 and 2.4 N.m, medians over held-out plants 31-35: reports/threshold-mode-f43b779.md).
 FIXED_HEADROOM = 2.0
+#: Extra factor on the fitted T_q and c_q_rev of a chain FD (`reversal_fit`), for the same reason:
+#: the fit touches margin x |rho| at the log's peaks, and another trajectory at twice the noise
+#: reaches higher. On the held-out sines (scripts/heldout_targets.py) max |rho| / T_q_eff reached
+#: 1.03 on the Panda's joint 7 with a fixed T_q (87127fb, seed 14100; 0.67 with the allowance) and
+#: 1.42 on the UR5's joint 6 at noise x 2 with the allowance (dcf9586, seed 16000: its reversals
+#: there are harder than the log's, whose fit left c_q_rev[6] at 0.14). Not yet measured on a
+#: fresh held-out set.
+T_Q_HEADROOM = 2.0
 #: The coefficients of threshold mode 2 besides T_tau, in the order of `configuration_fit`.
 LOAD_COEFFICIENTS = ("c_g", "c_b", "T_rev")
 #: T_tau of the feature replays: the smallest the FD accepts is > 0; subtracted again [N.m].

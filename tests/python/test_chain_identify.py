@@ -308,7 +308,7 @@ def test_commission_writes_the_chain_fds_model_and_thresholds(ur5, ur5_log, ur5_
     """`commission LOG --fd ManipulatorFD_ur5.fmu` (one law, the log alone, to keep it short):
     the identified model and T_tau, T_q with c_q_rev, T_kink for the 6 joints: T_tau margin x
     FIXED_HEADROOM x the maxima of the log replayed through the FD with that model (of |dtau_hat|
-    less the FD's allowances), T_q with its reversal allowance bounding margin x |rho| at every
+    less the FD's allowances), T_q with its reversal allowance bounding margin x T_Q_HEADROOM x |rho| at every
     sample of that replay, T_kink 3 x its kink_slope."""
     out = tmp_path / "fd.json"
     assert cli.main(["commission", ur5_log, "--fd", ur5[0], "--out", str(out), "--law", "2",
@@ -331,13 +331,15 @@ def test_commission_writes_the_chain_fds_model_and_thresholds(ur5, ur5_log, ur5_
     fixed = com.fixed_part(run, 1.0, [com.fd_start(ur5[0], f"T_tau[{j}]") for j in range(1, n + 1)])
     assert np.all(fixed <= tau) and np.any(fixed < 0.9 * tau) and np.all(fixed > 0)
     assert [values[f"T_tau[{j}]"] for j in range(1, n + 1)] == pytest.approx(com.MARGIN * com.FIXED_HEADROOM * fixed, rel=1e-12)
-    # T_q_eff bounds margin x |rho_k^(i)| at every sample, with a fixed part below the old rule's.
+    # T_q_eff bounds margin x headroom x |rho_k^(i)| at every sample, with a fixed part below the
+    # fixed rule's at the same factor.
     after = run.t > 1.0
     rho_k = np.column_stack([np.max([np.abs(run[f"rho[{i},{k}]"][after]) for i in range(1, n + 1) if i != k], axis=0)
                              for k in range(1, n + 1)])
-    assert np.all(com.MARGIN * rho_k <= run.stack("T_q_eff")[after] * (1 + 1e-9))
+    need = com.MARGIN * com.T_Q_HEADROOM * rho_k
+    assert np.all(need <= run.stack("T_q_eff")[after] * (1 + 1e-9))
     base = np.array([values[f"T_q[{j}]"] for j in range(1, n + 1)])
-    assert np.all(base > 0) and np.all(base <= com.MARGIN * rho * (1 + 1e-9))
+    assert np.all(base > 0) and np.all(base <= com.MARGIN * com.T_Q_HEADROOM * rho * (1 + 1e-9))
     assert all(values[f"c_q_rev[{j}]"] >= 0 for j in range(1, n + 1))
     assert [values[f"T_kink[{j}]"] for j in range(1, n + 1)] == pytest.approx(com.KINK_MARGIN * kink, rel=1e-12)
     # The identified model takes the URDF's error out of the replay's floor (measured: printed).
