@@ -23,6 +23,7 @@ from __future__ import annotations
 import pytest
 
 from manipulator_fd import arm
+from manipulator_fd.thresholds import KINK_FLOOR
 
 pytestmark = [pytest.mark.timeout(1200), pytest.mark.experiment]
 
@@ -70,7 +71,7 @@ def test_the_commissioned_fd_isolates_every_joints_faults_and_raises_nothing_fau
     assert sorted(c.code for c in cases if c.code) == list(range(1, 2 * n + 1))
     # T_kink from the arm's own kink statistic at twice its noise (measured 1.0e-5 to 6.7e-5
     # rad), not the 3-link arm's default.
-    assert all(arm.KINK_FLOOR < params[f"T_kink[{j}]"] < 1e-4 for j in range(1, n + 1))
+    assert all(KINK_FLOOR < params[f"T_kink[{j}]"] < 1e-4 for j in range(1, n + 1))
     verdicts = arm.diagnose(plant, fd, params, cases, verbose=False, workers=2)
     assert_right_and_in_time(verdicts)
 
