@@ -296,8 +296,9 @@ def report(outcomes: list[Outcome], fault_free: float, commit: str, wall: float)
                 total, right = total + len(faulty), right + len(good)
                 lines.append(f"| {plant} | {arm} | {LAWS[law]} | {alarms} of {len(free)} | {len(good)} of {len(faulty)} "
                              f"| {pct(delays, 50)} / {pct(delays, 90)} / {pct(delays, 100)} "
-                             f"| {100 * max(errs):.1f} % | {max(o.dtau_ratio for o in free):.2f} "
-                             f"| {max(o.rho_ratio for o in free):.2f} |")
+                             f"| {f'{100 * max(errs):.1f} %' if errs else '-'} "
+                             f"| {max((o.dtau_ratio for o in free), default=math.nan):.2f} "
+                             f"| {max((o.rho_ratio for o in free), default=math.nan):.2f} |")
     share = right / total if total else 1.0
     in_time = share >= SHARE
     ok = quiet and accurate and in_time

@@ -49,3 +49,14 @@ def test_a_residual_before_the_onset_is_an_alarm_named_after_it_but_not_before_t
     flags[(T > 2.0) & (T < 2.01), 3] = True
     o = outcome(None, [], flags)
     assert not o.right and o.alarm_at == pytest.approx(2.001) and o.alarm_what == "r_q[2]"
+
+
+def test_a_group_whose_runs_all_failed_is_reported_as_missed():
+    """Every run of a cell an error (an FMI call refused, as a c_q_rev beyond its range once did):
+    the report still renders, with the cell and the runs as misses."""
+    failed = [ht.Outcome("arm", "mujoco", law, 1.0, fault, -99, -99, float("nan"), "FMICallException: refused", None,
+                         None, 0.0, 0.0) for law in ht.LAWS for fault in (None, ("actuator", 1, 1.5, 3.0))]
+    text, ok = ht.report(failed, 600.0, "abc1234", 60.0)
+    assert not ok
+    assert "| mujoco | arm | super-twisting | 1 of 1 | 0 of 1 | - / - / - | - |" in text
+    assert text.count("FMICallException: refused") == 4

@@ -780,7 +780,7 @@ pub fn table<M: Embeds<FdModel<N, P>>, const N: usize, P: FdArm<N>>() -> Vec<Var
         });
     t.real("c_q_rev", v3, "", |m, i| m.embedded().params.c_q_rev[i])
         .parameter(|m, i, x| m.embedded_mut().params.c_q_rev[i] = x)
-        .range(0.0, 1e3)
+        .range(0.0, 1e6)
         .describe(|i| {
             format!(
                 "Beyond the paper: allowance of T_q[{}] at a velocity reversal of joint {} per unit of its acceleration, c_q_rev |v'| exp(-|v|/v_rev) filtered like the injections (output T_q_eff; 0: T_q fixed, the paper's; 0 with diff_order = 1): the Coulomb term of the observers' model switches on their velocity there",
