@@ -65,9 +65,9 @@ DEADLINE, SHARE, DTAU_ERROR = 0.3, 0.98, 0.05
 LAWS = {1: "super-twisting", 2: "suboptimal"}
 #: Base of every seed of an arm (its index times 100 is added; 1000 for the chain plant). Used:
 #: 7000 (tuning), 9000 (held out at f1ef6ce, then tuning), 11000 (stopped at c177507, tuning),
-#: 13000 (held out at 87127fb), 15000 (held out at dcf9586, then tuning). The default is the next
-#: set none of them touched.
-SEED = 17000
+#: 13000 (held out at 87127fb), 15000 (held out at dcf9586, then tuning), 17000 (held out at
+#: 4b1bcf0 and 98930b0). The default is the next set none of them touched.
+SEED = 19000
 
 
 @dataclass(frozen=True)

@@ -64,8 +64,8 @@ FIXED_HEADROOM = 2.0
 #: reaches higher. On the held-out sines (scripts/heldout_targets.py) max |rho| / T_q_eff reached
 #: 1.03 on the Panda's joint 7 with a fixed T_q (87127fb, seed 14100; 0.67 with the allowance) and
 #: 1.42 on the UR5's joint 6 at noise x 2 with the allowance (dcf9586, seed 16000: its reversals
-#: there are harder than the log's, whose fit left c_q_rev[6] at 0.14). Not yet measured on a
-#: fresh held-out set.
+#: there are harder than the log's, whose fit left c_q_rev[6] at 0.14). With it, on fresh seeds
+#: 17000/18000: no fault-free alarm in 24 runs of 600 s (reports/heldout-4b1bcf0.log, heldout-98930b0.md).
 T_Q_HEADROOM = 2.0
 #: The coefficients of threshold mode 2 besides T_tau, in the order of `configuration_fit`.
 LOAD_COEFFICIENTS = ("c_g", "c_b", "T_rev")
