@@ -76,11 +76,9 @@ T_PROBE = 1e-6
 def residual_maxima(run, t_settle: float = T_SETTLE) -> tuple[np.ndarray, np.ndarray]:
     """max |dtau_hat_j| and max over i != k of |rho_k^(i)| per component k, after t_settle (any
     number of joints: the run's)."""
-    joints = range(1, run.joints + 1)
     after = run.t > t_settle
-    tau = np.array([np.abs(run[f"dtau_hat[{j}]"][after]).max() for j in joints])
-    rho = np.array([max(np.abs(run[f"rho[{i},{k}]"][after]).max() for i in joints if i != k) for k in joints])
-    return tau, rho
+    tau = np.array([np.abs(run[f"dtau_hat[{j}]"][after]).max() for j in range(1, run.joints + 1)])
+    return tau, rho_per_sample(run, after).max(axis=0)
 
 
 def kink_maxima(run, t_settle: float = T_SETTLE) -> np.ndarray:

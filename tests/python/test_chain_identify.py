@@ -334,8 +334,7 @@ def test_commission_writes_the_chain_fds_model_and_thresholds(ur5, ur5_log, ur5_
     # T_q_eff bounds margin x headroom x |rho_k^(i)| at every sample, with a fixed part below the
     # fixed rule's at the same factor.
     after = run.t > 1.0
-    rho_k = np.column_stack([np.max([np.abs(run[f"rho[{i},{k}]"][after]) for i in range(1, n + 1) if i != k], axis=0)
-                             for k in range(1, n + 1)])
+    rho_k = com.rho_per_sample(run, after)
     need = com.MARGIN * com.T_Q_HEADROOM * rho_k
     assert np.all(need <= run.stack("T_q_eff")[after] * (1 + 1e-9))
     base = np.array([values[f"T_q[{j}]"] for j in range(1, n + 1)])
