@@ -281,6 +281,7 @@ def test_resume_runs_only_the_missing_rows(small, tmp_path, dist):
         campaign.run(SMALL, str(tmp_path), dist=str(dist), workers=1, resume=True, progress=False, make_plots=False)
 
 
+@pytest.mark.slow
 def test_failed_crashed_and_endless_runs_are_rows(tmp_path, dist, monkeypatch):
     """An out-of-range plant parameter makes the FMU return fmi2Error (an FMICallException in
     FMPy): status error with the FMU's message. A worker process that dies: status error too. A
@@ -319,6 +320,7 @@ def test_failed_crashed_and_endless_runs_are_rows(tmp_path, dist, monkeypatch):
     assert table.read(res.table_path) == rows
 
 
+@pytest.mark.slow
 def test_a_dask_worker_that_dies_is_an_error_row_the_others_run(tmp_path, dist):
     """On a LocalCluster of worker processes, one run kills its worker on every attempt: that run
     is a KilledWorker row, the runs queued beside it (which Dask blames too) are re-run and ok.
@@ -349,6 +351,7 @@ def test_a_dask_worker_that_dies_is_an_error_row_the_others_run(tmp_path, dist):
     assert [status[sc["run_id"]][0] for sc in c.scenarios if sc["run_id"] != crash] == ["ok", "ok"]
 
 
+@pytest.mark.slow
 def test_a_dask_run_over_its_time_limit_is_an_error_row_the_others_run(tmp_path, dist):
     """A run that does not end, on a LocalCluster of 2 threads: at the campaign file's run_timeout
     (counted from its start on the worker) it is an error row; the other runs finish on the other
