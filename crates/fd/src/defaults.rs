@@ -65,7 +65,11 @@
 //! the window keeps the evidence of the first few hundred ms, before (18) has pulled observer j
 //! onto the faulty sensor. A weaker loop (Kp = 4) would keep observer 1 quiet longer but drifts
 //! (see [`params`]).
-use crate::{ActuatorObserver, DiffOrder, FdParams, FilterCoefficients, Law, ThresholdMode};
+use crate::{
+    ActuatorEstimatorParams, ActuatorObserver, DiffOrder, Discretisation, FdParams,
+    FilterCoefficients, LatchParams, Law, MomentumParams, PaperParams, SensorEvidence,
+    ThresholdMode, ThresholdParams, UioOptions,
+};
 use robot::{Planar3Params, Vector};
 
 /// Number of joints of the FMU (the paper's SMART3-S2 constrained to a vertical plane).
@@ -332,46 +336,54 @@ pub fn params() -> FdParams<N> {
     let filter = FilterCoefficients::default();
     let gains = Gains::from_bounds(&Vector::from(F_PLUS), &Vector::from(F_PLUS_DOT));
     FdParams {
-        law: Law::SuperTwisting,
-        actuator_observer: ActuatorObserver::Uio,
-        k_o: Vector::<N>::from(K_O),
-        momentum_filter: false,
-        st_extrapolate_q: false,
-        st_coulomb_v_hat: false,
-        st_chatter_cutoff: 0.0,
-        st_velocity_cutoff: 0.0,
-        so_chatter_cutoff: 0.0,
-        h: H,
-        lambda: gains.lambda,
-        alpha: gains.alpha,
-        u_m: gains.u_m,
-        alpha_star: ALPHA_STAR,
-        beta: BETA,
-        z_max: gains.z_max,
-        kp: KP,
-        kd: KD,
-        diff_order: DiffOrder::Second,
-        diff_l: DIFF_L,
-        filter_a: filter.a,
-        filter_b: filter.b,
-        t_tau: Vector::<N>::from(T_TAU),
-        threshold_mode: ThresholdMode::Fixed,
-        c_g: Vector::<N>::zeros(),
-        c_b: Vector::<N>::zeros(),
-        t_rev: Vector::<N>::zeros(),
-        v_rev: V_REV,
-        t_q: Vector::<N>::from(T_Q),
-        c_q_rev: Vector::<N>::zeros(),
-        t_jump: Vector::<N>::from(T_JUMP),
-        t_kink: Vector::<N>::from(T_KINK),
-        t_settle: 1.0,
-        t_confirm: 0.01,
-        t_window: 0.3,
-        t_persist: 0.0,
-        t_replace: 0.7,
-        t_kink_memory: 1.0,
-        v_stick: 0.0,
-        actuator_faults_only: false,
+        paper: PaperParams {
+            law: Law::SuperTwisting,
+            lambda: gains.lambda,
+            alpha: gains.alpha,
+            u_m: gains.u_m,
+            alpha_star: ALPHA_STAR,
+            beta: BETA,
+            z_max: gains.z_max,
+            kp: KP,
+            kd: KD,
+            diff_order: DiffOrder::Second,
+            diff_l: DIFF_L,
+            filter_a: filter.a,
+            filter_b: filter.b,
+        },
+        discretisation: Discretisation { h: H },
+        actuator: ActuatorEstimatorParams {
+            observer: ActuatorObserver::Uio,
+            uio: UioOptions::PAPER,
+            momentum: MomentumParams {
+                k_o: Vector::<N>::from(K_O),
+                filter: false,
+            },
+        },
+        thresholds: ThresholdParams {
+            t_tau: Vector::<N>::from(T_TAU),
+            mode: ThresholdMode::Fixed,
+            c_g: Vector::<N>::zeros(),
+            c_b: Vector::<N>::zeros(),
+            t_rev: Vector::<N>::zeros(),
+            v_rev: V_REV,
+            t_q: Vector::<N>::from(T_Q),
+            c_q_rev: Vector::<N>::zeros(),
+        },
+        evidence: SensorEvidence {
+            t_jump: Vector::<N>::from(T_JUMP),
+            t_kink: Vector::<N>::from(T_KINK),
+            v_stick: 0.0,
+        },
+        latch: LatchParams {
+            t_settle: 1.0,
+            t_confirm: 0.01,
+            t_window: 0.3,
+            t_persist: 0.0,
+            t_replace: 0.7,
+            t_kink_memory: 1.0,
+            actuator_faults_only: false,
+        },
     }
 }
 
@@ -382,47 +394,48 @@ pub fn params() -> FdParams<N> {
 pub fn params_extended<const M: usize>() -> FdParams<M> {
     let p = params();
     let ext = |v: &Vector<N>| Vector::<M>::from_fn(|j, _| v[j % N]);
+    let (pp, tp, ep) = (&p.paper, &p.thresholds, &p.evidence);
     FdParams {
-        law: p.law,
-        actuator_observer: p.actuator_observer,
-        k_o: ext(&p.k_o),
-        momentum_filter: p.momentum_filter,
-        st_extrapolate_q: p.st_extrapolate_q,
-        st_coulomb_v_hat: p.st_coulomb_v_hat,
-        st_chatter_cutoff: p.st_chatter_cutoff,
-        st_velocity_cutoff: p.st_velocity_cutoff,
-        so_chatter_cutoff: p.so_chatter_cutoff,
-        h: p.h,
-        lambda: ext(&p.lambda),
-        alpha: ext(&p.alpha),
-        u_m: ext(&p.u_m),
-        alpha_star: p.alpha_star,
-        beta: p.beta,
-        z_max: ext(&p.z_max),
-        kp: p.kp,
-        kd: p.kd,
-        diff_order: p.diff_order,
-        diff_l: p.diff_l,
-        filter_a: p.filter_a,
-        filter_b: p.filter_b,
-        t_tau: ext(&p.t_tau),
-        threshold_mode: p.threshold_mode,
-        c_g: ext(&p.c_g),
-        c_b: ext(&p.c_b),
-        t_rev: ext(&p.t_rev),
-        v_rev: p.v_rev,
-        t_q: ext(&p.t_q),
-        c_q_rev: ext(&p.c_q_rev),
-        t_jump: ext(&p.t_jump),
-        t_kink: ext(&p.t_kink),
-        t_settle: p.t_settle,
-        t_confirm: p.t_confirm,
-        t_window: p.t_window,
-        t_persist: p.t_persist,
-        t_replace: p.t_replace,
-        t_kink_memory: p.t_kink_memory,
-        v_stick: p.v_stick,
-        actuator_faults_only: p.actuator_faults_only,
+        paper: PaperParams {
+            law: pp.law,
+            lambda: ext(&pp.lambda),
+            alpha: ext(&pp.alpha),
+            u_m: ext(&pp.u_m),
+            alpha_star: pp.alpha_star,
+            beta: pp.beta,
+            z_max: ext(&pp.z_max),
+            kp: pp.kp,
+            kd: pp.kd,
+            diff_order: pp.diff_order,
+            diff_l: pp.diff_l,
+            filter_a: pp.filter_a,
+            filter_b: pp.filter_b,
+        },
+        discretisation: p.discretisation,
+        actuator: ActuatorEstimatorParams {
+            observer: p.actuator.observer,
+            uio: p.actuator.uio,
+            momentum: MomentumParams {
+                k_o: ext(&p.actuator.momentum.k_o),
+                filter: p.actuator.momentum.filter,
+            },
+        },
+        thresholds: ThresholdParams {
+            t_tau: ext(&tp.t_tau),
+            mode: tp.mode,
+            c_g: ext(&tp.c_g),
+            c_b: ext(&tp.c_b),
+            t_rev: ext(&tp.t_rev),
+            v_rev: tp.v_rev,
+            t_q: ext(&tp.t_q),
+            c_q_rev: ext(&tp.c_q_rev),
+        },
+        evidence: SensorEvidence {
+            t_jump: ext(&ep.t_jump),
+            t_kink: ext(&ep.t_kink),
+            v_stick: ep.v_stick,
+        },
+        latch: p.latch.clone(),
     }
 }
 
@@ -432,7 +445,8 @@ mod tests {
 
     #[test]
     fn the_default_gains_satisfy_8_and_11() {
-        let p = params();
+        let full = params();
+        let p = &full.paper;
         for j in 0..N {
             assert!(p.alpha[j] > F_PLUS[j], "(8): alpha > f+");
             assert!(
@@ -451,21 +465,21 @@ mod tests {
                 p.z_max[j] > F_PLUS[j],
                 "the saturation leaves the fault reachable"
             );
-            assert!(p.t_tau[j] > 0.0 && p.t_q[j] > 0.0);
+            assert!(full.thresholds.t_tau[j] > 0.0 && full.thresholds.t_q[j] > 0.0);
         }
         const { assert!(NU > 0.0 && NU < 1.0) };
         assert!(p.alpha_star > 0.0 && p.alpha_star < 3.0);
-        assert_eq!(p.substeps(), 4, "h = 0.25 ms");
+        assert_eq!(full.substeps(), 4, "h = 0.25 ms");
         assert!(
             (p.kd - 2.0 * p.kp.sqrt()).abs() < 0.1,
             "critically damped (18)"
         );
-        p.validate().expect("valid");
+        full.validate().expect("valid");
     }
 
     #[test]
     fn the_default_gains_are_the_documented_ones() {
-        let p = params();
+        let p = params().paper;
         let close = |a: f64, b: f64, tol: f64| (a - b).abs() <= tol;
         // α = 2 f⁺, λ = 1.05 λ_min(ν = 0.05), W = 1.5 · 2 · (ḟ⁺ + β (f⁺ + z_max)) with
         // z_max = 1.5 f⁺.

@@ -131,7 +131,7 @@ impl<const R: usize, const C: usize> Filter12<R, C> {
 /// 150 N·m on joint 1 with the default gains), and (12) passes b ≈ 0.02 of its input at once (its
 /// gain at 500 Hz is b / (1 + a) ≈ 0.016), so F * B z2 keeps a ripple of a few N·m at
 /// 100–500 Hz, and the thresholds must sit above it. The suboptimal z2 is continuous, but near
-/// a velocity reversal it wanders on the sampled noise at 20–50 Hz ([`FdParams::so_chatter_cutoff`](super::FdParams::so_chatter_cutoff)). At f_c = 30 Hz the pre-filter takes
+/// a velocity reversal it wanders on the sampled noise at 20–50 Hz ([`UioOptions::so_chatter_cutoff`](super::UioOptions::so_chatter_cutoff)). At f_c = 30 Hz the pre-filter takes
 /// 250 Hz down by 41 dB and adds a group delay of √2 / (2π f_c) ≈ 7.5 ms to (12)'s 156 ms.
 /// Discretised by the bilinear transform with the cut-off prewarped; unity gain at DC, so (14)
 /// still identifies a constant fault exactly. f_c = 0 passes the input through.

@@ -60,7 +60,7 @@
 //! let q = Vector::<3>::new(0.1, 0.2, 0.3);
 //! let tau = model.gravity(&q); // holding the arm still
 //! let mut fd = Diagnoser::new(model, defaults::params(), &q, 0.0).expect("valid parameters");
-//! let h = fd.params().h;
+//! let h = fd.params().discretisation.h;
 //! for k in 1..=400 {
 //!     if let Some(event) = fd.step(k as f64 * h, &tau, &q) {
 //!         println!("{event:?}"); // logged by the controller
@@ -95,7 +95,10 @@ pub use filter::{Filter12, FilterCoefficients, MatrixFilter, TS, VectorFilter};
 pub use isolation::{Isolation, fitting_rows, isolate};
 pub use latch::Latch;
 pub use laws::{Law, LawGains};
-pub use params::{ActuatorObserver, FdParamError, FdParams};
+pub use params::{
+    ActuatorEstimatorParams, ActuatorObserver, Discretisation, FdParamError, FdParams, LatchParams,
+    MomentumParams, PaperParams, SensorEvidence, ThresholdParams, UioOptions,
+};
 pub use residuals::{LoadCoefficients, ThresholdMode};
 
 use robot::Vector;

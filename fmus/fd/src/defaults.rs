@@ -12,7 +12,8 @@ use robot::Vector;
 /// [`H`], the one they were calibrated at: the ripple of Δτ̂ and ρ̃ they must stay above depends
 /// on h (see [`H`]), so the FMU warns. Thresholds set by the user are theirs to calibrate.
 pub fn thresholds_off_their_step(p: &FdParams<N>) -> bool {
-    let default_thresholds = p.t_tau == Vector::<N>::from(T_TAU) && p.t_q == Vector::<N>::from(T_Q);
+    let t = &p.thresholds;
+    let default_thresholds = t.t_tau == Vector::<N>::from(T_TAU) && t.t_q == Vector::<N>::from(T_Q);
     default_thresholds && p.substeps() != params().substeps()
 }
 

@@ -173,7 +173,7 @@ impl<const N: usize, P: FdArm<N>> Model for FdModel<N, P> {
     }
 
     fn fixed_step(&self) -> f64 {
-        self.params.h
+        self.params.discretisation.h
     }
 
     fn initialize(&mut self, start_time: f64, log: &mut Logger<'_>) -> Result<(), ModelError> {
@@ -190,7 +190,7 @@ impl<const N: usize, P: FdArm<N>> Model for FdModel<N, P> {
             Category::EVENTS,
             format_args!(
                 "diagnoser initialized at t = {start_time} from q_meas = {:?}, law {:?}, h = {} s",
-                self.q_meas, self.params.law, self.params.h
+                self.q_meas, self.params.paper.law, self.params.discretisation.h
             ),
         );
         Ok(())
@@ -278,7 +278,7 @@ impl FdArm<3> for Planar3Params {
         if defaults::thresholds_off_their_step(params) {
             log.warn(format_args!(
                 "internal_step = {} s differs from {} s, the step the default thresholds T_tau, T_q were calibrated at: calibrate them for this step",
-                params.h,
+                params.discretisation.h,
                 defaults::H
             ));
         }
@@ -455,7 +455,7 @@ pub fn table<M: Embeds<FdModel<N, P>>, const N: usize, P: FdArm<N>>() -> Vec<Var
         let fd = m.embedded();
         fd.diag
             .as_ref()
-            .map_or(fd.params.t_tau[i], |d| d.t_tau_eff()[i])
+            .map_or(fd.params.thresholds.t_tau[i], |d| d.t_tau_eff()[i])
     })
     .output()
     .unit("N.m")
@@ -469,7 +469,7 @@ pub fn table<M: Embeds<FdModel<N, P>>, const N: usize, P: FdArm<N>>() -> Vec<Var
         let fd = m.embedded();
         fd.diag
             .as_ref()
-            .map_or(fd.params.t_q[i], |d| d.t_q_eff()[i])
+            .map_or(fd.params.thresholds.t_q[i], |d| d.t_q_eff()[i])
     })
     .output()
     .unit("rad/s2")
@@ -503,24 +503,24 @@ pub fn table<M: Embeds<FdModel<N, P>>, const N: usize, P: FdArm<N>>() -> Vec<Var
         "law",
         Shape::Scalar,
         "Input law of the UIO and of the GOS observers: 1 = super-twisting (7), (17); 2 = suboptimal (10)-(11), (16)",
-        |m, _| i32::from(m.embedded().params.law),
+        |m, _| i32::from(m.embedded().params.paper.law),
     )
-    .parameter(|m, _, x| m.embedded_mut().params.law = Law::try_from(x).unwrap_or_default())
+    .parameter(|m, _, x| m.embedded_mut().params.paper.law = Law::try_from(x).unwrap_or_default())
     .int_range(1, 2);
     t.integer(
         "actuator_observer",
         Shape::Scalar,
         "What estimates the actuator faults dtau_hat: 1 = the paper's UIO (4) with law; 2 = the generalized-momentum observer r = K_O (p - p(0) - integral(tau + C^T qd - g - friction + r)), p = B(q_meas) qd (the GOS keeps law)",
-        |m, _| i32::from(m.embedded().params.actuator_observer),
+        |m, _| i32::from(m.embedded().params.actuator.observer),
     )
     .parameter(|m, _, x| {
-        m.embedded_mut().params.actuator_observer =
+        m.embedded_mut().params.actuator.observer =
             ActuatorObserver::try_from(x).unwrap_or_default()
     })
     .int_range(1, 2);
-    t.real("K_O", v3, "", |m, i| m.embedded().params.k_o[i])
+    t.real("K_O", v3, "", |m, i| m.embedded().params.actuator.momentum.k_o[i])
         .tunable(|m, i, x| {
-            m.embedded_mut().params.k_o[i] = x;
+            m.embedded_mut().params.actuator.momentum.k_o[i] = x;
             m.embedded_mut().retune();
         })
         .unit("1/s")
@@ -535,64 +535,64 @@ pub fn table<M: Embeds<FdModel<N, P>>, const N: usize, P: FdArm<N>>() -> Vec<Var
         "momentum_filter",
         Shape::Scalar,
         "With actuator_observer = 2: dtau_hat = the filter (12) of r instead of r itself",
-        |m, _| m.embedded().params.momentum_filter,
+        |m, _| m.embedded().params.actuator.momentum.filter,
     )
-    .parameter(|m, _, x| m.embedded_mut().params.momentum_filter = x);
+    .parameter(|m, _, x| m.embedded_mut().params.actuator.momentum.filter = x);
     t.boolean(
         "st_extrapolate_q",
         Shape::Scalar,
         "Super-twisting UIO (law = 1; beyond the paper): between samples, compare with q_meas extrapolated along qd_hat of the sample's start instead of q_meas held (a held q_meas biases dtau_hat with the velocity). commission sets it",
-        |m, _| m.embedded().params.st_extrapolate_q,
+        |m, _| m.embedded().params.actuator.uio.st_extrapolate_q,
     )
-    .parameter(|m, _, x| m.embedded_mut().params.st_extrapolate_q = x);
+    .parameter(|m, _, x| m.embedded_mut().params.actuator.uio.st_extrapolate_q = x);
     t.real(
         "st_chatter_cutoff",
         Shape::Scalar,
         "Super-twisting UIO (law = 1; beyond the paper): cut-off of a second-order Butterworth low-pass on B z2 before the filter (12), against the chattering it lets through; 0 = none. commission sets it",
-        |m, _| m.embedded().params.st_chatter_cutoff,
+        |m, _| m.embedded().params.actuator.uio.st_chatter_cutoff,
     )
-    .parameter(|m, _, x| m.embedded_mut().params.st_chatter_cutoff = x)
+    .parameter(|m, _, x| m.embedded_mut().params.actuator.uio.st_chatter_cutoff = x)
     .unit("Hz")
     .range(0.0, 499.0);
     t.real(
         "st_velocity_cutoff",
         Shape::Scalar,
         "Super-twisting UIO (law = 1; beyond the paper): cut-off of a first-order low-pass zbar1 of z1; the model's n(q, qd) is evaluated at qd_hat + zbar1 (the mean velocity of q_hat) instead of qd_hat, which a held q_meas biases under a large unknown input; 0 = qd_hat (the paper). commission sets it",
-        |m, _| m.embedded().params.st_velocity_cutoff,
+        |m, _| m.embedded().params.actuator.uio.st_velocity_cutoff,
     )
-    .parameter(|m, _, x| m.embedded_mut().params.st_velocity_cutoff = x)
+    .parameter(|m, _, x| m.embedded_mut().params.actuator.uio.st_velocity_cutoff = x)
     .unit("Hz")
     .range(0.0, 499.0);
     t.boolean(
         "st_coulomb_v_hat",
         Shape::Scalar,
         "Super-twisting UIO (law = 1; beyond the paper): the Coulomb term of the model's n at the differentiator's velocity instead of qd_hat (+ zbar1): where a joint dwells near zero velocity, what is left of the duty-cycle bias of qd_hat flips F_c tanh(qd/v_c) across the stick band. commission sets it for a chain FD",
-        |m, _| m.embedded().params.st_coulomb_v_hat,
+        |m, _| m.embedded().params.actuator.uio.st_coulomb_v_hat,
     )
-    .parameter(|m, _, x| m.embedded_mut().params.st_coulomb_v_hat = x);
+    .parameter(|m, _, x| m.embedded_mut().params.actuator.uio.st_coulomb_v_hat = x);
     t.real(
         "so_chatter_cutoff",
         Shape::Scalar,
         "Suboptimal UIO (law = 2; beyond the paper): cut-off of a second-order Butterworth low-pass on B z2 before the filter (12), against the wander of z2 near the velocity reversals; 0 = none. commission sets it",
-        |m, _| m.embedded().params.so_chatter_cutoff,
+        |m, _| m.embedded().params.actuator.uio.so_chatter_cutoff,
     )
-    .parameter(|m, _, x| m.embedded_mut().params.so_chatter_cutoff = x)
+    .parameter(|m, _, x| m.embedded_mut().params.actuator.uio.so_chatter_cutoff = x)
     .unit("Hz")
     .range(0.0, 499.0);
     t.real(
         "internal_step",
         Shape::Scalar,
         "Internal step h of the observers; must divide the 1 ms sample of the filter (12). The default thresholds are calibrated at 0.25 ms: another step with them is a warning at initialization",
-        |m, _| m.embedded().params.h,
+        |m, _| m.embedded().params.discretisation.h,
     )
-    .parameter(|m, _, x| m.embedded_mut().params.h = x)
+    .parameter(|m, _, x| m.embedded_mut().params.discretisation.h = x)
     .unit("s")
     .range(1e-5, 1e-3);
     // The nominal robot model: the same names as the plant's robot parameters.
     P::add_parameters::<M, FdModel<N, P>>(&mut t, "nominal model of the observers");
     // Gains.
-    t.real("lambda", v3, "", |m, i| m.embedded().params.lambda[i])
-        .parameter(|m, i, x| m.embedded_mut().params.lambda[i] = x)
+    t.real("lambda", v3, "", |m, i| m.embedded().params.paper.lambda[i])
+        .parameter(|m, i, x| m.embedded_mut().params.paper.lambda[i] = x)
         .range(1e-6, 1e6)
         .unit("1/s")
         .describe(|i| {
@@ -601,8 +601,8 @@ pub fn table<M: Embeds<FdModel<N, P>>, const N: usize, P: FdArm<N>>() -> Vec<Var
                 i + 1
             )
         });
-    t.real("alpha", v3, "", |m, i| m.embedded().params.alpha[i])
-        .parameter(|m, i, x| m.embedded_mut().params.alpha[i] = x)
+    t.real("alpha", v3, "", |m, i| m.embedded().params.paper.alpha[i])
+        .parameter(|m, i, x| m.embedded_mut().params.paper.alpha[i] = x)
         .range(1e-6, 1e6)
         .unit("rad/s2")
         .describe(|i| {
@@ -611,8 +611,8 @@ pub fn table<M: Embeds<FdModel<N, P>>, const N: usize, P: FdArm<N>>() -> Vec<Var
                 i + 1
             )
         });
-    t.real("U_M", v3, "", |m, i| m.embedded().params.u_m[i])
-        .parameter(|m, i, x| m.embedded_mut().params.u_m[i] = x)
+    t.real("U_M", v3, "", |m, i| m.embedded().params.paper.u_m[i])
+        .parameter(|m, i, x| m.embedded_mut().params.paper.u_m[i] = x)
         .range(1e-6, 1e9)
         .unit("rad/s3")
         .describe(|i| {
@@ -625,47 +625,47 @@ pub fn table<M: Embeds<FdModel<N, P>>, const N: usize, P: FdArm<N>>() -> Vec<Var
         "alpha_star",
         Shape::Scalar,
         "Suboptimal alpha* of (11), in (0, 3)",
-        |m, _| m.embedded().params.alpha_star,
+        |m, _| m.embedded().params.paper.alpha_star,
     )
-    .parameter(|m, _, x| m.embedded_mut().params.alpha_star = x)
+    .parameter(|m, _, x| m.embedded_mut().params.paper.alpha_star = x)
     .range(1e-6, 3.0 - 1e-9);
     t.real(
         "beta",
         Shape::Scalar,
         "beta > 0 of the suboptimal sliding variable e2 + beta e1",
-        |m, _| m.embedded().params.beta,
+        |m, _| m.embedded().params.paper.beta,
     )
-    .parameter(|m, _, x| m.embedded_mut().params.beta = x)
+    .parameter(|m, _, x| m.embedded_mut().params.paper.beta = x)
     .unit("1/s")
     .range(1e-6, 1e6);
     t.real(
         "Kp",
         Shape::Scalar,
         "Proportional gain Kp > 0 of the GOS local feedback (18)",
-        |m, _| m.embedded().params.kp,
+        |m, _| m.embedded().params.paper.kp,
     )
-    .parameter(|m, _, x| m.embedded_mut().params.kp = x)
+    .parameter(|m, _, x| m.embedded_mut().params.paper.kp = x)
     .unit("1/s2")
     .range(1e-6, 1e6);
     t.real(
         "Kd",
         Shape::Scalar,
         "Derivative gain Kd > 0 of the GOS local feedback (18)",
-        |m, _| m.embedded().params.kd,
+        |m, _| m.embedded().params.paper.kd,
     )
-    .parameter(|m, _, x| m.embedded_mut().params.kd = x)
+    .parameter(|m, _, x| m.embedded_mut().params.paper.kd = x)
     .unit("1/s")
     .range(1e-6, 1e6);
     t.real(
         "diff_L",
         Shape::Scalar,
         "Lipschitz constant L of the robust exact differentiator of q_meas (a bound on the magnitude of the highest derivative it does not estimate)",
-        |m, _| m.embedded().params.diff_l,
+        |m, _| m.embedded().params.paper.diff_l,
     )
-    .parameter(|m, _, x| m.embedded_mut().params.diff_l = x)
+    .parameter(|m, _, x| m.embedded_mut().params.paper.diff_l = x)
     .range(1e-6, 1e9);
-    t.real("z_max", v3, "", |m, i| m.embedded().params.z_max[i])
-        .parameter(|m, i, x| m.embedded_mut().params.z_max[i] = x)
+    t.real("z_max", v3, "", |m, i| m.embedded().params.paper.z_max[i])
+        .parameter(|m, i, x| m.embedded_mut().params.paper.z_max[i] = x)
         .unit("rad/s2")
         .range(1e-9, 1e9)
         .describe(|i| {
@@ -675,54 +675,56 @@ pub fn table<M: Embeds<FdModel<N, P>>, const N: usize, P: FdArm<N>>() -> Vec<Var
         "diff_order",
         Shape::Scalar,
         "Order of the robust exact differentiator of q_meas (1 or 2; 2 gives a smooth velocity at h = 1 ms)",
-        |m, _| i32::from(m.embedded().params.diff_order),
+        |m, _| i32::from(m.embedded().params.paper.diff_order),
     )
-    .parameter(|m, _, x| m.embedded_mut().params.diff_order = DiffOrder::try_from(x).unwrap_or(DiffOrder::Second))
+    .parameter(|m, _, x| m.embedded_mut().params.paper.diff_order = DiffOrder::try_from(x).unwrap_or(DiffOrder::Second))
     .int_range(1, 2);
     // Filter (12).
     t.real(
         "filter_a",
         Shape::Scalar,
         "a of the filter (12): y[k] = b x[k] + a (y[k-1] + ... + y[k-5])",
-        |m, _| m.embedded().params.filter_a,
+        |m, _| m.embedded().params.paper.filter_a,
     )
-    .parameter(|m, _, x| m.embedded_mut().params.filter_a = x)
+    .parameter(|m, _, x| m.embedded_mut().params.paper.filter_a = x)
     .range(0.0, 0.2 - 1e-9);
     t.real(
         "filter_b",
         Shape::Scalar,
         "b of the filter (12); 1 - 5a gives unity DC gain",
-        |m, _| m.embedded().params.filter_b,
+        |m, _| m.embedded().params.paper.filter_b,
     )
-    .parameter(|m, _, x| m.embedded_mut().params.filter_b = x)
+    .parameter(|m, _, x| m.embedded_mut().params.paper.filter_b = x)
     .range(1e-6, 100.0);
     // Thresholds (tunable: a user may retune them on line).
-    t.real("T_tau", v3, "", |m, i| m.embedded().params.t_tau[i])
-        .tunable(|m, i, x| {
-            m.embedded_mut().params.t_tau[i] = x;
-            m.embedded_mut().retune();
-        })
-        .unit("N.m")
-        .range(1e-6, 1e6)
-        .describe(|i| {
-            format!(
-                "Threshold T_tau of joint {} on |dtau_hat| (13), (21)",
-                i + 1
-            )
-        });
+    t.real("T_tau", v3, "", |m, i| {
+        m.embedded().params.thresholds.t_tau[i]
+    })
+    .tunable(|m, i, x| {
+        m.embedded_mut().params.thresholds.t_tau[i] = x;
+        m.embedded_mut().retune();
+    })
+    .unit("N.m")
+    .range(1e-6, 1e6)
+    .describe(|i| {
+        format!(
+            "Threshold T_tau of joint {} on |dtau_hat| (13), (21)",
+            i + 1
+        )
+    });
     t.integer(
         "threshold_mode",
         Shape::Scalar,
         "Actuator thresholds: 1 = fixed T_tau (13); 2 = T_tau plus the model-error bound c_g |g_j(q_meas)| + c_b |(B(q_meas) v')_j| + T_rev exp(-|v_j|/v_rev), filtered by (12) like dtau_hat (output T_tau_eff; v, v' the differentiator's velocity and acceleration)",
-        |m, _| i32::from(m.embedded().params.threshold_mode),
+        |m, _| i32::from(m.embedded().params.thresholds.mode),
     )
     .parameter(|m, _, x| {
-        m.embedded_mut().params.threshold_mode = ThresholdMode::try_from(x).unwrap_or_default()
+        m.embedded_mut().params.thresholds.mode = ThresholdMode::try_from(x).unwrap_or_default()
     })
     .int_range(1, 2);
-    t.real("c_g", v3, "", |m, i| m.embedded().params.c_g[i])
+    t.real("c_g", v3, "", |m, i| m.embedded().params.thresholds.c_g[i])
         .tunable(|m, i, x| {
-            m.embedded_mut().params.c_g[i] = x;
+            m.embedded_mut().params.thresholds.c_g[i] = x;
             m.embedded_mut().retune();
         })
         .range(0.0, 10.0)
@@ -733,8 +735,8 @@ pub fn table<M: Embeds<FdModel<N, P>>, const N: usize, P: FdArm<N>>() -> Vec<Var
             )
         });
     // A parameter, not tunable: its rule with diff_order is checked at initialization.
-    t.real("c_b", v3, "", |m, i| m.embedded().params.c_b[i])
-        .parameter(|m, i, x| m.embedded_mut().params.c_b[i] = x)
+    t.real("c_b", v3, "", |m, i| m.embedded().params.thresholds.c_b[i])
+        .parameter(|m, i, x| m.embedded_mut().params.thresholds.c_b[i] = x)
         .range(0.0, 10.0)
         .describe(|i| {
             format!(
@@ -743,9 +745,9 @@ pub fn table<M: Embeds<FdModel<N, P>>, const N: usize, P: FdArm<N>>() -> Vec<Var
                 i + 1
             )
         });
-    t.real("T_rev", v3, "", |m, i| m.embedded().params.t_rev[i])
+    t.real("T_rev", v3, "", |m, i| m.embedded().params.thresholds.t_rev[i])
         .tunable(|m, i, x| {
-            m.embedded_mut().params.t_rev[i] = x;
+            m.embedded_mut().params.thresholds.t_rev[i] = x;
             m.embedded_mut().retune();
         })
         .unit("N.m")
@@ -760,14 +762,14 @@ pub fn table<M: Embeds<FdModel<N, P>>, const N: usize, P: FdArm<N>>() -> Vec<Var
         "v_rev",
         Shape::Scalar,
         "Velocity width of the reversal allowance T_rev (threshold_mode = 2)",
-        |m, _| m.embedded().params.v_rev,
+        |m, _| m.embedded().params.thresholds.v_rev,
     )
-    .parameter(|m, _, x| m.embedded_mut().params.v_rev = x)
+    .parameter(|m, _, x| m.embedded_mut().params.thresholds.v_rev = x)
     .unit("rad/s")
     .range(1e-6, 1e3);
-    t.real("T_q", v3, "", |m, i| m.embedded().params.t_q[i])
+    t.real("T_q", v3, "", |m, i| m.embedded().params.thresholds.t_q[i])
         .tunable(|m, i, x| {
-            m.embedded_mut().params.t_q[i] = x;
+            m.embedded_mut().params.thresholds.t_q[i] = x;
             m.embedded_mut().retune();
         })
         .unit("rad/s2")
@@ -778,8 +780,8 @@ pub fn table<M: Embeds<FdModel<N, P>>, const N: usize, P: FdArm<N>>() -> Vec<Var
                 i + 1
             )
         });
-    t.real("c_q_rev", v3, "", |m, i| m.embedded().params.c_q_rev[i])
-        .parameter(|m, i, x| m.embedded_mut().params.c_q_rev[i] = x)
+    t.real("c_q_rev", v3, "", |m, i| m.embedded().params.thresholds.c_q_rev[i])
+        .parameter(|m, i, x| m.embedded_mut().params.thresholds.c_q_rev[i] = x)
         .range(0.0, 1e6)
         .describe(|i| {
             format!(
@@ -788,9 +790,9 @@ pub fn table<M: Embeds<FdModel<N, P>>, const N: usize, P: FdArm<N>>() -> Vec<Var
                 i + 1
             )
         });
-    t.real("T_jump", v3, "", |m, i| m.embedded().params.t_jump[i])
+    t.real("T_jump", v3, "", |m, i| m.embedded().params.evidence.t_jump[i])
         .tunable(|m, i, x| {
-            m.embedded_mut().params.t_jump[i] = x;
+            m.embedded_mut().params.evidence.t_jump[i] = x;
             m.embedded_mut().retune();
         })
         .unit("rad")
@@ -802,9 +804,9 @@ pub fn table<M: Embeds<FdModel<N, P>>, const N: usize, P: FdArm<N>>() -> Vec<Var
                 i + 1
             )
         });
-    t.real("T_kink", v3, "", |m, i| m.embedded().params.t_kink[i])
+    t.real("T_kink", v3, "", |m, i| m.embedded().params.evidence.t_kink[i])
         .tunable(|m, i, x| {
-            m.embedded_mut().params.t_kink[i] = x;
+            m.embedded_mut().params.evidence.t_kink[i] = x;
             m.embedded_mut().retune();
         })
         .unit("rad")
@@ -820,72 +822,72 @@ pub fn table<M: Embeds<FdModel<N, P>>, const N: usize, P: FdArm<N>>() -> Vec<Var
         "t_settle",
         Shape::Scalar,
         "Residuals are held at 0 for this time after the start",
-        |m, _| m.embedded().params.t_settle,
+        |m, _| m.embedded().params.latch.t_settle,
     )
-    .parameter(|m, _, x| m.embedded_mut().params.t_settle = x)
+    .parameter(|m, _, x| m.embedded_mut().params.latch.t_settle = x)
     .unit("s")
     .range(0.0, 1e6);
     t.real(
         "t_confirm",
         Shape::Scalar,
         "Least evidence (samples whose residual pattern resolves to one row of Table II) that latches that row at the end of an isolation window; least flagged time that latches fault = -1",
-        |m, _| m.embedded().params.t_confirm,
+        |m, _| m.embedded().params.latch.t_confirm,
     )
-    .parameter(|m, _, x| m.embedded_mut().params.t_confirm = x)
+    .parameter(|m, _, x| m.embedded_mut().params.latch.t_confirm = x)
     .unit("s")
     .range(0.0, 10.0);
     t.real(
         "t_window",
         Shape::Scalar,
         "Isolation window opened by the first flag of an episode: at its end the row of Table II with the most evidence is latched",
-        |m, _| m.embedded().params.t_window,
+        |m, _| m.embedded().params.latch.t_window,
     )
-    .parameter(|m, _, x| m.embedded_mut().params.t_window = x)
+    .parameter(|m, _, x| m.embedded_mut().params.latch.t_window = x)
     .unit("s")
     .range(0.001, 10.0);
     t.real(
         "t_persist",
         Shape::Scalar,
         "In an episode without a jump of q_meas: for this long from its first flag, the pattern of sensor j (with or without r_tau[j]) is evidence for sensor j, after it for actuator j (r_tau[j] raised without interruption for longer than this also makes r_tau = r_q = e_j actuator j)",
-        |m, _| m.embedded().params.t_persist,
+        |m, _| m.embedded().params.latch.t_persist,
     )
-    .parameter(|m, _, x| m.embedded_mut().params.t_persist = x)
+    .parameter(|m, _, x| m.embedded_mut().params.latch.t_persist = x)
     .unit("s")
     .range(0.0, 10.0);
     t.real(
         "t_replace",
         Shape::Scalar,
         "Net evidence a refining row (sensor j to actuator j, actuator to several actuators, unknown to any row) needs to replace the latched fault",
-        |m, _| m.embedded().params.t_replace,
+        |m, _| m.embedded().params.latch.t_replace,
     )
-    .parameter(|m, _, x| m.embedded_mut().params.t_replace = x)
+    .parameter(|m, _, x| m.embedded_mut().params.latch.t_replace = x)
     .unit("s")
     .range(0.0, 100.0);
     t.real(
         "t_kink_memory",
         Shape::Scalar,
         "A kink of q_meas[j] (q_kink) makes the residuals of an episode whose first flag comes up to this long after it evidence for sensor j: a light link's sensor ramp raises them only once its offset has grown",
-        |m, _| m.embedded().params.t_kink_memory,
+        |m, _| m.embedded().params.latch.t_kink_memory,
     )
-    .parameter(|m, _, x| m.embedded_mut().params.t_kink_memory = x)
+    .parameter(|m, _, x| m.embedded_mut().params.latch.t_kink_memory = x)
     .unit("s")
     .range(0.0, 100.0);
     t.real(
         "v_stick",
         Shape::Scalar,
         "Beyond the paper, for joints with dry friction: no kink of q_meas[j] where its velocity is below v_stick, and the kink test's Coulomb term at the differentiator's velocity (a joint that sticks and breaks away kinks; tanh of a noisy velocity flips in the stick band); 0: off",
-        |m, _| m.embedded().params.v_stick,
+        |m, _| m.embedded().params.evidence.v_stick,
     )
-    .parameter(|m, _, x| m.embedded_mut().params.v_stick = x)
+    .parameter(|m, _, x| m.embedded_mut().params.evidence.v_stick = x)
     .unit("rad/s")
     .range(0.0, 10.0);
     t.boolean(
         "actuator_faults_only",
         Shape::Scalar,
         &format!("Faults occur on actuators only: r_q is ignored and several r_tau at once isolate several actuator faults (fault = {})", 2 * N + 1),
-        |m, _| m.embedded().params.actuator_faults_only,
+        |m, _| m.embedded().params.latch.actuator_faults_only,
     )
-    .parameter(|m, _, x| m.embedded_mut().params.actuator_faults_only = x);
+    .parameter(|m, _, x| m.embedded_mut().params.latch.actuator_faults_only = x);
     t.build()
 }
 

@@ -110,7 +110,7 @@ fn coupled_steps_allocate_nothing(threshold_mode: i32, actuator_observer: i32) {
     fd.initialize(0.0, &mut log).unwrap();
     let p = fd.diagnoser().unwrap().params();
     assert!(p.extrapolates_q() && p.chatter_cutoff() == 30.0 && p.velocity_cutoff() == 0.2);
-    assert_eq!(p.v_stick, 0.05);
+    assert_eq!(p.evidence.v_stick, 0.05);
     assert!(p.coulomb_at_v_hat() && p.q_allowance());
     let h = 1e-3;
     let before = allocations();
@@ -154,8 +154,8 @@ fn a_seven_joint_diagnoser_allocates_nothing() {
     for law in [Law::SuperTwisting, Law::Suboptimal] {
         for observer in [ActuatorObserver::Uio, ActuatorObserver::Momentum] {
             let mut p = params_extended::<7>();
-            (p.law, p.actuator_observer, p.h) = (law, observer, 1e-3);
-            let h = p.h;
+            (p.paper.law, p.actuator.observer, p.discretisation.h) = (law, observer, 1e-3);
+            let h = p.discretisation.h;
             let q = |t: f64| Vector::<7>::from_fn(|j, _| 0.3 * robot::math::sin(t + j as f64));
             let mut fd = Diagnoser::new(chain.clone(), p, &q(0.0), 0.0).unwrap();
             let tau = Vector::<7>::from_fn(|j, _| 5.0 - j as f64);

@@ -246,14 +246,14 @@ fn threshold_run<const N: usize>(
     const SAMPLE: f64 = 1e-3;
     let (plant_steps, fd_steps) = (
         (SAMPLE / hp).round() as usize,
-        (SAMPLE / fd.h).round() as usize,
+        (SAMPLE / fd.discretisation.h).round() as usize,
     );
     let mut max = [Vector::<N>::zeros(); 3];
     for k in 0..(t_end / SAMPLE).round() as usize {
         let t = k as f64 * SAMPLE;
         let (tau, q) = (*plant.tau(), *plant.q_meas());
         for s in 0..fd_steps {
-            diag.step(t + s as f64 * fd.h, &tau, &q);
+            diag.step(t + s as f64 * fd.discretisation.h, &tau, &q);
         }
         for s in 0..plant_steps {
             let ts = t + s as f64 * hp;
@@ -261,7 +261,7 @@ fn threshold_run<const N: usize>(
                 .step(ts, hp, &mut log)
                 .map_err(|e| format!("the chain plant at t = {ts:.3} s: {}", e.0))?;
         }
-        if t + SAMPLE > fd.t_settle {
+        if t + SAMPLE > fd.latch.t_settle {
             let rho = diag.rho_filtered();
             let kink = diag.kink_slope();
             for j in 0..N {
@@ -347,19 +347,19 @@ pub fn design<const N: usize>(d: &ChainDescription, o: &Options) -> Result<Desig
     ));
     // Thresholds: the FD with these gains on the fault-free tuning set, both laws.
     let mut fd = manipulator_fd::defaults::chain_params::<N>();
-    fd.alpha = gains.alpha;
-    fd.lambda = gains.lambda;
-    fd.z_max = gains.z_max;
-    fd.u_m = gains.u_m;
-    fd.kp = kp;
-    fd.kd = kd;
-    fd.t_kink = Vector::<N>::repeat(KINK_PROBE);
-    fd.v_stick = V_STICK;
+    fd.paper.alpha = gains.alpha;
+    fd.paper.lambda = gains.lambda;
+    fd.paper.z_max = gains.z_max;
+    fd.paper.u_m = gains.u_m;
+    fd.paper.kp = kp;
+    fd.paper.kd = kd;
+    fd.evidence.t_kink = Vector::<N>::repeat(KINK_PROBE);
+    fd.evidence.v_stick = V_STICK;
     // T_τ is measured without the allowance (the fixed part of T_τ_eff), as threshold mode 1.
     let t_rev = Vector::<N>::from_fn(|j, _| nominal.joints()[j].fc);
     let mut max = [Vector::<N>::zeros(); 3];
     for law in [Law::SuperTwisting, Law::Suboptimal] {
-        fd.law = law;
+        fd.paper.law = law;
         for s in [1.0, corners[0], corners[1]] {
             for noise in [1.0, o.noise_margin] {
                 let setup = |p: &mut ChainPlant<N>| {

@@ -21,11 +21,10 @@ pub fn side_file(n: usize) -> String {
 
 /// The FMU's default FD parameters extended to N joints, with `law` and h = 1 ms.
 pub fn params<const N: usize>(law: Law) -> FdParams<N> {
-    FdParams {
-        law,
-        h: TS,
-        ..defaults::params_extended::<N>()
-    }
+    let mut p: FdParams<N> = defaults::params_extended::<N>();
+    p.paper.law = law;
+    p.discretisation.h = TS;
+    p
 }
 
 /// One 1 ms RK4 step of q̈ = B⁻¹(τ − n) with τ held: the plant's integrator.

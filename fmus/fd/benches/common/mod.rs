@@ -69,8 +69,8 @@ pub fn default_params(law: Law, h: f64) -> (Planar3, FdParams<3>) {
         .expect("default FD initializes");
     let d = fd.diagnoser().expect("initialized");
     let mut params = d.params().clone();
-    params.law = law;
-    params.h = h;
+    params.paper.law = law;
+    params.discretisation.h = h;
     (d.model().clone(), params)
 }
 
@@ -83,7 +83,7 @@ pub fn diagnoser(
     rec: &[Sample],
 ) -> Diagnoser<3, Planar3> {
     let (model, mut params) = default_params(law, h);
-    params.actuator_observer = observer;
+    params.actuator.observer = observer;
     Diagnoser::new(model, params, &rec[0].q_meas, 0.0).expect("valid parameters")
 }
 
