@@ -498,7 +498,25 @@ pub fn table<M: Embeds<FdModel<N, P>>, const N: usize, P: FdArm<N>>() -> Vec<Var
                 i + 1
             )
         });
-    // Parameters: law and step.
+    // The parameters, group by group of FdParams. A value reference is the variable's position in
+    // this table, so the order is the FMU's and must not change: the paper's law comes first, and
+    // the last two groups' later additions (v_stick, actuator_faults_only) come last.
+    paper_law_variables::<M, N, P>(&mut t);
+    actuator_variables::<M, N, P>(&mut t);
+    discretisation_variables::<M, N, P>(&mut t);
+    // The nominal robot model: the same names as the plant's robot parameters.
+    P::add_parameters::<M, FdModel<N, P>>(&mut t, "nominal model of the observers");
+    paper_gain_variables::<M, N, P>(&mut t);
+    threshold_variables::<M, N, P>(&mut t);
+    evidence_variables::<M, N, P>(&mut t);
+    latch_variables::<M, N, P>(&mut t);
+    evidence_stick_variables::<M, N, P>(&mut t);
+    latch_scope_variables::<M, N, P>(&mut t);
+    t.build()
+}
+
+/// [`PaperParams`](crate::fd::PaperParams), its first part: the law of every observer.
+fn paper_law_variables<M: Embeds<FdModel<N, P>>, const N: usize, P: FdArm<N>>(t: &mut Table<M>) {
     t.integer(
         "law",
         Shape::Scalar,
@@ -507,6 +525,12 @@ pub fn table<M: Embeds<FdModel<N, P>>, const N: usize, P: FdArm<N>>() -> Vec<Var
     )
     .parameter(|m, _, x| m.embedded_mut().params.paper.law = Law::try_from(x).unwrap_or_default())
     .int_range(1, 2);
+}
+
+/// [`ActuatorEstimatorParams`](crate::fd::ActuatorEstimatorParams): the selector, the momentum
+/// observer's parameters and the UIO's refinements.
+fn actuator_variables<M: Embeds<FdModel<N, P>>, const N: usize, P: FdArm<N>>(t: &mut Table<M>) {
+    let v3 = Shape::Vector(N);
     t.integer(
         "actuator_observer",
         Shape::Scalar,
@@ -579,6 +603,12 @@ pub fn table<M: Embeds<FdModel<N, P>>, const N: usize, P: FdArm<N>>() -> Vec<Var
     .parameter(|m, _, x| m.embedded_mut().params.actuator.uio.so_chatter_cutoff = x)
     .unit("Hz")
     .range(0.0, 499.0);
+}
+
+/// [`Discretisation`](crate::fd::Discretisation): the internal step h.
+fn discretisation_variables<M: Embeds<FdModel<N, P>>, const N: usize, P: FdArm<N>>(
+    t: &mut Table<M>,
+) {
     t.real(
         "internal_step",
         Shape::Scalar,
@@ -588,9 +618,12 @@ pub fn table<M: Embeds<FdModel<N, P>>, const N: usize, P: FdArm<N>>() -> Vec<Var
     .parameter(|m, _, x| m.embedded_mut().params.discretisation.h = x)
     .unit("s")
     .range(1e-5, 1e-3);
-    // The nominal robot model: the same names as the plant's robot parameters.
-    P::add_parameters::<M, FdModel<N, P>>(&mut t, "nominal model of the observers");
-    // Gains.
+}
+
+/// [`PaperParams`](crate::fd::PaperParams), the rest: the gains of the laws, the GOS local
+/// feedback (18), the differentiator and the filter (12).
+fn paper_gain_variables<M: Embeds<FdModel<N, P>>, const N: usize, P: FdArm<N>>(t: &mut Table<M>) {
+    let v3 = Shape::Vector(N);
     t.real("lambda", v3, "", |m, i| m.embedded().params.paper.lambda[i])
         .parameter(|m, i, x| m.embedded_mut().params.paper.lambda[i] = x)
         .range(1e-6, 1e6)
@@ -696,7 +729,13 @@ pub fn table<M: Embeds<FdModel<N, P>>, const N: usize, P: FdArm<N>>() -> Vec<Var
     )
     .parameter(|m, _, x| m.embedded_mut().params.paper.filter_b = x)
     .range(1e-6, 100.0);
-    // Thresholds (tunable: a user may retune them on line).
+}
+
+/// [`ThresholdParams`](crate::fd::ThresholdParams): T_τ, T_q and the configuration-aware
+/// allowances.
+fn threshold_variables<M: Embeds<FdModel<N, P>>, const N: usize, P: FdArm<N>>(t: &mut Table<M>) {
+    let v3 = Shape::Vector(N);
+    // Tunable: a user may retune them on line.
     t.real("T_tau", v3, "", |m, i| {
         m.embedded().params.thresholds.t_tau[i]
     })
@@ -790,6 +829,11 @@ pub fn table<M: Embeds<FdModel<N, P>>, const N: usize, P: FdArm<N>>() -> Vec<Var
                 i + 1
             )
         });
+}
+
+/// [`SensorEvidence`](crate::fd::SensorEvidence), its thresholds: T_jump, T_kink.
+fn evidence_variables<M: Embeds<FdModel<N, P>>, const N: usize, P: FdArm<N>>(t: &mut Table<M>) {
+    let v3 = Shape::Vector(N);
     t.real("T_jump", v3, "", |m, i| m.embedded().params.evidence.t_jump[i])
         .tunable(|m, i, x| {
             m.embedded_mut().params.evidence.t_jump[i] = x;
@@ -818,6 +862,10 @@ pub fn table<M: Embeds<FdModel<N, P>>, const N: usize, P: FdArm<N>>() -> Vec<Var
                 i + 1
             )
         });
+}
+
+/// [`LatchParams`](crate::fd::LatchParams), its durations: t_settle to t_kink_memory.
+fn latch_variables<M: Embeds<FdModel<N, P>>, const N: usize, P: FdArm<N>>(t: &mut Table<M>) {
     t.real(
         "t_settle",
         Shape::Scalar,
@@ -872,6 +920,12 @@ pub fn table<M: Embeds<FdModel<N, P>>, const N: usize, P: FdArm<N>>() -> Vec<Var
     .parameter(|m, _, x| m.embedded_mut().params.latch.t_kink_memory = x)
     .unit("s")
     .range(0.0, 100.0);
+}
+
+/// [`SensorEvidence`](crate::fd::SensorEvidence), appended later: v_stick.
+fn evidence_stick_variables<M: Embeds<FdModel<N, P>>, const N: usize, P: FdArm<N>>(
+    t: &mut Table<M>,
+) {
     t.real(
         "v_stick",
         Shape::Scalar,
@@ -881,6 +935,10 @@ pub fn table<M: Embeds<FdModel<N, P>>, const N: usize, P: FdArm<N>>() -> Vec<Var
     .parameter(|m, _, x| m.embedded_mut().params.evidence.v_stick = x)
     .unit("rad/s")
     .range(0.0, 10.0);
+}
+
+/// [`LatchParams`](crate::fd::LatchParams), appended later: actuator_faults_only.
+fn latch_scope_variables<M: Embeds<FdModel<N, P>>, const N: usize, P: FdArm<N>>(t: &mut Table<M>) {
     t.boolean(
         "actuator_faults_only",
         Shape::Scalar,
@@ -888,7 +946,6 @@ pub fn table<M: Embeds<FdModel<N, P>>, const N: usize, P: FdArm<N>>() -> Vec<Var
         |m, _| m.embedded().params.latch.actuator_faults_only,
     )
     .parameter(|m, _, x| m.embedded_mut().params.latch.actuator_faults_only = x);
-    t.build()
 }
 
 #[cfg(all(feature = "fmu-exports", feature = "chain-fmu-exports"))]

@@ -54,3 +54,75 @@ fn the_local_feedback_gains_cannot_be_set_to_zero() {
         assert!(min > 0.0, "{name} min = {min}");
     }
 }
+
+/// The parameters in the order of their value references (a reference is a position in the
+/// table), as the FMU has had them: registered group by group of `FdParams`
+/// (`fmus/fd/src/fmu.rs`), they must keep this order, or a master's saved references would
+/// address other parameters.
+const PARAMETER_ORDER: [&str; 50] = [
+    "law",
+    "actuator_observer",
+    "K_O",
+    "momentum_filter",
+    "st_extrapolate_q",
+    "st_chatter_cutoff",
+    "st_velocity_cutoff",
+    "st_coulomb_v_hat",
+    "so_chatter_cutoff",
+    "internal_step",
+    "l",
+    "lc",
+    "m",
+    "I",
+    "Jm",
+    "kr",
+    "Fv",
+    "Fc",
+    "coulomb_velocity",
+    "g",
+    "lambda",
+    "alpha",
+    "U_M",
+    "alpha_star",
+    "beta",
+    "Kp",
+    "Kd",
+    "diff_L",
+    "z_max",
+    "diff_order",
+    "filter_a",
+    "filter_b",
+    "T_tau",
+    "threshold_mode",
+    "c_g",
+    "c_b",
+    "T_rev",
+    "v_rev",
+    "T_q",
+    "c_q_rev",
+    "T_jump",
+    "T_kink",
+    "t_settle",
+    "t_confirm",
+    "t_window",
+    "t_persist",
+    "t_replace",
+    "t_kink_memory",
+    "v_stick",
+    "actuator_faults_only",
+];
+
+#[test]
+fn the_parameter_groups_keep_the_order_of_the_value_references() {
+    let vars = ManipulatorFd::variables();
+    for (k, v) in vars.iter().enumerate() {
+        assert_eq!(v.vr.0 as usize, k + 1, "{}", v.name);
+    }
+    let mut names: Vec<&str> = vars
+        .iter()
+        .filter(|v| v.causality == Causality::Parameter)
+        .map(|v| v.name.split('[').next().unwrap_or(&v.name))
+        .collect();
+    names.dedup();
+    assert_eq!(names, PARAMETER_ORDER);
+}
