@@ -62,12 +62,19 @@ SO_SAMPLING = {"so_chatter_cutoff": 15.0}
 #: Beyond the paper for a chain FD (commission sets them there): T_q's reversal allowance, every
 #: coefficient non-zero and large enough to move r_q, and the super-twisting Coulomb term at v_hat.
 FRICTION = {**{f"c_q_rev[{i}]": c for i, c in zip((1, 2, 3), (0.5, 1.0, 2.0))}, "st_coulomb_v_hat": True}
-#: UIO: both laws in both threshold modes, super-twisting with its refinements; generalized momentum: each law with r unfiltered and
-#: filtered, each of these once in each threshold mode.
+#: The paper profile (fd::FdParams::paper_profile): every extension beyond the paper off, the UIO
+#: (4) without its refinements, the fixed thresholds (13), (19)-(20), the kink test without its
+#: stick band. The FMU's defaults are this profile (test_the_fmu_defaults_are_the_paper_profile);
+#: it is written out so that the paper cases stay the paper's FD if a default changes.
+PAPER_PROFILE = {"actuator_observer": 1, "threshold_mode": 1, "st_extrapolate_q": False, "st_chatter_cutoff": 0.0,
+                 "st_velocity_cutoff": 0.0, "st_coulomb_v_hat": False, "so_chatter_cutoff": 0.0,
+                 **{f"c_q_rev[{i}]": 0.0 for i in (1, 2, 3)}, "v_stick": 0.0}
+#: The paper profile with both laws; the UIO in both threshold modes, super-twisting with its refinements; generalized
+#: momentum: each law with r unfiltered and filtered, each of these once in each threshold mode.
 CASES = [
-    pytest.param({"law": 1}, id="uio-super_twisting-fixed"),
+    pytest.param({"law": 1, **PAPER_PROFILE}, id="paper-super_twisting"),
     pytest.param({"law": 1, **CONFIGURATION}, id="uio-super_twisting-configuration"),
-    pytest.param({"law": 2}, id="uio-suboptimal-fixed"),
+    pytest.param({"law": 2, **PAPER_PROFILE}, id="paper-suboptimal"),
     pytest.param({"law": 2, **CONFIGURATION}, id="uio-suboptimal-configuration"),
     pytest.param({"law": 1, **ST_SAMPLING}, id="uio-super_twisting-refined"),
     pytest.param({"law": 2, **SO_SAMPLING}, id="uio-suboptimal-refined"),
@@ -94,6 +101,16 @@ def numpy_reals(fd: NumpyFD) -> np.ndarray:
 
 def numpy_bools(fd: NumpyFD) -> np.ndarray:
     return np.concatenate([fd.r_tau, fd.r_q])
+
+
+def test_the_fmu_defaults_are_the_paper_profile(fd_fmu):
+    """The start values of the FD FMU switch every extension off (crates/fd/src/params tests the
+    same of fd::defaults::params with FdParams::is_paper)."""
+    def value(v):
+        return v.start == "true" if v.type == "Boolean" else float(v.start)
+
+    start = {v.name: value(v) for v in read_model_description(fd_fmu).modelVariables if v.name in PAPER_PROFILE}
+    assert start == PAPER_PROFILE
 
 
 @pytest.mark.parametrize("fd_params", CASES)

@@ -4,7 +4,7 @@ support (`fmpy.ssp`), an engine of its own and not the project's master.
 What differs from the master (fmpy/ssp/simulation.py of FMPy 0.3.32): every connector starts at
 0.0 and the FMUs are initialized before any connection is applied, so the FD sees zero inputs
 over its first step while the arm is at its reference; the jump of q_meas at the second step
-restarts its observers (crates/fd/src/diagnoser.rs, Start), 1 ms later than the master's. It applies a parameter set
+restarts its observers (crates/fd/src/diagnoser/mod.rs, Start), 1 ms later than the master's. It applies a parameter set
 only when given one (the bound set is read from the SSD here and passed on), and it records
 the values after each step under the step's start time."""
 
