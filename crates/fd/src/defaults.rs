@@ -67,8 +67,8 @@
 //! (see [`params`]).
 use crate::{
     ActuatorEstimatorParams, ActuatorObserver, DiffOrder, Discretisation, FdParams,
-    FilterCoefficients, LatchParams, Law, MomentumParams, PaperParams, SensorEvidence,
-    ThresholdMode, ThresholdParams, UioOptions,
+    FilterCoefficients, LatchParams, Law, LawGains, LocalFeedback, MomentumParams, PaperParams,
+    SensorEvidence, ThresholdMode, ThresholdParams, UioOptions,
 };
 use robot::{Planar3Params, Vector};
 
@@ -333,23 +333,22 @@ pub const KD: f64 = 7.0;
 ///   either law.
 /// - Kp = 2, Kd = 3: the components drift within 10 s (fault-free max |ρ̃_3| 36–47 rad/s²).
 pub fn params() -> FdParams<N> {
-    let filter = FilterCoefficients::default();
     let gains = Gains::from_bounds(&Vector::from(F_PLUS), &Vector::from(F_PLUS_DOT));
     FdParams {
         paper: PaperParams {
             law: Law::SuperTwisting,
-            lambda: gains.lambda,
-            alpha: gains.alpha,
-            u_m: gains.u_m,
-            alpha_star: ALPHA_STAR,
-            beta: BETA,
-            z_max: gains.z_max,
-            kp: KP,
-            kd: KD,
+            gains: LawGains {
+                lambda: gains.lambda,
+                alpha: gains.alpha,
+                u_m: gains.u_m,
+                alpha_star: ALPHA_STAR,
+                beta: BETA,
+                z_max: gains.z_max,
+            },
+            local: LocalFeedback { kp: KP, kd: KD },
             diff_order: DiffOrder::Second,
             diff_l: DIFF_L,
-            filter_a: filter.a,
-            filter_b: filter.b,
+            filter: FilterCoefficients::default(),
         },
         discretisation: Discretisation { h: H },
         actuator: ActuatorEstimatorParams {
@@ -398,18 +397,18 @@ pub fn params_extended<const M: usize>() -> FdParams<M> {
     FdParams {
         paper: PaperParams {
             law: pp.law,
-            lambda: ext(&pp.lambda),
-            alpha: ext(&pp.alpha),
-            u_m: ext(&pp.u_m),
-            alpha_star: pp.alpha_star,
-            beta: pp.beta,
-            z_max: ext(&pp.z_max),
-            kp: pp.kp,
-            kd: pp.kd,
+            gains: LawGains {
+                lambda: ext(&pp.gains.lambda),
+                alpha: ext(&pp.gains.alpha),
+                u_m: ext(&pp.gains.u_m),
+                alpha_star: pp.gains.alpha_star,
+                beta: pp.gains.beta,
+                z_max: ext(&pp.gains.z_max),
+            },
+            local: pp.local,
             diff_order: pp.diff_order,
             diff_l: pp.diff_l,
-            filter_a: pp.filter_a,
-            filter_b: pp.filter_b,
+            filter: pp.filter,
         },
         discretisation: p.discretisation,
         actuator: ActuatorEstimatorParams {
@@ -446,7 +445,7 @@ mod tests {
     #[test]
     fn the_default_gains_satisfy_8_and_11() {
         let full = params();
-        let p = &full.paper;
+        let p = &full.paper.gains;
         for j in 0..N {
             assert!(p.alpha[j] > F_PLUS[j], "(8): alpha > f+");
             assert!(
@@ -471,7 +470,7 @@ mod tests {
         assert!(p.alpha_star > 0.0 && p.alpha_star < 3.0);
         assert_eq!(full.substeps(), 4, "h = 0.25 ms");
         assert!(
-            (p.kd - 2.0 * p.kp.sqrt()).abs() < 0.1,
+            (full.paper.local.kd - 2.0 * full.paper.local.kp.sqrt()).abs() < 0.1,
             "critically damped (18)"
         );
         full.validate().expect("valid");
@@ -479,7 +478,7 @@ mod tests {
 
     #[test]
     fn the_default_gains_are_the_documented_ones() {
-        let p = params().paper;
+        let p = params().paper.gains;
         let close = |a: f64, b: f64, tol: f64| (a - b).abs() <= tol;
         // α = 2 f⁺, λ = 1.05 λ_min(ν = 0.05), W = 1.5 · 2 · (ḟ⁺ + β (f⁺ + z_max)) with
         // z_max = 1.5 f⁺.

@@ -40,9 +40,9 @@ use robot::serde_array;
 /// Gains of the local feedback (18) on the ignored component of each GOS observer.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct LocalFeedback {
-    /// Kp \[1/s²\].
+    /// Kp > 0 of the GOS local feedback (18) \[1/s²\].
     pub kp: f64,
-    /// Kd \[1/s\].
+    /// Kd > 0 of the GOS local feedback (18) \[1/s\].
     pub kd: f64,
 }
 

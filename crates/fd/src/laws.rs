@@ -80,22 +80,25 @@ impl From<Law> for i32 {
 pub struct LawGains<const N: usize> {
     /// Super-twisting λ_j of (7), (17).
     pub lambda: Vector<N>,
-    /// Super-twisting α_j of (7), (17).
+    /// Super-twisting α_j of (7), (17) \[rad/s²\]: must exceed the bound of the unknown input
+    /// B⁻¹(Δτ − η) (8) for Δτ̂ to follow the fault rather than saturate at B α.
     pub alpha: Vector<N>,
-    /// Suboptimal W_j = U_M,j of (10), (16).
+    /// Suboptimal W_j = U_M,j of (10), (16) \[rad/s³\].
     pub u_m: Vector<N>,
-    /// Suboptimal α* of (11).
+    /// Suboptimal α* of (11), in (0, 3).
     pub alpha_star: f64,
-    /// β > 0 of σ'' = e2 + β e1 in (10), (16).
+    /// β > 0 of the suboptimal sliding variable σ'' = e2 + β e1 in (10), (16) \[1/s\].
     pub beta: f64,
-    /// Saturation of the suboptimal injection, |z2_j| ≤ z_max,j (|ρ_j| in the GOS).
+    /// Saturation z_max,j > 0 of the suboptimal injection, |z2_j| ≤ z_max,j (|ρ_j| in the GOS)
+    /// \[rad/s²\].
     ///
     /// The suboptimal algorithm dominates an uncertainty of σ̈'' bounded by F with
     /// W > max(F/α*, 4F/(3 − α*)) (11). Here σ̈'' = ḋ − ż2 + β (d − z2): the term β (d − z2)
     /// grows with the injection's own error, so without a bound on z2 a large transient (a
     /// sensor step, a start far from the plant) can push it past W and the observer oscillates
     /// with growing amplitude. Saturating z2 keeps F ≤ |ḋ| + β (|d| + z_max); z_max must exceed
-    /// the largest unknown acceleration B⁻¹(Δτ − η) to be identified.
+    /// the largest unknown acceleration B⁻¹(Δτ − η) (the largest fault acceleration) to be
+    /// identified, and β z_max must stay well below W = U_M.
     pub z_max: Vector<N>,
 }
 

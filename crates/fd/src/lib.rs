@@ -92,6 +92,7 @@ mod test_models;
 pub use diagnoser::{Diagnoser, Event};
 pub use differentiator::{DiffOrder, Differentiator};
 pub use filter::{Filter12, FilterCoefficients, MatrixFilter, TS, VectorFilter};
+pub use gos::LocalFeedback;
 pub use isolation::{Isolation, fitting_rows, isolate};
 pub use latch::Latch;
 pub use laws::{Law, LawGains};

@@ -624,28 +624,32 @@ fn discretisation_variables<M: Embeds<FdModel<N, P>>, const N: usize, P: FdArm<N
 /// feedback (18), the differentiator and the filter (12).
 fn paper_gain_variables<M: Embeds<FdModel<N, P>>, const N: usize, P: FdArm<N>>(t: &mut Table<M>) {
     let v3 = Shape::Vector(N);
-    t.real("lambda", v3, "", |m, i| m.embedded().params.paper.lambda[i])
-        .parameter(|m, i, x| m.embedded_mut().params.paper.lambda[i] = x)
-        .range(1e-6, 1e6)
-        .unit("1/s")
-        .describe(|i| {
-            format!(
-                "Super-twisting gain lambda of component {} (7), (17); (8) gives its lower bound",
-                i + 1
-            )
-        });
-    t.real("alpha", v3, "", |m, i| m.embedded().params.paper.alpha[i])
-        .parameter(|m, i, x| m.embedded_mut().params.paper.alpha[i] = x)
-        .range(1e-6, 1e6)
-        .unit("rad/s2")
-        .describe(|i| {
-            format!(
-                "Super-twisting gain alpha of component {} (7), (17): alpha > f+ (8)",
-                i + 1
-            )
-        });
-    t.real("U_M", v3, "", |m, i| m.embedded().params.paper.u_m[i])
-        .parameter(|m, i, x| m.embedded_mut().params.paper.u_m[i] = x)
+    t.real("lambda", v3, "", |m, i| {
+        m.embedded().params.paper.gains.lambda[i]
+    })
+    .parameter(|m, i, x| m.embedded_mut().params.paper.gains.lambda[i] = x)
+    .range(1e-6, 1e6)
+    .unit("1/s")
+    .describe(|i| {
+        format!(
+            "Super-twisting gain lambda of component {} (7), (17); (8) gives its lower bound",
+            i + 1
+        )
+    });
+    t.real("alpha", v3, "", |m, i| {
+        m.embedded().params.paper.gains.alpha[i]
+    })
+    .parameter(|m, i, x| m.embedded_mut().params.paper.gains.alpha[i] = x)
+    .range(1e-6, 1e6)
+    .unit("rad/s2")
+    .describe(|i| {
+        format!(
+            "Super-twisting gain alpha of component {} (7), (17): alpha > f+ (8)",
+            i + 1
+        )
+    });
+    t.real("U_M", v3, "", |m, i| m.embedded().params.paper.gains.u_m[i])
+        .parameter(|m, i, x| m.embedded_mut().params.paper.gains.u_m[i] = x)
         .range(1e-6, 1e9)
         .unit("rad/s3")
         .describe(|i| {
@@ -658,35 +662,35 @@ fn paper_gain_variables<M: Embeds<FdModel<N, P>>, const N: usize, P: FdArm<N>>(t
         "alpha_star",
         Shape::Scalar,
         "Suboptimal alpha* of (11), in (0, 3)",
-        |m, _| m.embedded().params.paper.alpha_star,
+        |m, _| m.embedded().params.paper.gains.alpha_star,
     )
-    .parameter(|m, _, x| m.embedded_mut().params.paper.alpha_star = x)
+    .parameter(|m, _, x| m.embedded_mut().params.paper.gains.alpha_star = x)
     .range(1e-6, 3.0 - 1e-9);
     t.real(
         "beta",
         Shape::Scalar,
         "beta > 0 of the suboptimal sliding variable e2 + beta e1",
-        |m, _| m.embedded().params.paper.beta,
+        |m, _| m.embedded().params.paper.gains.beta,
     )
-    .parameter(|m, _, x| m.embedded_mut().params.paper.beta = x)
+    .parameter(|m, _, x| m.embedded_mut().params.paper.gains.beta = x)
     .unit("1/s")
     .range(1e-6, 1e6);
     t.real(
         "Kp",
         Shape::Scalar,
         "Proportional gain Kp > 0 of the GOS local feedback (18)",
-        |m, _| m.embedded().params.paper.kp,
+        |m, _| m.embedded().params.paper.local.kp,
     )
-    .parameter(|m, _, x| m.embedded_mut().params.paper.kp = x)
+    .parameter(|m, _, x| m.embedded_mut().params.paper.local.kp = x)
     .unit("1/s2")
     .range(1e-6, 1e6);
     t.real(
         "Kd",
         Shape::Scalar,
         "Derivative gain Kd > 0 of the GOS local feedback (18)",
-        |m, _| m.embedded().params.paper.kd,
+        |m, _| m.embedded().params.paper.local.kd,
     )
-    .parameter(|m, _, x| m.embedded_mut().params.paper.kd = x)
+    .parameter(|m, _, x| m.embedded_mut().params.paper.local.kd = x)
     .unit("1/s")
     .range(1e-6, 1e6);
     t.real(
@@ -697,8 +701,8 @@ fn paper_gain_variables<M: Embeds<FdModel<N, P>>, const N: usize, P: FdArm<N>>(t
     )
     .parameter(|m, _, x| m.embedded_mut().params.paper.diff_l = x)
     .range(1e-6, 1e9);
-    t.real("z_max", v3, "", |m, i| m.embedded().params.paper.z_max[i])
-        .parameter(|m, i, x| m.embedded_mut().params.paper.z_max[i] = x)
+    t.real("z_max", v3, "", |m, i| m.embedded().params.paper.gains.z_max[i])
+        .parameter(|m, i, x| m.embedded_mut().params.paper.gains.z_max[i] = x)
         .unit("rad/s2")
         .range(1e-9, 1e9)
         .describe(|i| {
@@ -717,17 +721,17 @@ fn paper_gain_variables<M: Embeds<FdModel<N, P>>, const N: usize, P: FdArm<N>>(t
         "filter_a",
         Shape::Scalar,
         "a of the filter (12): y[k] = b x[k] + a (y[k-1] + ... + y[k-5])",
-        |m, _| m.embedded().params.paper.filter_a,
+        |m, _| m.embedded().params.paper.filter.a,
     )
-    .parameter(|m, _, x| m.embedded_mut().params.paper.filter_a = x)
+    .parameter(|m, _, x| m.embedded_mut().params.paper.filter.a = x)
     .range(0.0, 0.2 - 1e-9);
     t.real(
         "filter_b",
         Shape::Scalar,
         "b of the filter (12); 1 - 5a gives unity DC gain",
-        |m, _| m.embedded().params.paper.filter_b,
+        |m, _| m.embedded().params.paper.filter.b,
     )
-    .parameter(|m, _, x| m.embedded_mut().params.paper.filter_b = x)
+    .parameter(|m, _, x| m.embedded_mut().params.paper.filter.b = x)
     .range(1e-6, 100.0);
 }
 

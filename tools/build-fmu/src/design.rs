@@ -347,12 +347,12 @@ pub fn design<const N: usize>(d: &ChainDescription, o: &Options) -> Result<Desig
     ));
     // Thresholds: the FD with these gains on the fault-free tuning set, both laws.
     let mut fd = manipulator_fd::defaults::chain_params::<N>();
-    fd.paper.alpha = gains.alpha;
-    fd.paper.lambda = gains.lambda;
-    fd.paper.z_max = gains.z_max;
-    fd.paper.u_m = gains.u_m;
-    fd.paper.kp = kp;
-    fd.paper.kd = kd;
+    fd.paper.gains.alpha = gains.alpha;
+    fd.paper.gains.lambda = gains.lambda;
+    fd.paper.gains.z_max = gains.z_max;
+    fd.paper.gains.u_m = gains.u_m;
+    fd.paper.local.kp = kp;
+    fd.paper.local.kd = kd;
     fd.evidence.t_kink = Vector::<N>::repeat(KINK_PROBE);
     fd.evidence.v_stick = V_STICK;
     // T_τ is measured without the allowance (the fixed part of T_τ_eff), as threshold mode 1.

@@ -275,7 +275,7 @@ impl<const N: usize> ActuatorStage<N> {
         let estimator = match p.actuator.observer {
             ActuatorObserver::Uio => Estimator::Uio(UioStage {
                 uio: Uio::new(p.paper.law, q0),
-                gains: p.paper.law_gains(),
+                gains: p.paper.gains,
                 extrapolates_q: p.extrapolates_q(),
                 coulomb_at_v_hat: p.coulomb_at_v_hat(),
                 z1_gain: low_pass_gain(p.velocity_cutoff(), p.discretisation.h),
@@ -289,7 +289,7 @@ impl<const N: usize> ActuatorStage<N> {
         Self {
             estimator,
             chatter_filter: ChatterFilter::new(p.chatter_cutoff()),
-            dtau_filter: VectorFilter::new(p.paper.filter()),
+            dtau_filter: VectorFilter::new(p.paper.filter),
             raw_dtau: Vector::zeros(),
             raw_sum: Vector::zeros(),
             dtau_hat: Vector::zeros(),
@@ -299,7 +299,7 @@ impl<const N: usize> ActuatorStage<N> {
     pub fn set(&mut self, p: &FdParams<N>) {
         match &mut self.estimator {
             Estimator::Uio(s) => {
-                s.gains = p.paper.law_gains();
+                s.gains = p.paper.gains;
                 s.extrapolates_q = p.extrapolates_q();
                 s.coulomb_at_v_hat = p.coulomb_at_v_hat();
                 s.z1_gain = low_pass_gain(p.velocity_cutoff(), p.discretisation.h);
@@ -316,7 +316,7 @@ impl<const N: usize> ActuatorStage<N> {
             }
         }
         self.chatter_filter.set_cutoff(p.chatter_cutoff());
-        self.dtau_filter.set_coefficients(p.paper.filter());
+        self.dtau_filter.set_coefficients(p.paper.filter);
     }
 
     /// One step of the estimator at the model `at` of q̄; `evidence` holds q̄ and χ̂2 of the
@@ -407,17 +407,17 @@ impl<const N: usize> GosStage<N> {
     pub fn new(paper: &PaperParams<N>, q0: &Vector<N>) -> Self {
         Self {
             bank: GosBank::new(paper.law, q0),
-            gains: paper.law_gains(),
-            local: paper.local_feedback(),
+            gains: paper.gains,
+            local: paper.local,
             rho_sum: Matrix::zeros(),
-            rho_filter: MatrixFilter::new(paper.filter()),
+            rho_filter: MatrixFilter::new(paper.filter),
         }
     }
 
     pub fn set(&mut self, paper: &PaperParams<N>) {
-        self.gains = paper.law_gains();
-        self.local = paper.local_feedback();
-        self.rho_filter.set_coefficients(paper.filter());
+        self.gains = paper.gains;
+        self.local = paper.local;
+        self.rho_filter.set_coefficients(paper.filter);
     }
 
     pub fn step<R: Manipulator<N>>(
@@ -470,7 +470,7 @@ pub(super) struct ThresholdStage<const N: usize> {
 
 impl<const N: usize> ThresholdStage<N> {
     pub fn new(p: &FdParams<N>) -> Self {
-        let filter = p.paper.filter();
+        let filter = p.paper.filter;
         Self {
             params: p.thresholds.clone(),
             q_allowance: p.thresholds.q_allowance(),
@@ -487,8 +487,8 @@ impl<const N: usize> ThresholdStage<N> {
     pub fn set(&mut self, p: &FdParams<N>) {
         self.params = p.thresholds.clone();
         self.q_allowance = p.thresholds.q_allowance();
-        self.load_filter.set_coefficients(p.paper.filter());
-        self.q_load_filter.set_coefficients(p.paper.filter());
+        self.load_filter.set_coefficients(p.paper.filter);
+        self.q_load_filter.set_coefficients(p.paper.filter);
     }
 
     /// One step: the bounds at q̄ with B(q̄) `b`, the differentiator's v̂ and v̇̂.
@@ -602,7 +602,7 @@ fn latch_samples<const N: usize>(p: &FdParams<N>) -> LatchSamples {
         persist: samples_in(l.t_persist),
         replace: samples_in(l.t_replace),
         kink_memory: samples_in(l.t_kink_memory),
-        quiet: p.paper.filter().settling_samples(QUIET_TOLERANCE),
+        quiet: p.paper.filter.settling_samples(QUIET_TOLERANCE),
         actuator_faults_only: l.actuator_faults_only,
     }
 }

@@ -3,7 +3,8 @@ use super::*;
 use crate::differentiator::DiffOrder;
 use crate::filter::FilterCoefficients;
 use crate::filter::{TS, VectorFilter};
-use crate::laws::Law;
+use crate::gos::LocalFeedback;
+use crate::laws::{Law, LawGains};
 use crate::params::{
     ActuatorEstimatorParams, ActuatorObserver, Discretisation, LatchParams, MomentumParams,
     PaperParams, SensorEvidence, ThresholdParams, UioOptions,
@@ -51,18 +52,18 @@ fn test_params(law: Law, h: f64) -> FdParams<3> {
     FdParams {
         paper: PaperParams {
             law,
-            lambda: Vector3::new(8.0, 9.0, 8.0),
-            alpha: Vector3::new(20.0, 30.0, 20.0),
-            u_m: Vector3::new(1000.0, 1000.0, 1000.0),
-            z_max: Vector3::new(25.0, 25.0, 25.0),
-            alpha_star: 1.0,
-            beta: 10.0,
-            kp: 4.0,
-            kd: 4.0,
+            gains: LawGains {
+                lambda: Vector3::new(8.0, 9.0, 8.0),
+                alpha: Vector3::new(20.0, 30.0, 20.0),
+                u_m: Vector3::new(1000.0, 1000.0, 1000.0),
+                alpha_star: 1.0,
+                beta: 10.0,
+                z_max: Vector3::new(25.0, 25.0, 25.0),
+            },
+            local: LocalFeedback { kp: 4.0, kd: 4.0 },
             diff_order: DiffOrder::Second,
             diff_l: 100.0,
-            filter_a: FilterCoefficients::default().a,
-            filter_b: FilterCoefficients::default().b,
+            filter: FilterCoefficients::default(),
         },
         discretisation: Discretisation { h },
         actuator: ActuatorEstimatorParams {

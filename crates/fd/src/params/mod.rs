@@ -270,7 +270,7 @@ mod tests {
     #[test]
     fn errors_name_parameter_index_and_value() {
         let mut p = defaults::params();
-        p.paper.alpha[2] = -1.0;
+        p.paper.gains.alpha[2] = -1.0;
         let e = p.validate().unwrap_err();
         assert_eq!((e.name, e.index, e.value), ("alpha", Some(2), -1.0));
         assert_eq!(
@@ -317,19 +317,19 @@ mod tests {
                 },
                 "c_b",
             ),
-            (|p| p.paper.lambda[0] = 0.0, "lambda"),
-            (|p| p.paper.u_m[1] = f64::NAN, "u_m"),
+            (|p| p.paper.gains.lambda[0] = 0.0, "lambda"),
+            (|p| p.paper.gains.u_m[1] = f64::NAN, "u_m"),
             (|p| p.thresholds.t_tau[1] = 0.0, "t_tau"),
             (|p| p.thresholds.t_q[0] = -0.1, "t_q"),
-            (|p| p.paper.alpha_star = 3.0, "alpha_star"),
-            (|p| p.paper.beta = 0.0, "beta"),
-            (|p| p.paper.kp = -1.0, "kp"),
-            (|p| p.paper.kp = 0.0, "kp"),
-            (|p| p.paper.kd = 0.0, "kd"),
-            (|p| p.paper.kd = f64::INFINITY, "kd"),
+            (|p| p.paper.gains.alpha_star = 3.0, "alpha_star"),
+            (|p| p.paper.gains.beta = 0.0, "beta"),
+            (|p| p.paper.local.kp = -1.0, "kp"),
+            (|p| p.paper.local.kp = 0.0, "kp"),
+            (|p| p.paper.local.kd = 0.0, "kd"),
+            (|p| p.paper.local.kd = f64::INFINITY, "kd"),
             (|p| p.paper.diff_l = 0.0, "diff_l"),
-            (|p| p.paper.filter_a = 0.2, "filter_a"),
-            (|p| p.paper.filter_b = 0.0, "filter_b"),
+            (|p| p.paper.filter.a = 0.2, "filter_a"),
+            (|p| p.paper.filter.b = 0.0, "filter_b"),
             (|p| p.latch.t_confirm = -0.01, "t_confirm"),
             (|p| p.latch.t_window = 0.0, "t_window"),
             (|p| p.latch.t_persist = f64::NAN, "t_persist"),
@@ -341,7 +341,7 @@ mod tests {
             assert_eq!(p.validate().unwrap_err().name, name);
         }
         let mut p = defaults::params();
-        p.paper.kd = 0.0;
+        p.paper.local.kd = 0.0;
         assert_eq!(
             p.validate().unwrap_err().to_string(),
             "FD parameter kd = 0: must be finite and > 0 (local feedback (18))"
