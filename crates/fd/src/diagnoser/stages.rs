@@ -568,10 +568,9 @@ impl<const N: usize> ResidualStage<N> {
 
     /// The residuals of a completed sample: 0 before t_settle.
     ///
-    /// Inlined into the step, as the code it came from was: out of line (the compiler's choice
-    /// even with a plain `#[inline]`), Table II's search in [`isolate`] stayed two calls of a
-    /// generic iterator per sample, 6307 instructions per sample against 6142 inlined
-    /// (fd3/super_twisting/h=1ms, `scripts/instruction-counts`).
+    /// Always inlined into the step: out of line (the compiler's choice even with `#[inline]`),
+    /// Table II's search in [`isolate`] costs two generic iterator calls per sample, 2.5 % of
+    /// the 3-link's sample (`scripts/instruction-counts`).
     #[inline(always)]
     pub fn complete_sample(
         &mut self,
