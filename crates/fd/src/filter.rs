@@ -179,7 +179,7 @@ impl<const N: usize> ChatterFilter<N> {
         self.coeffs = Self::coefficients(cutoff);
     }
 
-    /// One 1 ms sample. Returns y[k] (x[k] itself when the filter passes through).
+    /// One 1 ms sample. Returns y\[k\] (x\[k\] itself when the filter passes through).
     pub fn step(&mut self, x: &SMatrix<f64, N, 1>) -> SMatrix<f64, N, 1> {
         let Some([b0, b1, b2, a1, a2]) = self.coeffs else {
             return *x;

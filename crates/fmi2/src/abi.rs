@@ -309,7 +309,7 @@ pub unsafe fn set_debug_logging<M: Model>(
 /// `fmi2SetupExperiment`.
 ///
 /// # Safety
-/// `c` as in [`with`].
+/// `c` as in `with`.
 pub unsafe fn setup_experiment<M: Model>(
     c: Fmi2Component,
     _tolerance_defined: Fmi2Boolean,
@@ -328,7 +328,7 @@ pub unsafe fn setup_experiment<M: Model>(
 /// `fmi2EnterInitializationMode`.
 ///
 /// # Safety
-/// `c` as in [`with`].
+/// `c` as in `with`.
 pub unsafe fn enter_initialization_mode<M: Model>(c: Fmi2Component) -> Fmi2Status {
     unsafe {
         with::<M>(c, Func::EnterInitializationMode, |i| {
@@ -340,7 +340,7 @@ pub unsafe fn enter_initialization_mode<M: Model>(c: Fmi2Component) -> Fmi2Statu
 /// `fmi2ExitInitializationMode`.
 ///
 /// # Safety
-/// `c` as in [`with`].
+/// `c` as in `with`.
 pub unsafe fn exit_initialization_mode<M: Model>(c: Fmi2Component) -> Fmi2Status {
     unsafe {
         with::<M>(c, Func::ExitInitializationMode, |i| {
@@ -352,7 +352,7 @@ pub unsafe fn exit_initialization_mode<M: Model>(c: Fmi2Component) -> Fmi2Status
 /// `fmi2Terminate`.
 ///
 /// # Safety
-/// `c` as in [`with`].
+/// `c` as in `with`.
 pub unsafe fn terminate<M: Model>(c: Fmi2Component) -> Fmi2Status {
     unsafe { with::<M>(c, Func::Terminate, |i| i.terminate()) }
 }
@@ -360,7 +360,7 @@ pub unsafe fn terminate<M: Model>(c: Fmi2Component) -> Fmi2Status {
 /// `fmi2Reset`.
 ///
 /// # Safety
-/// `c` as in [`with`].
+/// `c` as in `with`.
 pub unsafe fn reset<M: Model>(c: Fmi2Component) -> Fmi2Status {
     unsafe { with::<M>(c, Func::Reset, |i| i.reset()) }
 }
@@ -493,7 +493,7 @@ pub unsafe fn get_fmu_state<M: Model>(c: Fmi2Component, state: *mut Fmi2FmuState
 /// `fmi2SetFMUstate`.
 ///
 /// # Safety
-/// `c` as in [`with`]; `state` is checked against the states this instance handed out.
+/// `c` as in `with`; `state` is checked against the states this instance handed out.
 pub unsafe fn set_fmu_state<M: Model>(c: Fmi2Component, state: Fmi2FmuState) -> Fmi2Status {
     unsafe {
         with::<M>(c, Func::SetFMUstate, |inst| {
@@ -649,7 +649,7 @@ pub unsafe fn deserialize_fmu_state<M: Model>(
 /// An optional capability this FMU does not declare: an error naming the flag.
 ///
 /// # Safety
-/// `c` as in [`with`].
+/// `c` as in `with`.
 pub unsafe fn unsupported<M: Model>(
     c: Fmi2Component,
     func: Func,
@@ -666,7 +666,7 @@ pub unsafe fn unsupported<M: Model>(
 /// `fmi2DoStep`.
 ///
 /// # Safety
-/// `c` as in [`with`].
+/// `c` as in `with`.
 pub unsafe fn do_step<M: Model>(
     c: Fmi2Component,
     current: f64,
@@ -679,7 +679,7 @@ pub unsafe fn do_step<M: Model>(
 /// `fmi2CancelStep`: steps are synchronous, there is never one to cancel.
 ///
 /// # Safety
-/// `c` as in [`with`].
+/// `c` as in `with`.
 pub unsafe fn cancel_step<M: Model>(c: Fmi2Component) -> Fmi2Status {
     unsafe {
         with::<M>(c, Func::CancelStep, |inst| {

@@ -73,7 +73,7 @@ pub trait Model: Clone + Send + Serialize + DeserializeOwned + 'static {
         Ok(Self::new(context))
     }
 
-    /// The fixed internal step [s] the model advances by; read after initialization.
+    /// The fixed internal step \[s\] the model advances by; read after initialization.
     fn fixed_step(&self) -> f64;
 
     /// Called by `fmi2ExitInitializationMode` at the start time: check the parameter set as a

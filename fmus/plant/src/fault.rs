@@ -9,7 +9,7 @@ pub enum FaultKind {
     None = 0,
     /// Additive actuator fault Δτ on the torque of one joint [N.m].
     Actuator = 1,
-    /// Additive sensor fault Δq on the measured position of one joint [rad].
+    /// Additive sensor fault Δq on the measured position of one joint \[rad\].
     Sensor = 2,
 }
 
@@ -48,7 +48,7 @@ impl TryFrom<i32> for FaultProfile {
     }
 }
 
-/// Tolerance of the time comparisons of [`Fault::value_at`] [s]: sample instants are computed
+/// Tolerance of the time comparisons of [`Fault::value_at`] \[s\]: sample instants are computed
 /// as sums of steps, so 1.1 s arrives as 1.0999999999999999.
 pub const TIME_EPS: f64 = 1e-9;
 
@@ -59,19 +59,19 @@ pub struct Fault {
     pub kind: FaultKind,
     /// Joint, 1-based.
     pub joint: usize,
-    /// Onset time [s].
+    /// Onset time \[s\].
     pub time: f64,
     /// Value: N.m for an actuator fault, rad for a sensor fault.
     pub value: f64,
     /// Profile.
     pub profile: FaultProfile,
-    /// Ramp duration [s] (profile Ramp).
+    /// Ramp duration \[s\] (profile Ramp).
     pub ramp_time: f64,
-    /// Period [s] (profile Intermittent).
+    /// Period \[s\] (profile Intermittent).
     pub period: f64,
-    /// Active time in each period [s] (profile Intermittent).
+    /// Active time in each period \[s\] (profile Intermittent).
     pub on_time: f64,
-    /// Duration after which the fault disappears [s]; 0 = permanent.
+    /// Duration after which the fault disappears \[s\]; 0 = permanent.
     pub duration: f64,
 }
 

@@ -29,7 +29,7 @@ use robot::fmi::ChainParams;
 use robot::{Manipulator, Planar3Params, Vector, math};
 use serde::{Deserialize, Serialize};
 
-/// Controller sample time [s] (the SMART3-S2 controller of the paper runs at 1 kHz).
+/// Controller sample time \[s\] (the SMART3-S2 controller of the paper runs at 1 kHz).
 pub const SAMPLE_TIME: f64 = 1e-3;
 
 /// Number of harmonics of the excitation trajectory (fixed, so that its coefficients are arrays).
@@ -59,7 +59,7 @@ pub enum ControllerKind {
 pub struct ArmPlantParams<const N: usize, P> {
     /// The true arm.
     pub robot: P,
-    /// Internal integration step [s]; must divide the 1 ms sample.
+    /// Internal integration step \[s\]; must divide the 1 ms sample.
     pub internal_step: f64,
     /// Controller selection.
     pub controller: ControllerKind,
@@ -69,27 +69,27 @@ pub struct ArmPlantParams<const N: usize, P> {
     /// Derivative gains [N.m.s/rad].
     #[serde(with = "robot::serde_array")]
     pub ctrl_kd: [f64; N],
-    /// Time constant of the controller's velocity filter [s].
+    /// Time constant of the controller's velocity filter \[s\].
     pub ctrl_tv: f64,
     /// Gravity compensation g(q̄) in the built-in controller.
     pub ctrl_gravity: bool,
     /// Motor torque limits [N.m].
     #[serde(with = "robot::serde_array")]
     pub tau_max: [f64; N],
-    /// Reference: offset per joint [rad].
+    /// Reference: offset per joint \[rad\].
     #[serde(with = "robot::serde_array")]
     pub q_offset: [f64; N],
-    /// Reference: sine amplitude per joint [rad].
+    /// Reference: sine amplitude per joint \[rad\].
     #[serde(with = "robot::serde_array")]
     pub q_amp: [f64; N],
-    /// Reference: sine frequency per joint [Hz].
+    /// Reference: sine frequency per joint \[Hz\].
     #[serde(with = "robot::serde_array")]
     pub q_freq: [f64; N],
-    /// Reference: duration of the smooth start (1 − cos) [s].
+    /// Reference: duration of the smooth start (1 − cos) \[s\].
     pub t_ramp: f64,
     /// Which reference the controller follows.
     pub trajectory: Trajectory,
-    /// Excitation: base frequency f_f of the Fourier series [Hz]; its period is 1 / f_f.
+    /// Excitation: base frequency f_f of the Fourier series \[Hz\]; its period is 1 / f_f.
     pub exc_freq: f64,
     /// Excitation: sine coefficients a_ik, velocity amplitudes [rad/s] (joint i, harmonic k).
     #[serde(with = "robot::serde_array")]
@@ -99,10 +99,10 @@ pub struct ArmPlantParams<const N: usize, P> {
     pub exc_b: [[f64; EXC_HARMONICS]; N],
     /// The built-in fault.
     pub fault: Fault,
-    /// Quantisation step of the position measurement per joint [rad] (0: none).
+    /// Quantisation step of the position measurement per joint \[rad\] (0: none).
     #[serde(with = "robot::serde_array")]
     pub quant_step: [f64; N],
-    /// Standard deviation of the position noise per joint [rad].
+    /// Standard deviation of the position noise per joint \[rad\].
     #[serde(with = "robot::serde_array")]
     pub noise_std: [f64; N],
     /// Seed of the noise.
@@ -162,7 +162,7 @@ impl<const N: usize, P: PlantArm<N>> Default for ArmPlantParams<N, P> {
     }
 }
 
-/// Default base frequency of the excitation [Hz]: a 10 s period, five harmonics up to 0.5 Hz,
+/// Default base frequency of the excitation \[Hz\]: a 10 s period, five harmonics up to 0.5 Hz,
 /// the band of the default reference (0.2-0.5 Hz), well below the controller's 4 Hz.
 pub const EXC_FREQ: f64 = 0.1;
 
@@ -251,7 +251,7 @@ impl<const N: usize, P: PlantArm<N>> ArmPlant<N, P> {
         }
     }
 
-    /// True joint positions q [rad].
+    /// True joint positions q \[rad\].
     pub fn q(&self) -> &Vector<N> {
         &self.q
     }
@@ -263,11 +263,11 @@ impl<const N: usize, P: PlantArm<N>> ArmPlant<N, P> {
     pub fn tau(&self) -> &Vector<N> {
         &self.tau_cmd
     }
-    /// Measured positions q̄ [rad].
+    /// Measured positions q̄ \[rad\].
     pub fn q_meas(&self) -> &Vector<N> {
         &self.q_meas
     }
-    /// Reference positions of the current sample [rad].
+    /// Reference positions of the current sample \[rad\].
     pub fn q_ref(&self) -> &Vector<N> {
         &self.q_ref
     }
@@ -275,7 +275,7 @@ impl<const N: usize, P: PlantArm<N>> ArmPlant<N, P> {
     pub fn dtau_applied(&self) -> &Vector<N> {
         &self.dtau_applied
     }
-    /// Sensor fault applied to the current measurement [rad].
+    /// Sensor fault applied to the current measurement \[rad\].
     pub fn dq_applied(&self) -> &Vector<N> {
         &self.dq_applied
     }

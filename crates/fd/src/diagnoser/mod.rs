@@ -10,7 +10,7 @@
 //!
 //! Per step: the model is evaluated N + 1 times (n̂ at q̄ for the UIO; f̂ at each GOS observer's
 //! own estimate), and nothing allocates. What depends on q̄ alone (its configuration, B(q̄) and
-//! its factorisation, shared with (14)) is computed once per sample ([`AtQBar`]): the UIO's
+//! its factorisation, shared with (14)) is computed once per sample (`AtQBar`): the UIO's
 //! steps of the sample, the kink test of the next one and the GOS observers share it.
 //!
 //! The step is a fixed pipeline of stages (`diagnoser/stages.rs`), each built from its group of
