@@ -19,7 +19,6 @@ use std::fmt;
 use serde::{Deserialize, Serialize};
 
 use super::filter::TS;
-use super::laws::Law;
 
 mod actuator;
 mod evidence;
@@ -205,11 +204,6 @@ impl<const N: usize> FdParams<N> {
             && self.actuator.uio == UioOptions::PAPER
             && self.thresholds.is_fixed()
             && self.evidence.v_stick == 0.0
-    }
-
-    /// The law of every observer.
-    pub fn law(&self) -> Law {
-        self.paper.law
     }
 
     /// Whether the UIO sees q̄ extrapolated between samples: `st_extrapolate_q` with law 1.
